@@ -2,9 +2,11 @@
 //! techniques used to visualise marine sand dune displacements, with the GLSL paths it
 //! checks. See `DESIGN.md` for the map; this crate is laid out as it describes.
 
+pub mod check;
 pub mod cli;
 pub mod color;
 pub mod compare;
+pub mod field;
 pub mod figures;
 pub mod glyph;
 pub mod gpu;

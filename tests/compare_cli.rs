@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use dunetess::compare::cli::{CompareArgs, CompareCliError, run};
+use dunetess::cli::compare::{CompareArgs, CompareCliError, run};
 use dunetess::compare::{Rgba8Image, read_png, write_png};
 
 #[derive(Parser)]

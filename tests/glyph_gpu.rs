@@ -1,7 +1,8 @@
 //! The glyph program on the GPU path (`render_glyphs`) and against the CPU oracle drawing
 //! the same layer through `pipeline::draw`.
 
-use dunetess::glyph::{ColorSource, Field, GlyphLayer, GlyphParams, SpacingMode, place};
+use dunetess::field::Field;
+use dunetess::glyph::{ColorSource, GlyphLayer, GlyphParams, SpacingMode, place};
 use dunetess::gpu::context_or_skip;
 use dunetess::gpu::glyph::render_glyphs;
 use dunetess::pipeline::{State, draw};

@@ -1,6 +1,7 @@
 //! Placement properties of the glyph layer (paper section 3.3.1, "Glyph spacing").
 
-use dunetess::glyph::{ColorSource, Field, GlyphParams, SpacingMode, place};
+use dunetess::field::Field;
+use dunetess::glyph::{ColorSource, GlyphParams, SpacingMode, place};
 use glam::{Mat4, Vec3, Vec4};
 
 const VIEWPORT: [u32; 2] = [800, 600];

@@ -8,12 +8,14 @@
 
 use std::path::{Path, PathBuf};
 
+use dunetess::check;
 use dunetess::compare::read_png;
-use dunetess::glyph::Field;
+use dunetess::field::{Field, exr as exr_field};
+use dunetess::glyph;
 use dunetess::gpu::context_or_skip;
 use dunetess::raster::Framebuffer;
-use dunetess::render::{self, check};
-use dunetess::scene::{Scene, exr_field};
+use dunetess::render;
+use dunetess::scene::Scene;
 use sha2::{Digest, Sha256};
 
 fn root() -> PathBuf {
@@ -80,8 +82,8 @@ fn bless_field() {
 }
 
 fn render_cpu(scene: &Scene) -> Framebuffer {
-    let prepared = render::prepare(scene).unwrap();
-    render::cpu::render(scene, &prepared).framebuffer
+    let glyphs = glyph::prepare(scene).unwrap();
+    render::render(scene, glyphs.as_ref()).framebuffer
 }
 
 fn read_manifest() -> Vec<(String, String, String)> {

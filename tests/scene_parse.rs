@@ -1,15 +1,19 @@
 //! Scene files: defaults, errors that name the file, line and field, and mutated files
-//! that never panic.
+//! that never panic. A scene is read as its users meet it: the file, then its layers as
+//! their programs interpret them (the `[glyphs]` table by `glyph::GlyphSettings`).
 
 use std::path::Path;
 
+use dunetess::glyph::GlyphSettings;
 use dunetess::scene::Scene;
 use proptest::prelude::*;
 
 const GOOD: &str = include_str!("../golden/scenes/vortex.toml");
 
 fn parse(text: &str) -> Result<Scene, String> {
-    Scene::parse(text, Path::new("test.toml")).map_err(|e| e.to_string())
+    let scene = Scene::parse(text, Path::new("test.toml")).map_err(|e| e.to_string())?;
+    GlyphSettings::from_scene(&scene).map_err(|e| e.to_string())?;
+    Ok(scene)
 }
 
 #[test]

@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 use clap::Args;
 
 use super::CliError;
-use crate::render;
 use crate::scene::Scene;
+use crate::{glyph, gpu, render};
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
@@ -38,16 +38,16 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     let frames = args.frames.max(1);
     let scene = Scene::load(&args.scene)?;
     let t = Instant::now();
-    let prepared = render::prepare(&scene)?;
+    let layer = glyph::prepare(&scene)?;
     let placement = t.elapsed();
-    let glyphs = prepared.glyphs.as_ref().map_or(0, |g| g.instances.len());
+    let glyphs = layer.as_ref().map_or(0, |g| g.instances.len());
     let gl = if args.cpu_only {
         None
     } else {
         Some(crate::gpu::GlContext::new()?)
     };
     if let Some(ctx) = &gl {
-        render::gpu::render(ctx, &scene, &prepared)?; // warm-up: shader compilation
+        gpu::scene::render(ctx, &scene, layer.as_ref())?; // warm-up: shader compilation
     }
     // Frames alternate between the paths, so that whatever else the machine is doing
     // weighs on both alike.
@@ -55,12 +55,12 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     let mut stats = None;
     for _ in 0..frames {
         let t = Instant::now();
-        let frame = render::cpu::render(&scene, &prepared);
+        let frame = render::render(&scene, layer.as_ref());
         cpu.push(t.elapsed());
         stats = Some(frame.stats);
         if let Some(ctx) = &gl {
             let t = Instant::now();
-            render::gpu::render(ctx, &scene, &prepared)?;
+            gpu::scene::render(ctx, &scene, layer.as_ref())?;
             gpu.push(t.elapsed());
         }
     }

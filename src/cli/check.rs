@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
+use crate::check;
 use crate::compare::DiffStyle;
-use crate::render::check;
 use crate::scene::Scene;
 
 #[derive(Debug, Args)]
@@ -26,8 +26,7 @@ pub struct CheckArgs {
 pub fn run(args: CheckArgs) -> Result<ExitCode, CliError> {
     let scene = Scene::load(&args.scene)?;
     let ctx = crate::gpu::GlContext::new()?;
-    let outcome =
-        check::run(&ctx, &scene, !args.no_flip).map_err(|e| CliError::Usage(e.to_string()))?;
+    let outcome = check::run(&ctx, &scene, !args.no_flip)?;
     std::fs::create_dir_all(&args.out).map_err(|source| CliError::Io {
         path: args.out.display().to_string(),
         source,
@@ -38,12 +37,13 @@ pub fn run(args: CheckArgs) -> Result<ExitCode, CliError> {
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
     let cpu_path = args.out.join(format!("{stem}.cpu.png"));
     let gpu_path = args.out.join(format!("{stem}.gpu.png"));
-    crate::compare::write_png(&cpu_path, &outcome.cpu)
-        .map_err(|e| CliError::Usage(e.to_string()))?;
-    let written = outcome
-        .comparison
-        .write_images(&gpu_path, &outcome.cpu, &outcome.gpu, DiffStyle::default())
-        .map_err(|e| CliError::Usage(e.to_string()))?;
+    crate::compare::write_png(&cpu_path, &outcome.cpu)?;
+    let written = outcome.comparison.write_images(
+        &gpu_path,
+        &outcome.cpu,
+        &outcome.gpu,
+        DiffStyle::default(),
+    )?;
     println!(
         "{}: oracle against {}",
         args.scene.display(),

@@ -8,8 +8,8 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
-use crate::render::{self, check};
 use crate::scene::Scene;
+use crate::{check, glyph, render};
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
@@ -58,19 +58,18 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     println!("displacement glyphs, rendered by the oracle:");
     for (name, text) in [("glyphs-dunes", DUNES), ("glyphs-vortex", VORTEX)] {
         let scene = Scene::parse(text, Path::new(&format!("<embedded>/{name}.toml")))?;
-        let prepared = render::prepare(&scene)?;
-        let frame = render::cpu::render(&scene, &prepared);
+        let glyphs = glyph::prepare(&scene)?;
+        let frame = render::render(&scene, glyphs.as_ref());
         let path = args.out.join(format!("{name}.png"));
         frame.framebuffer.write_png(&path)?;
-        let glyphs = prepared.glyphs.as_ref().map_or(0, |g| g.instances.len());
+        let glyphs = glyphs.as_ref().map_or(0, |g| g.instances.len());
         println!(
             "  wrote {} ({glyphs} glyphs, {} triangles)",
             path.display(),
             frame.stats.triangles_in
         );
         if let Ok(ctx) = &gl {
-            let outcome =
-                check::run(ctx, &scene, false).map_err(|e| CliError::Usage(e.to_string()))?;
+            let outcome = check::run(ctx, &scene, false)?;
             let r = &outcome.comparison.report;
             println!(
                 "    against {}: {:.2}% of pixels identical, max channel difference {}",

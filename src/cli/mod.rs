@@ -3,9 +3,11 @@
 
 mod bench;
 mod check;
+pub mod compare;
 mod demo;
 mod figures;
 mod levels;
+mod lr;
 mod render;
 mod tess;
 
@@ -47,13 +49,13 @@ enum Command {
     #[command(
         after_help = "Examples:\n  dunetess lr info surface.lr\n  dunetess lr eval surface.lr --uv 0.5,0.5 --derivs 1 --format json"
     )]
-    Lr(crate::lr::cli::LrArgs),
+    Lr(lr::LrArgs),
     /// Time the oracle and the GPU path on the same scene, in one run.
     #[command(after_help = "Example:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5")]
     Bench(bench::BenchArgs),
     /// Compare two PNG images: exact, per-channel, position-tolerant and FLIP metrics.
-    #[command(after_help = crate::compare::cli::EXAMPLES)]
-    Compare(crate::compare::cli::CompareArgs),
+    #[command(after_help = compare::EXAMPLES)]
+    Compare(compare::CompareArgs),
     /// Regenerate the documentation figures into docs/figures/.
     #[command(after_help = "Example:\n  dunetess figures\n  dunetess figures --out docs/figures")]
     Figures(figures::FiguresArgs),
@@ -76,15 +78,22 @@ pub enum CliError {
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
     #[error("{0}")]
-    Render(#[from] crate::render::RenderError),
+    Layer(#[from] crate::glyph::GlyphLayerError),
+    #[error("{0}")]
+    Check(#[from] crate::check::CheckError),
     #[error("{0}")]
     Framebuffer(#[from] crate::raster::FramebufferError),
+    #[error("--threads {threads}: {source}")]
+    Threads {
+        threads: usize,
+        source: rayon::ThreadPoolBuildError,
+    },
     #[error("{0}")]
-    Usage(String),
+    Image(#[from] crate::compare::CompareError),
     #[error("{0}")]
-    Lr(#[from] crate::lr::cli::LrCliError),
+    Lr(#[from] lr::LrCliError),
     #[error("{0}")]
-    Compare(#[from] crate::compare::cli::CompareCliError),
+    Compare(#[from] compare::CompareCliError),
 }
 
 pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
@@ -95,9 +104,9 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Render(args) => render::run_render(args),
         Command::Gpu(args) => render::run_gpu(args),
         Command::Check(args) => check::run(args),
-        Command::Lr(args) => Ok(crate::lr::cli::run(args)?),
+        Command::Lr(args) => Ok(lr::run(args)?),
         Command::Bench(args) => bench::run(args),
-        Command::Compare(args) => Ok(crate::compare::cli::run(args)?),
+        Command::Compare(args) => Ok(compare::run(args)?),
     }
 }
 

@@ -7,8 +7,9 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
+use crate::glyph::{self, GlyphLayer};
 use crate::raster::Framebuffer;
-use crate::render::{self, Prepared};
+use crate::render;
 use crate::scene::Scene;
 
 #[derive(Debug, Args)]
@@ -41,25 +42,26 @@ pub struct GpuArgs {
     pub depth: Option<PathBuf>,
 }
 
-pub fn load(path: &Path) -> Result<(Scene, Prepared), CliError> {
+/// A scene file and its layers placed for its view.
+pub fn load(path: &Path) -> Result<(Scene, Option<GlyphLayer>), CliError> {
     let scene = Scene::load(path)?;
-    let prepared = render::prepare(&scene)?;
-    Ok((scene, prepared))
+    let glyphs = glyph::prepare(&scene)?;
+    Ok((scene, glyphs))
 }
 
 pub fn cpu_frame(
     scene: &Scene,
-    prepared: &Prepared,
+    glyphs: Option<&GlyphLayer>,
     threads: Option<usize>,
 ) -> Result<render::CpuFrame, CliError> {
     match threads {
-        None => Ok(render::cpu::render(scene, prepared)),
+        None => Ok(render::render(scene, glyphs)),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n.max(1))
                 .build()
-                .map_err(|e| CliError::Usage(format!("--threads {n}: {e}")))?;
-            Ok(pool.install(|| render::cpu::render(scene, prepared)))
+                .map_err(|source| CliError::Threads { threads: n, source })?;
+            Ok(pool.install(|| render::render(scene, glyphs)))
         }
     }
 }
@@ -76,8 +78,8 @@ fn write_ids(fb: &Framebuffer, path: &Path) -> Result<(), CliError> {
 }
 
 pub fn run_render(args: RenderArgs) -> Result<ExitCode, CliError> {
-    let (scene, prepared) = load(&args.scene)?;
-    let frame = cpu_frame(&scene, &prepared, args.threads)?;
+    let (scene, glyphs) = load(&args.scene)?;
+    let frame = cpu_frame(&scene, glyphs.as_ref(), args.threads)?;
     frame.framebuffer.write_png(&args.output)?;
     println!("wrote {}", args.output.display());
     if let Some(d) = &args.depth {
@@ -91,7 +93,7 @@ pub fn run_render(args: RenderArgs) -> Result<ExitCode, CliError> {
     let s = frame.stats;
     println!(
         "{} glyphs, {} patches, {} triangles generated, {} rasterized, {} fragments",
-        prepared.glyphs.as_ref().map_or(0, |g| g.instances.len()),
+        glyphs.as_ref().map_or(0, |g| g.instances.len()),
         s.patches,
         s.triangles_in,
         s.triangles_rasterized,
@@ -101,9 +103,9 @@ pub fn run_render(args: RenderArgs) -> Result<ExitCode, CliError> {
 }
 
 pub fn run_gpu(args: GpuArgs) -> Result<ExitCode, CliError> {
-    let (scene, prepared) = load(&args.scene)?;
+    let (scene, glyphs) = load(&args.scene)?;
     let ctx = crate::gpu::GlContext::new()?;
-    let fb = render::gpu::framebuffer(render::gpu::render(&ctx, &scene, &prepared)?);
+    let fb = crate::gpu::scene::render(&ctx, &scene, glyphs.as_ref())?;
     fb.write_png(&args.output)?;
     println!("wrote {} ({})", args.output.display(), ctx.renderer());
     if let Some(d) = &args.depth {

@@ -24,7 +24,6 @@
 //! conversions both ways exist. All counts are integers summed in row order, so every
 //! metric is deterministic for any thread count.
 
-pub mod cli;
 mod diff;
 mod flip;
 mod io;

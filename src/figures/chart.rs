@@ -12,7 +12,7 @@
 //! in their own plane, so their points lie on the exact surface; the rim's sag shows up
 //! on the side triangles that share it.
 //!
-//! The frame time is wall-clock time ([`Instant`]) of [`render::cpu::render`], the median
+//! The frame time is wall-clock time ([`Instant`]) of [`render::render`], the median
 //! of [`TIMING_RUNS`] runs after one warm-up: it is a measurement of this machine, so the
 //! chart, unlike the other figures, differs from run to run.
 
@@ -28,8 +28,9 @@ use super::{FigureError, write_png};
 use crate::glyph::evaluate::{bilinear, surface};
 use crate::glyph::geometry::{is_cap, is_head};
 use crate::glyph::transform::to_world;
+use crate::glyph::{self, GlyphLayerError};
 use crate::glyph::{GlyphInstance, GlyphLayer, GlyphUniforms};
-use crate::render::{self, RenderError};
+use crate::render;
 use crate::scene::Scene;
 
 /// The LOD factors measured, in pixels per tessellated edge.
@@ -85,27 +86,27 @@ pub fn lod_scene() -> Scene {
 
 /// Measures `scene` at every LOD factor of [`LOD_FACTORS`] (the scene's own LOD factor is
 /// replaced; a scene without glyphs gives rows of zeros).
-pub fn lod_tradeoff(scene: &Scene) -> Result<Vec<LodRow>, RenderError> {
+pub fn lod_tradeoff(scene: &Scene) -> Result<Vec<LodRow>, GlyphLayerError> {
     LOD_FACTORS
         .iter()
         .map(|&lod| {
             let mut s = scene.clone();
             if let Some(g) = s.glyphs.as_mut() {
-                g.params.lod_factor = lod;
+                g.insert("lod_factor".into(), f64::from(lod).into());
             }
-            let prepared = render::prepare(&s)?;
-            let frame = render::cpu::render(&s, &prepared);
+            let layer = glyph::prepare(&s)?;
+            let frame = render::render(&s, layer.as_ref());
             let mut times: Vec<f64> = (0..TIMING_RUNS)
                 .map(|_| {
                     let t = Instant::now();
-                    let f = render::cpu::render(&s, &prepared);
+                    let f = render::render(&s, layer.as_ref());
                     let ms = t.elapsed().as_secs_f64() * 1e3;
                     std::hint::black_box(f);
                     ms
                 })
                 .collect();
             times.sort_by(f64::total_cmp);
-            let glyphs = prepared.glyphs.as_ref().map_or(0, |l| l.instances.len());
+            let glyphs = layer.as_ref().map_or(0, |l| l.instances.len());
             let triangles_per_glyph = if glyphs > 0 {
                 frame.stats.triangles_in as f64 / glyphs as f64
             } else {
@@ -116,7 +117,7 @@ pub fn lod_tradeoff(scene: &Scene) -> Result<Vec<LodRow>, RenderError> {
                 glyphs,
                 triangles_per_glyph,
                 frame_ms: times[times.len() / 2],
-                max_error_px: prepared.glyphs.as_ref().map_or(0.0, max_screen_error),
+                max_error_px: layer.as_ref().map_or(0.0, max_screen_error),
             })
         })
         .collect()

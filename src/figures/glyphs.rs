@@ -34,7 +34,6 @@ use crate::pipeline::{
     Varyings,
 };
 use crate::raster::{Framebuffer, Line};
-use crate::render;
 use crate::scene::Scene;
 use crate::tess::{self, Mode, TessParams, Tessellation};
 
@@ -375,10 +374,16 @@ fn dunes_scene() -> Scene {
 }
 
 fn prepare(scene: &Scene) -> GlyphLayer {
-    render::prepare(scene)
+    crate::glyph::prepare(scene)
         .expect("the built-in scenes place")
-        .glyphs
         .expect("the built-in scenes have a glyph layer")
+}
+
+/// The world rectangle of the scene's glyph field.
+fn field_rect(scene: &Scene) -> [f32; 4] {
+    crate::glyph::GlyphSettings::from_scene(scene)
+        .expect("the built-in scenes' glyphs load")
+        .map_or([0.0; 4], |g| g.field.rect())
 }
 
 fn render_scene(scene: &Scene) -> (Framebuffer, GlyphLayer) {
@@ -407,7 +412,9 @@ fn ground_point(inv_view_proj: &Mat4, u: &GlyphUniforms, x: f32, y: f32) -> Opti
 /// cell its ray meets on the ground (nearest cell, as a DEM is drawn), light grey on
 /// nodata, the background off the field.
 fn static_image(scene: &Scene, layer: &GlyphLayer) -> Framebuffer {
-    let g = scene.glyphs.as_ref().expect("the dunes scene has glyphs");
+    let g = crate::glyph::GlyphSettings::from_scene(scene)
+        .expect("the dunes scene's glyphs load")
+        .expect("the dunes scene has glyphs");
     let field = &g.field;
     let u = &layer.uniforms;
     let inv = (u.proj * u.view).inverse();
@@ -471,7 +478,7 @@ fn fig4() -> Result<Pixmap, CanvasSize> {
         );
     }
     let n = |l: &GlyphLayer| {
-        let [x0, _, x1, _] = scene.glyphs.as_ref().map_or([0.0; 4], |g| g.field.rect());
+        let [x0, _, x1, _] = field_rect(&scene);
         ((x1 - x0) / l.spacing).round() as u32
     };
     c.text(xs[0], MARGIN, TEXT, "(a) static image of the length", INK);
@@ -540,8 +547,9 @@ fn fig5() -> Result<Pixmap, CanvasSize> {
     let by_length = dunes_scene();
     let mut by_channel = dunes_scene();
     if let Some(g) = by_channel.glyphs.as_mut() {
-        g.params.color_source = crate::glyph::ColorSource::Channel("correlation".into());
-        g.params.color_map = ColorMap::Plasma;
+        let channel = toml::Table::from_iter([("channel".to_string(), "correlation".into())]);
+        g.insert("color_source".into(), channel.into());
+        g.insert("color_map".into(), "plasma".into());
     }
     let (w, h) = (by_length.image.width as f32, by_length.image.height as f32);
     let top = MARGIN + TEXT_LINE;

@@ -8,7 +8,8 @@
 //!                    CPU: pipeline::Draw(GlyphProgram)   GPU: gpu::glyph::render_glyphs
 //! ```
 //!
-//! - [`field`]: the displacement field and its bilinear sampling; analytic test fields.
+//! - [`layer`]: the scene's `[glyphs]` table interpreted, and the layer placed for its
+//!   view ([`prepare`]); the field itself is [`crate::field::Field`].
 //! - [`params`]: the scene's glyph-layer settings and their defaults.
 //! - [`placement`]: the grid of glyph centres that follows the goal spacing on screen.
 //! - [`geometry`]: the 10 cube patches (head 0-4, tail 5-9).
@@ -23,8 +24,8 @@
 
 pub mod control;
 pub mod evaluate;
-pub mod field;
 pub mod geometry;
+pub mod layer;
 pub mod params;
 pub mod placement;
 pub mod program;
@@ -32,7 +33,7 @@ pub mod shading;
 pub mod transform;
 pub mod vertex;
 
-pub use field::{Field, FieldError};
+pub use layer::{FieldSource, GlyphLayerError, GlyphSettings, prepare};
 pub use params::{ColorSource, GlyphParams, ParamError, RangeSpec, SpacingMode};
 pub use placement::{MAX_GLYPHS, PlacementError, SIZE_PER_SPACING, place};
 pub use program::{

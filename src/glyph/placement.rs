@@ -25,10 +25,10 @@
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
-use super::field::Field;
 use super::params::{ColorSource, GlyphParams, ParamError, RangeSpec, SpacingMode};
 use super::program::{GlyphInstance, GlyphLayer, GlyphUniforms};
 use crate::color::Range;
+use crate::field::Field;
 
 /// World size of one glyph unit per world unit of spacing, at global scale 1. The head
 /// is 2 units wide (the unit circle), so at 1/4 it covers half the spacing and

@@ -1,8 +1,8 @@
 //! The arithmetic the glyph stages share, written once per path so that its order of
 //! operations is explicit: GLSL's `mat4 * vec4` is left to the compiler, these are not.
-//! The GLSL twins are the functions of the same names in `src/gpu/shaders/glyph.tesc`
-//! and `glyph.tese`, every intermediate `precise` there so that nothing is fused into an
-//! fma (the Rust side never fuses).
+//! The GLSL twin is `src/gpu/shaders/glyph_transform.glsl`, spliced into the control
+//! and evaluation stages, every intermediate `precise` there so that nothing is fused
+//! into an fma (the Rust side never fuses).
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 

@@ -24,25 +24,27 @@ use crate::glyph::{GlyphLayer, GlyphVertex};
 
 /// Vertex stage source.
 pub const VERTEX_SHADER: &str = include_str!("shaders/glyph.vert");
-/// Tessellation control stage source.
+/// Tessellation control stage source without the shared arithmetic; see [`spliced`].
 pub const CONTROL_SHADER: &str = include_str!("shaders/glyph.tesc");
-/// Tessellation evaluation stage source.
+/// Tessellation evaluation stage source without the shared arithmetic.
 pub const EVALUATION_SHADER: &str = include_str!("shaders/glyph.tese");
-/// Fragment stage source without the colour map; see [`fragment_shader`].
+/// Fragment stage source without the colour map.
 pub const FRAGMENT_SHADER: &str = include_str!("shaders/glyph.frag");
 /// The colour-map snippet spliced into the fragment stage.
 pub const COLORMAP_GLSL: &str = include_str!("shaders/colormap.glsl");
+/// The arithmetic the control and evaluation stages share (the twin of
+/// [`crate::glyph::transform`]), spliced into both.
+pub const TRANSFORM_GLSL: &str = include_str!("shaders/glyph_transform.glsl");
 
 /// Tessellated vertices one draw may emit before llvmpipe slows down.
 const VERTICES_PER_DRAW: usize = 65_000;
 
-/// The fragment stage with `colormap.glsl` inserted after its `#version` line.
+/// `stage` with `snippet` inserted after its `#version` line: GLSL has no include, and
+/// a helper written once cannot drift between the stages that use it.
 #[must_use]
-pub fn fragment_shader() -> String {
-    let (version, body) = FRAGMENT_SHADER
-        .split_once('\n')
-        .unwrap_or((FRAGMENT_SHADER, ""));
-    format!("{version}\n{COLORMAP_GLSL}\n{body}")
+pub fn spliced(stage: &str, snippet: &str) -> String {
+    let (version, body) = stage.split_once('\n').unwrap_or((stage, ""));
+    format!("{version}\n{snippet}\n{body}")
 }
 
 /// A read-back picture: row 0 is the bottom row, as GL stores it.
@@ -92,18 +94,20 @@ impl Drop for Objects<'_> {
 
 /// Compiles and links the glyph program.
 pub fn build_glyph_program(ctx: &GlContext) -> Result<glow::Program, GpuError> {
-    let fragment = fragment_shader();
+    let fragment = spliced(FRAGMENT_SHADER, COLORMAP_GLSL);
+    let control = spliced(CONTROL_SHADER, TRANSFORM_GLSL);
+    let evaluation = spliced(EVALUATION_SHADER, TRANSFORM_GLSL);
     let stages: [(u32, &'static str, &str); 4] = [
         (glow::VERTEX_SHADER, "glyph vertex", VERTEX_SHADER),
         (
             glow::TESS_CONTROL_SHADER,
             "glyph tessellation control",
-            CONTROL_SHADER,
+            &control,
         ),
         (
             glow::TESS_EVALUATION_SHADER,
             "glyph tessellation evaluation",
-            EVALUATION_SHADER,
+            &evaluation,
         ),
         (glow::FRAGMENT_SHADER, "glyph fragment", &fragment),
     ];

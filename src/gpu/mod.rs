@@ -13,6 +13,7 @@ pub mod capture;
 pub mod context;
 pub mod glyph;
 pub mod program;
+pub mod scene;
 
 use std::io::Write;
 

@@ -27,7 +27,6 @@
 
 pub mod basis;
 pub mod bezier;
-pub mod cli;
 pub mod element;
 pub mod evaluator;
 pub mod independence;

@@ -26,7 +26,6 @@
 //! ```
 
 pub mod camera;
-pub mod exr_field;
 
 use std::path::{Path, PathBuf};
 
@@ -35,7 +34,6 @@ use serde::Deserialize;
 pub use camera::{Camera, CameraError, Projection};
 
 use crate::compare::Tolerance;
-use crate::glyph::{Field, GlyphParams};
 
 /// `[image]`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -55,29 +53,6 @@ impl Default for ImageSettings {
             background: [255, 255, 255, 255],
         }
     }
-}
-
-/// Where a glyph layer's displacement field comes from.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, untagged)]
-pub enum FieldSource {
-    /// A named analytic field (see `glyph::Field::analytic`), sampled on a grid.
-    Analytic {
-        analytic: String,
-        size: [usize; 2],
-        rect: [f32; 4],
-    },
-    /// An EXR file with channels `dx`, `dy` and optional others, relative to the scene
-    /// file, covering `rect` (x0, y0, x1, y1 in world units).
-    Exr { exr: PathBuf, rect: [f32; 4] },
-}
-
-/// The glyph layer: its field and its settings.
-#[derive(Clone, Debug)]
-pub struct Glyphs {
-    pub source: FieldSource,
-    pub field: Field,
-    pub params: GlyphParams,
 }
 
 /// `[check]`: how `dunetess check` and the tests hold the GPU path to the oracle on this
@@ -106,7 +81,9 @@ pub struct Scene {
     pub path: PathBuf,
     pub image: ImageSettings,
     pub camera: Camera,
-    pub glyphs: Option<Glyphs>,
+    /// The `[glyphs]` table as written; the glyph program interprets it
+    /// (`glyph::GlyphSettings`).
+    pub glyphs: Option<toml::Table>,
     pub check: CheckSettings,
 }
 
@@ -119,14 +96,19 @@ pub enum SceneError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
+    #[error("{path}: {source}")]
+    Parse {
+        path: PathBuf,
+        source: toml::de::Error,
+    },
     #[error("{path}: {source}")]
     Camera { path: PathBuf, source: CameraError },
-    #[error("{path}: image: {why}")]
-    Image { path: PathBuf, why: String },
-    #[error("{path}: glyphs: {message}")]
-    Glyphs { path: PathBuf, message: String },
+    #[error("{path}: image: width and height must be 1..={MAX_IMAGE_SIDE}, got {width}x{height}")]
+    ImageSize {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+    },
 }
 
 #[derive(Deserialize)]
@@ -156,9 +138,9 @@ impl Scene {
 
     /// Parses scene text; `path` names the file in errors and anchors relative paths.
     pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let file: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
+        let file: SceneFile = toml::from_str(text).map_err(|source| SceneError::Parse {
             path: path.into(),
-            message: e.to_string(),
+            source,
         })?;
         let image = file.image;
         if image.width == 0
@@ -166,12 +148,10 @@ impl Scene {
             || image.width > MAX_IMAGE_SIDE
             || image.height > MAX_IMAGE_SIDE
         {
-            return Err(SceneError::Image {
+            return Err(SceneError::ImageSize {
                 path: path.into(),
-                why: format!(
-                    "width and height must be 1..={MAX_IMAGE_SIDE}, got {}x{}",
-                    image.width, image.height
-                ),
+                width: image.width,
+                height: image.height,
             });
         }
         file.camera
@@ -180,15 +160,11 @@ impl Scene {
                 path: path.into(),
                 source,
             })?;
-        let glyphs = match file.glyphs {
-            None => None,
-            Some(table) => Some(glyph_layer(table, path)?),
-        };
         Ok(Scene {
             path: path.into(),
             image,
             camera: file.camera,
-            glyphs,
+            glyphs: file.glyphs,
             check: file.check,
         })
     }
@@ -196,44 +172,4 @@ impl Scene {
     pub fn aspect(&self) -> f32 {
         self.image.width as f32 / self.image.height as f32
     }
-}
-
-fn glyph_layer(mut table: toml::Table, path: &Path) -> Result<Glyphs, SceneError> {
-    let glyph_err = |message: String| SceneError::Glyphs {
-        path: path.into(),
-        message,
-    };
-    let source_value = table
-        .remove("field")
-        .ok_or_else(|| glyph_err("missing 'field' (e.g. field = { analytic = \"vortex\", size = [48, 48], rect = [-8, -8, 8, 8] })".into()))?;
-    let source: FieldSource = source_value.try_into().map_err(|e: toml::de::Error| {
-        glyph_err(format!(
-            "field: {e} (expected {{ analytic, size, rect }} or {{ exr, rect }})"
-        ))
-    })?;
-    let params: GlyphParams = toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| glyph_err(e.to_string()))?;
-    let field = match &source {
-        FieldSource::Analytic {
-            analytic,
-            size,
-            rect,
-        } => Field::analytic(analytic, size[0], size[1], *rect)
-            .map_err(|e| glyph_err(format!("field: {e}")))?,
-        FieldSource::Exr { exr, rect } => {
-            let file = path.parent().unwrap_or(Path::new(".")).join(exr);
-            let ch = exr_field::read(&file).map_err(|e| glyph_err(format!("field: {e}")))?;
-            let mut it = ch.channels.into_iter();
-            let (_, dx) = it.next().expect("read() puts dx first");
-            let (_, dy) = it.next().expect("read() puts dy second");
-            Field::new(ch.width, ch.height, *rect, dx, dy, it.collect())
-                .map_err(|e| glyph_err(format!("{}: {e}", file.display())))?
-        }
-    };
-    Ok(Glyphs {
-        source,
-        field,
-        params,
-    })
 }

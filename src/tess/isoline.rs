@@ -7,7 +7,7 @@
 
 use super::coord::Arith;
 use super::factor::FactorCtx;
-use super::quad::{bounds, clamp, parity_of};
+use super::factor::{bounds, clamp, parity_of};
 use super::stitch::Indices;
 use super::{Generated, Spacing};
 

@@ -23,6 +23,7 @@
 //! have w = 0. GL's `cw` selects the D3D tessellator's counter-clockwise output and `ccw`
 //! its clockwise one, because D3D's domain has v pointing the other way.
 
+mod bound;
 mod cache;
 pub mod cases;
 pub mod coord;
@@ -38,6 +39,7 @@ use std::str::FromStr;
 
 use serde::Serialize;
 
+pub use bound::primitive_bound;
 pub use cache::TessCache;
 
 /// The abstract patch being subdivided (`layout(quads|triangles|isolines)`).
@@ -172,12 +174,13 @@ pub fn processed_levels(params: &TessParams) -> Option<([f32; 4], [f32; 2])> {
     let (mut outer, mut inner) = ([0.0f32; 4], [0.0f32; 2]);
     match params.domain {
         Domain::Quads => {
-            let (o, i) = quad::process_levels(params.spacing, &params.outer, &params.inner, true)?;
+            let (o, i) =
+                factor::process_levels(params.spacing, &params.outer, &params.inner, true)?;
             outer.copy_from_slice(&o);
             inner.copy_from_slice(&i);
         }
         Domain::Triangles => {
-            let (o, i) = quad::process_levels(
+            let (o, i) = factor::process_levels(
                 params.spacing,
                 &params.outer[..3],
                 &params.inner[..1],

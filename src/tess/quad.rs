@@ -7,84 +7,10 @@
 //! interior ring, and for an even inner factor a degenerate middle row.
 
 use super::coord::Arith;
-use super::factor::{FactorCtx, Parity};
-use super::fixed::{self, d3d_max, d3d_min};
+use super::factor::{FactorCtx, Parity, parity_of, process_levels};
+use super::fixed;
 use super::stitch::{Diagonals, Indices, Patch, RingWrap, RowInversion};
 use super::{Generated, Spacing};
-
-/// 2^-16, the smallest 16.16 fraction.
-const EPSILON: f32 = 1.0 / 65536.0;
-/// `MIN_ODD_TESSFACTOR + EPSILON/2`: a factor above this is > 1 once in 16.16.
-const ONE_PLUS_HALF_EPSILON: f32 = 1.0 + EPSILON / 2.0;
-
-/// Clamp bounds of a spacing: [1, 64] equal, [2, 64] even, [1, 63] odd.
-pub(super) fn bounds(spacing: Spacing) -> (f32, f32) {
-    match spacing {
-        Spacing::Equal => (1.0, 64.0),
-        Spacing::FractionalEven => (2.0, 64.0),
-        Spacing::FractionalOdd => (1.0, 63.0),
-    }
-}
-
-pub(super) fn clamp(x: f32, lo: f32, hi: f32) -> f32 {
-    d3d_min(hi, d3d_max(lo, x))
-}
-
-/// The parity of a level: fixed by a fractional spacing; for equal spacing that of the
-/// rounded level, with an inner level of 1 counting as even (`inner_one_even`).
-pub(super) fn parity_of(spacing: Spacing, level: f32, inner_one_even: bool) -> Parity {
-    match spacing {
-        Spacing::FractionalEven => Parity::Even,
-        Spacing::FractionalOdd => Parity::Odd,
-        Spacing::Equal => {
-            if (level as i32) & 1 == 0 || (inner_one_even && level == 1.0) {
-                Parity::Even
-            } else {
-                Parity::Odd
-            }
-        }
-    }
-}
-
-/// Clamps and (for equal spacing) rounds the levels; `None` when the patch is culled.
-/// Returns the outer and inner levels, in that order, as the generator sees them.
-/// `inner_in_frame_test`: whether the raw inner levels take part in the odd-spacing
-/// picture-frame test (they do for quads, not for triangles).
-pub(super) fn process_levels(
-    spacing: Spacing,
-    outer: &[f32],
-    inner: &[f32],
-    inner_in_frame_test: bool,
-) -> Option<(Vec<f32>, Vec<f32>)> {
-    // `!(x > 0)` so that NaN culls too.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    if outer.iter().any(|&x| !(x > 0.0)) {
-        return None;
-    }
-    let (lo, hi) = bounds(spacing);
-    let round = |x: f32| {
-        if spacing == Spacing::Equal {
-            x.ceil()
-        } else {
-            x
-        }
-    };
-    let outer: Vec<f32> = outer.iter().map(|&x| round(clamp(x, lo, hi))).collect();
-    let mut inner_lo = lo;
-    if spacing == Spacing::FractionalOdd
-        && (outer.iter().any(|&x| x > ONE_PLUS_HALF_EPSILON)
-            || (inner_in_frame_test && inner.iter().any(|&x| x > ONE_PLUS_HALF_EPSILON)))
-    {
-        // Force a "picture frame": with any factor above 1, the inner factors must
-        // be above 1 too, or the outer ring would have nothing to stitch to.
-        inner_lo = 1.0 + EPSILON;
-    }
-    let inner: Vec<f32> = inner
-        .iter()
-        .map(|&x| round(clamp(x, inner_lo, hi)))
-        .collect();
-    Some((outer, inner))
-}
 
 pub(super) fn generate<A: Arith>(
     a: &A,

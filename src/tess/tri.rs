@@ -8,8 +8,8 @@
 
 use super::coord::Arith;
 use super::factor::{FactorCtx, Parity};
+use super::factor::{parity_of, process_levels};
 use super::fixed;
-use super::quad::{parity_of, process_levels};
 use super::stitch::{Diagonals, Indices, Patch, RingWrap};
 use super::{Generated, Spacing};
 

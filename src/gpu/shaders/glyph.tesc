@@ -26,25 +26,6 @@ out float c_color_t[];
 
 const float MAX_LEVEL = 64.0;
 
-vec4 mat_vec(mat4 m, vec4 v)
-{
-    precise vec4 r = m[0] * v.x;
-    r = r + m[1] * v.y;
-    r = r + m[2] * v.z;
-    r = r + m[3] * v.w;
-    return r;
-}
-
-vec3 to_world(vec3 p, bool head, float len, vec2 dir, vec3 center)
-{
-    precise vec3 q = head ? p : vec3(p.x * 0.5, p.y * len, p.z * 0.5);
-    precise vec3 s = q * u_size;
-    precise vec3 w = vec3(center.x + (s.x * dir.y + s.y * dir.x),
-                          center.y + (s.y * dir.y - s.x * dir.x),
-                          center.z + s.z);
-    return w;
-}
-
 int outside_mask(vec4 c)
 {
     int m = 0;
@@ -100,8 +81,8 @@ void main()
     vec3 e[4];
     for (int k = 0; k < 4; k++) {
         vec3 p = v_local[k];
-        vec3 w = to_world(p, head, len, dir, center);
-        e[k] = to_world(vec3(p.x * 2.0, p.y, p.z * 2.0), head, len, dir, center);
+        vec3 w = to_world(p, head, len, u_size, dir, center);
+        e[k] = to_world(vec3(p.x * 2.0, p.y, p.z * 2.0), head, len, u_size, dir, center);
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(w, 1.0))));
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(e[k], 1.0))));
     }

@@ -23,39 +23,6 @@ out float e_color_t;
 
 const float CONE_NORMAL = 0.70710677;
 
-vec4 mat_vec(mat4 m, vec4 v)
-{
-    precise vec4 r = m[0] * v.x;
-    r = r + m[1] * v.y;
-    r = r + m[2] * v.z;
-    r = r + m[3] * v.w;
-    return r;
-}
-
-vec3 mat3_vec(mat4 m, vec3 v)
-{
-    precise vec3 r = m[0].xyz * v.x;
-    r = r + m[1].xyz * v.y;
-    r = r + m[2].xyz * v.z;
-    return r;
-}
-
-vec3 to_world(vec3 p, bool head, float len, vec2 dir, vec3 center)
-{
-    precise vec3 q = head ? p : vec3(p.x * 0.5, p.y * len, p.z * 0.5);
-    precise vec3 s = q * u_size;
-    precise vec3 w = vec3(center.x + (s.x * dir.y + s.y * dir.x),
-                          center.y + (s.y * dir.y - s.x * dir.x),
-                          center.z + s.z);
-    return w;
-}
-
-vec3 rotate(vec3 n, vec2 dir)
-{
-    precise vec3 r = vec3(n.x * dir.y + n.y * dir.x, n.y * dir.y - n.x * dir.x, n.z);
-    return r;
-}
-
 void main()
 {
     int part = gl_PrimitiveID % 10;
@@ -90,7 +57,7 @@ void main()
         n = vec3(proj.x, 0.0, proj.z);
     }
 
-    precise vec3 world = to_world(local, head, c_length[0], c_dir[0], c_center[0]);
+    precise vec3 world = to_world(local, head, c_length[0], u_size, c_dir[0], c_center[0]);
     precise vec3 nw = rotate(n, c_dir[0]);
     precise vec4 eye = mat_vec(u_view, vec4(world, 1.0));
     precise vec3 ne = mat3_vec(u_view, nw);

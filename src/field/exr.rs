@@ -195,3 +195,34 @@ mod tests {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+/// Why [`read_field`] could not make a field of an EXR file.
+#[derive(Debug, thiserror::Error)]
+pub enum ExrFieldFileError {
+    /// The file could not be read as a displacement field's channels.
+    #[error(transparent)]
+    Exr(#[from] ExrFieldError),
+    /// The channels do not make a field over `rect`.
+    #[error("{path}: {source}")]
+    Field {
+        /// The EXR file.
+        path: PathBuf,
+        /// What the field's constructor refused.
+        source: super::FieldError,
+    },
+}
+
+/// The displacement field of an EXR file (`dx`, `dy` and any other channels) over the
+/// world rectangle `rect`.
+pub fn read_field(path: &Path, rect: [f32; 4]) -> Result<super::Field, ExrFieldFileError> {
+    let ch = read(path)?;
+    let mut it = ch.channels.into_iter();
+    let (_, dx) = it.next().expect("read() puts dx first");
+    let (_, dy) = it.next().expect("read() puts dy second");
+    super::Field::new(ch.width, ch.height, rect, dx, dy, it.collect()).map_err(|source| {
+        ExrFieldFileError::Field {
+            path: path.into(),
+            source,
+        }
+    })
+}

@@ -9,11 +9,11 @@ use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
 
-use super::{
+use crate::color::ColorMap;
+use crate::compare::{
     CompareError, CompareOptions, DEFAULT_PIXELS_PER_DEGREE, DiffStyle, Tolerance, compare_files,
     diff_image, flip_image, write_png,
 };
-use crate::color::ColorMap;
 
 /// The subcommand's `--help` examples.
 pub const EXAMPLES: &str = "Examples:

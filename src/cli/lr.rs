@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{Evaluator, LrSurface, RefineOptions, Strategy, io};
+use crate::lr::{Evaluator, LrSurface, RefineOptions, Strategy, io};
 
 /// `dunetess lr ...`
 #[derive(Debug, clap::Args)]
@@ -78,7 +78,7 @@ pub enum LrCliError {
     Arg(String, &'static str),
     /// Refinement refused.
     #[error(transparent)]
-    Refine(#[from] super::RefineError),
+    Refine(#[from] crate::lr::RefineError),
 }
 
 fn load(path: &PathBuf) -> Result<LrSurface, LrCliError> {

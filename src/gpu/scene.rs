@@ -1,0 +1,41 @@
+//! The GPU path of a whole scene: each prepared layer through its GLSL program, read
+//! back into a [`Framebuffer`] so that both paths' pictures are written and compared the
+//! same way.
+
+use super::glyph::{GpuImage, render_glyphs};
+use super::{GlContext, GpuError};
+use crate::glyph::GlyphLayer;
+use crate::raster::Framebuffer;
+use crate::scene::Scene;
+
+/// A read-back (rows bottom-up, as GL and [`Framebuffer`] both store them) as a
+/// framebuffer.
+pub fn framebuffer(img: GpuImage) -> Framebuffer {
+    let n = img.color.len();
+    Framebuffer {
+        width: img.width,
+        height: img.height,
+        color: img.color,
+        depth: img.depth,
+        ids: vec![0; n],
+    }
+}
+
+/// Draws the scene's prepared layers (`glyphs`: its glyph layer, if any) on `ctx`.
+pub fn render(
+    ctx: &GlContext,
+    scene: &Scene,
+    glyphs: Option<&GlyphLayer>,
+) -> Result<Framebuffer, GpuError> {
+    let (w, h) = (scene.image.width, scene.image.height);
+    let img = match glyphs {
+        Some(layer) => render_glyphs(ctx, w, h, scene.image.background, layer)?,
+        None => GpuImage {
+            width: w,
+            height: h,
+            color: vec![scene.image.background; (w * h) as usize],
+            depth: vec![1.0; (w * h) as usize],
+        },
+    };
+    Ok(framebuffer(img))
+}

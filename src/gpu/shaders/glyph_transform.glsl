@@ -1,0 +1,44 @@
+// The arithmetic the glyph stages share: the twin of src/glyph/transform.rs, written
+// once and spliced after the #version line of the control and evaluation stages.
+// `mat4 * vec4` is left to no compiler: each product is spelled out in the Rust twin's
+// order, every intermediate `precise` so that nothing is contracted into an fma (the
+// Rust side never fuses).
+
+// m * v as ((c0 * v.x + c1 * v.y) + c2 * v.z) + c3 * v.w.
+vec4 mat_vec(mat4 m, vec4 v)
+{
+    precise vec4 r = m[0] * v.x;
+    r = r + m[1] * v.y;
+    r = r + m[2] * v.z;
+    r = r + m[3] * v.w;
+    return r;
+}
+
+// The upper-left 3x3 of m times v, in mat_vec's order (normals to eye space).
+vec3 mat3_vec(mat4 m, vec3 v)
+{
+    precise vec3 r = m[0].xyz * v.x;
+    r = r + m[1].xyz * v.y;
+    r = r + m[2].xyz * v.z;
+    return r;
+}
+
+// Local glyph coordinates to world: the tail scaled by 1/2 in x and z and by its length
+// in y, everything by the glyph size, rotated so that local +y points along dir (unit),
+// translated to the centre.
+vec3 to_world(vec3 p, bool head, float len, float size, vec2 dir, vec3 center)
+{
+    precise vec3 q = head ? p : vec3(p.x * 0.5, p.y * len, p.z * 0.5);
+    precise vec3 s = q * size;
+    precise vec3 w = vec3(center.x + (s.x * dir.y + s.y * dir.x),
+                          center.y + (s.y * dir.y - s.x * dir.x),
+                          center.z + s.z);
+    return w;
+}
+
+// to_world's rotation alone, for normals.
+vec3 rotate(vec3 n, vec2 dir)
+{
+    precise vec3 r = vec3(n.x * dir.y + n.y * dir.x, n.y * dir.y - n.x * dir.x, n.z);
+    return r;
+}
