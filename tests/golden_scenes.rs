@@ -204,6 +204,17 @@ fn gpu_path_agrees_with_the_oracle_within_each_scenes_tolerances() {
         let outcome = check::run(&ctx, &scene, true).unwrap();
         let r = &outcome.comparison.report;
         let name = stem(&path);
+        // Levels are held to bit equality on every golden: the scene must say so.
+        assert_eq!(
+            scene.check.tolerance.stages.level_mismatch_max,
+            Some(0),
+            "{name}: level_mismatch_max"
+        );
+        let stages = outcome
+            .stages
+            .as_ref()
+            .expect("every golden has a glyph layer");
+        eprint!("{name}:\n{stages}{}\n", outcome.ids);
         // Every comparison leaves the actual image and its differences to look at.
         outcome
             .comparison

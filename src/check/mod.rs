@@ -1,24 +1,129 @@
 //! Both paths side by side on one scene: the oracle ([`crate::render`]) and the GPU path
-//! ([`crate::gpu`]) draw the same prepared layers, and their pictures go through
-//! [`crate::compare`]; the verdict holds them to the scene's `[check]` tolerances.
+//! ([`crate::gpu`]) draw the same prepared layers. The comparison goes stage by stage
+//! first ([`stages`]: the control stage's levels bit for bit, the evaluation stage's
+//! outputs in ULPs), then the id buffers pixel by pixel, then the pictures through
+//! [`crate::compare`]; the verdict holds each to the scene's `[check.tolerance]`, so the
+//! image bounds are left to bound only rasterization and shading.
+
+pub mod stages;
+
+use std::fmt;
 
 use crate::compare::{self, CompareOptions, Comparison, Rgba8Image};
 use crate::glyph::{self, GlyphLayerError};
+use crate::gpu::glyph_stages::{StageCaptureError, capture_glyph_stages};
 use crate::gpu::{self, GlContext, GpuError};
 use crate::raster::Framebuffer;
 use crate::render;
-use crate::scene::Scene;
+use crate::scene::{Scene, StageTolerance};
 
-/// Both pictures of a scene, their comparison, and what exceeded the scene's bounds.
+pub use stages::{StageReport, compare_stages};
+
+/// Both pictures of a scene, the stage and image comparisons, and what exceeded the
+/// scene's bounds.
 pub struct Outcome {
     /// The oracle's picture, top-down.
     pub cpu: Rgba8Image,
     /// The GPU path's picture, top-down.
     pub gpu: Rgba8Image,
+    /// The glyph layer's stages, where the scene has one.
+    pub stages: Option<StageReport>,
+    /// The id buffers.
+    pub ids: IdAgreement,
     /// Every image metric.
     pub comparison: Comparison,
     /// Each exceeded bound, with the measured and the allowed value.
-    pub failures: Vec<String>,
+    pub failures: Vec<Exceeded>,
+}
+
+/// The two paths' id buffers compared exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct IdAgreement {
+    /// Pixels compared.
+    pub pixels: usize,
+    /// Pixels whose ids differ.
+    pub mismatched: usize,
+    /// Pixels that show a glyph on either path.
+    pub covered: usize,
+    /// Pixels that show a glyph on one path only (a subset of `mismatched`): coverage
+    /// differs there, where elsewhere only which glyph is in front does.
+    pub coverage_mismatched: usize,
+}
+
+impl IdAgreement {
+    /// Compares two id buffers of the same size, pixel by pixel.
+    #[must_use]
+    pub fn of(cpu: &[u32], gpu: &[u32]) -> IdAgreement {
+        let mut a = IdAgreement {
+            pixels: cpu.len().max(gpu.len()),
+            ..IdAgreement::default()
+        };
+        for (&c, &g) in cpu.iter().zip(gpu) {
+            a.mismatched += usize::from(c != g);
+            a.covered += usize::from(c != 0 || g != 0);
+            a.coverage_mismatched += usize::from((c == 0) != (g == 0));
+        }
+        a.mismatched += cpu.len().abs_diff(gpu.len());
+        a
+    }
+}
+
+/// One bound of `[check.tolerance]` that a check exceeded.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Exceeded {
+    /// Patches whose control-stage levels differ.
+    Levels {
+        /// Measured.
+        mismatched: usize,
+        /// Allowed (`level_mismatch_max`).
+        max: usize,
+    },
+    /// An evaluation-stage output's largest ULP difference.
+    Ulps {
+        /// Which output (`position`, `normal`, `color`).
+        output: &'static str,
+        /// Measured.
+        ulps: u32,
+        /// Allowed.
+        max: u32,
+    },
+    /// Captured vertices that name no patch of the layer (never allowed).
+    StrayVertices {
+        /// How many.
+        count: usize,
+    },
+    /// Pixels whose ids differ.
+    Ids {
+        /// Measured.
+        mismatched: usize,
+        /// Allowed (`id_mismatch_max`).
+        max: usize,
+    },
+    /// An image bound, as [`compare::Tolerance::check`] words it.
+    Image(String),
+}
+
+impl fmt::Display for Exceeded {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Exceeded::Levels { mismatched, max } => write!(
+                f,
+                "{mismatched} patches with unequal levels exceed the allowed {max} (level_mismatch_max)"
+            ),
+            Exceeded::Ulps { output, ulps, max } => write!(
+                f,
+                "evaluation-stage {output} differs by {ulps} ULP, above the allowed {max} ({output}_ulp_max)"
+            ),
+            Exceeded::StrayVertices { count } => {
+                write!(f, "{count} captured vertices name no patch of the layer")
+            }
+            Exceeded::Ids { mismatched, max } => write!(
+                f,
+                "{mismatched} pixels with unequal ids exceed the allowed {max} (id_mismatch_max)"
+            ),
+            Exceeded::Image(why) => f.write_str(why),
+        }
+    }
 }
 
 /// Why a check could not be run (a check that ran and failed is an [`Outcome`]).
@@ -30,6 +135,9 @@ pub enum CheckError {
     /// The GPU path failed.
     #[error("GPU path: {0}")]
     Gpu(#[from] GpuError),
+    /// The GPU path's stages could not be captured.
+    #[error("GPU stage capture: {0}")]
+    Capture(#[from] StageCaptureError),
     /// The pictures could not be compared.
     #[error(transparent)]
     Compare(#[from] compare::CompareError),
@@ -41,11 +149,65 @@ pub fn image(fb: &Framebuffer) -> Rgba8Image {
         .expect("a framebuffer has width * height pixels")
 }
 
-/// Runs both paths on `scene` and compares them (`flip`: with FLIP, the slowest metric).
+/// The stage and id bounds of `tolerance` that `stages` and `ids` exceed.
+#[must_use]
+pub fn exceeded(
+    tolerance: &StageTolerance,
+    stages: Option<&StageReport>,
+    ids: &IdAgreement,
+) -> Vec<Exceeded> {
+    let mut out = Vec::new();
+    if let Some(s) = stages {
+        if let Some(max) = tolerance.level_mismatch_max
+            && s.levels.mismatched > max
+        {
+            out.push(Exceeded::Levels {
+                mismatched: s.levels.mismatched,
+                max,
+            });
+        }
+        let v = &s.vertices;
+        for (output, measured, bound) in [
+            ("position", v.position.max, tolerance.position_ulp_max),
+            ("normal", v.normal.max, tolerance.normal_ulp_max),
+            ("color", v.color.max, tolerance.color_ulp_max),
+        ] {
+            if let Some(max) = bound
+                && measured > max
+            {
+                out.push(Exceeded::Ulps {
+                    output,
+                    ulps: measured,
+                    max,
+                });
+            }
+        }
+        if v.stray > 0 {
+            out.push(Exceeded::StrayVertices { count: v.stray });
+        }
+    }
+    if let Some(max) = tolerance.id_mismatch_max
+        && ids.mismatched > max
+    {
+        out.push(Exceeded::Ids {
+            mismatched: ids.mismatched,
+            max,
+        });
+    }
+    out
+}
+
+/// Runs both paths on `scene` and compares them stage by stage, then by ids and images
+/// (`flip`: with FLIP, the slowest metric).
 pub fn run(ctx: &GlContext, scene: &Scene, flip: bool) -> Result<Outcome, CheckError> {
     let glyphs = glyph::prepare(scene)?;
+    let stages = match &glyphs {
+        Some(layer) => Some(compare_stages(layer, &capture_glyph_stages(ctx, layer)?)),
+        None => None,
+    };
     let cpu_frame = render::render(scene, glyphs.as_ref());
     let gpu_fb = gpu::scene::render(ctx, scene, glyphs.as_ref())?;
+    let ids = IdAgreement::of(&cpu_frame.framebuffer.ids, &gpu_fb.ids);
     let (cpu, gpu) = (image(&cpu_frame.framebuffer), image(&gpu_fb));
     let options = CompareOptions {
         threshold: scene.check.threshold,
@@ -53,16 +215,27 @@ pub fn run(ctx: &GlContext, scene: &Scene, flip: bool) -> Result<Outcome, CheckE
         ..CompareOptions::default()
     };
     let comparison = compare::compare(&cpu, &gpu, &options)?;
-    let failures = scene
-        .check
-        .tolerance
-        .check(&comparison.report)
-        .err()
-        .unwrap_or_default();
+    let tolerance = &scene.check.tolerance;
+    let mut failures = exceeded(&tolerance.stages, stages.as_ref(), &ids);
+    if let Err(images) = tolerance.images.check(&comparison.report) {
+        failures.extend(images.into_iter().map(Exceeded::Image));
+    }
     Ok(Outcome {
         cpu,
         gpu,
+        stages,
+        ids,
         comparison,
         failures,
     })
+}
+
+impl fmt::Display for IdAgreement {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "ids:              {} of {} pixels unequal, {} of them covered on one path only ({} covered by a glyph on either path)",
+            self.mismatched, self.pixels, self.coverage_mismatched, self.covered
+        )
+    }
 }

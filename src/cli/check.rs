@@ -49,6 +49,10 @@ pub fn run(args: CheckArgs) -> Result<ExitCode, CliError> {
         args.scene.display(),
         ctx.renderer()
     );
+    if let Some(stages) = &outcome.stages {
+        print!("{stages}");
+    }
+    println!("{}", outcome.ids);
     println!("{}", outcome.comparison.report);
     println!("wrote {}", cpu_path.display());
     for p in written {

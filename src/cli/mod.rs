@@ -39,7 +39,7 @@ enum Command {
     Render(render::RenderArgs),
     /// Render a scene with the GLSL twins through OpenGL (EGL, headless).
     #[command(
-        after_help = "Example:\n  dunetess gpu golden/scenes/vortex.toml -o out/vortex-gpu.png"
+        after_help = "Example:\n  dunetess gpu golden/scenes/vortex.toml -o out/vortex-gpu.png --ids out/vortex-gpu-ids.png"
     )]
     Gpu(render::GpuArgs),
     /// Render a scene on both paths and compare them against the scene's tolerances.

@@ -40,6 +40,9 @@ pub struct GpuArgs {
     /// Window depth as a one-channel EXR ("Z").
     #[arg(long)]
     pub depth: Option<PathBuf>,
+    /// Object ids as a PNG, encoded as `render --ids` writes them.
+    #[arg(long)]
+    pub ids: Option<PathBuf>,
 }
 
 /// A scene file and its layers placed for its view.
@@ -111,6 +114,10 @@ pub fn run_gpu(args: GpuArgs) -> Result<ExitCode, CliError> {
     if let Some(d) = &args.depth {
         fb.write_depth_exr(d)?;
         println!("wrote {}", d.display());
+    }
+    if let Some(i) = &args.ids {
+        write_ids(&fb, i)?;
+        println!("wrote {}", i.display());
     }
     Ok(ExitCode::SUCCESS)
 }

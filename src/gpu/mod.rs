@@ -12,6 +12,7 @@
 pub mod capture;
 pub mod context;
 pub mod glyph;
+pub mod glyph_stages;
 pub mod program;
 pub mod scene;
 

@@ -11,13 +11,12 @@ use crate::scene::Scene;
 /// A read-back (rows bottom-up, as GL and [`Framebuffer`] both store them) as a
 /// framebuffer.
 pub fn framebuffer(img: GpuImage) -> Framebuffer {
-    let n = img.color.len();
     Framebuffer {
         width: img.width,
         height: img.height,
         color: img.color,
         depth: img.depth,
-        ids: vec![0; n],
+        ids: img.ids,
     }
 }
 
@@ -35,6 +34,7 @@ pub fn render(
             height: h,
             color: vec![scene.image.background; (w * h) as usize],
             depth: vec![1.0; (w * h) as usize],
+            ids: vec![0; (w * h) as usize],
         },
     };
     Ok(framebuffer(img))

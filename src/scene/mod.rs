@@ -21,7 +21,8 @@
 //!
 //! [check]                     # how `dunetess check` holds the GPU path to the oracle
 //! threshold = 2
-//! [check.tolerance]           # compare::Tolerance
+//! [check.tolerance]           # CheckTolerance: stage bounds, then compare::Tolerance
+//! level_mismatch_max = 0
 //! flip_mean_max = 0.02
 //! ```
 
@@ -64,15 +65,71 @@ pub struct CheckSettings {
     /// the threshold and position-tolerant comparisons.
     pub threshold: u8,
     /// The bounds (`[check.tolerance]`); unset bounds are not checked.
-    pub tolerance: Tolerance,
+    pub tolerance: CheckTolerance,
 }
 
 impl Default for CheckSettings {
     fn default() -> CheckSettings {
         CheckSettings {
             threshold: 1,
-            tolerance: Tolerance::default(),
+            tolerance: CheckTolerance::default(),
         }
+    }
+}
+
+/// `[check.tolerance]`: bounds on the stage outputs, which come first, and on the images,
+/// which then bound only rasterization and shading. One table, as a scene's author reads
+/// it; the image keys are [`Tolerance`]'s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
+#[serde(try_from = "toml::Table")]
+pub struct CheckTolerance {
+    /// Bounds on what the program's stages emit.
+    pub stages: StageTolerance,
+    /// Bounds on the pictures.
+    pub images: Tolerance,
+}
+
+/// Bounds on the stage-by-stage comparison of the GPU path with the CPU twins.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StageTolerance {
+    /// Largest accepted count of patches whose control-stage levels (or culling) differ
+    /// in any bit.
+    pub level_mismatch_max: Option<usize>,
+    /// Largest accepted difference, in ULPs, of any component of a clip-space position
+    /// the evaluation stage emits.
+    pub position_ulp_max: Option<u32>,
+    /// The same for the eye-space normal.
+    pub normal_ulp_max: Option<u32>,
+    /// The same for the colour value.
+    pub color_ulp_max: Option<u32>,
+    /// Largest accepted count of pixels whose ids differ between the two paths.
+    pub id_mismatch_max: Option<usize>,
+}
+
+impl StageTolerance {
+    /// The keys of `[check.tolerance]` that bound stages rather than images.
+    pub const KEYS: [&'static str; 5] = [
+        "level_mismatch_max",
+        "position_ulp_max",
+        "normal_ulp_max",
+        "color_ulp_max",
+        "id_mismatch_max",
+    ];
+}
+
+impl TryFrom<toml::Table> for CheckTolerance {
+    type Error = toml::de::Error;
+
+    fn try_from(mut table: toml::Table) -> Result<CheckTolerance, toml::de::Error> {
+        let stages: toml::Table = StageTolerance::KEYS
+            .iter()
+            .filter_map(|&k| table.remove(k).map(|v| (k.to_string(), v)))
+            .collect();
+        Ok(CheckTolerance {
+            stages: stages.try_into()?,
+            images: table.try_into()?,
+        })
     }
 }
 

@@ -11,8 +11,10 @@ const float SPECULAR = 0.25;
 in vec3 e_eye;
 in vec3 e_normal;
 in float e_color_t;
+in float e_id;
 
 layout(location = 0) out vec4 frag_color;
+layout(location = 1) out uint frag_id;
 
 void main()
 {
@@ -35,4 +37,6 @@ void main()
     precise float spec = SPECULAR * s16;
     precise vec3 c = vec3(base.x * light + spec, base.y * light + spec, base.z * light + spec);
     frag_color = vec4(clamp(c, 0.0, 1.0), 1.0);
+    // The id is constant over the glyph; interpolation may leave it an ulp off.
+    frag_id = uint(floor(e_id + 0.5));
 }

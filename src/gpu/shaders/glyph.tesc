@@ -17,12 +17,20 @@ in vec3 v_center[];
 in vec2 v_dir[];
 in float v_length[];
 in float v_color_t[];
+in float v_id[];
 
 out vec3 c_local[];
 out vec3 c_center[];
 out vec2 c_dir[];
 out float c_length[];
 out float c_color_t[];
+out float c_id[];
+
+#ifdef CAPTURE_STAGES
+// What this stage hands the primitive generator, per patch (instance * 10 + part):
+// outer[0..4], inner[0..2]. Written only by the stage check (dunetess check).
+layout(std430, binding = 0) writeonly buffer Levels { float levels[]; };
+#endif
 
 const float MAX_LEVEL = 64.0;
 
@@ -57,6 +65,26 @@ float cantlay(vec3 a, vec3 b)
     return min(max(level, 1.0), MAX_LEVEL);
 }
 
+// Sets the levels the primitive generator receives (and records them for the check).
+void emit(vec4 outer, vec2 inner)
+{
+    gl_TessLevelOuter[0] = outer.x;
+    gl_TessLevelOuter[1] = outer.y;
+    gl_TessLevelOuter[2] = outer.z;
+    gl_TessLevelOuter[3] = outer.w;
+    gl_TessLevelInner[0] = inner.x;
+    gl_TessLevelInner[1] = inner.y;
+#ifdef CAPTURE_STAGES
+    uint base = ((uint(v_id[0]) - 1u) * 10u + uint(gl_PrimitiveID % 10)) * 6u;
+    levels[base + 0u] = outer.x;
+    levels[base + 1u] = outer.y;
+    levels[base + 2u] = outer.z;
+    levels[base + 3u] = outer.w;
+    levels[base + 4u] = inner.x;
+    levels[base + 5u] = inner.y;
+#endif
+}
+
 void main()
 {
     c_local[gl_InvocationID] = v_local[gl_InvocationID];
@@ -64,6 +92,7 @@ void main()
     c_dir[gl_InvocationID] = v_dir[gl_InvocationID];
     c_length[gl_InvocationID] = v_length[gl_InvocationID];
     c_color_t[gl_InvocationID] = v_color_t[gl_InvocationID];
+    c_id[gl_InvocationID] = v_id[gl_InvocationID];
     gl_out[gl_InvocationID].gl_Position = gl_in[gl_InvocationID].gl_Position;
     if (gl_InvocationID != 0) {
         return;
@@ -87,12 +116,7 @@ void main()
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(e[k], 1.0))));
     }
     if (culled || inside != 0) {
-        gl_TessLevelOuter[0] = 0.0;
-        gl_TessLevelOuter[1] = 0.0;
-        gl_TessLevelOuter[2] = 0.0;
-        gl_TessLevelOuter[3] = 0.0;
-        gl_TessLevelInner[0] = 0.0;
-        gl_TessLevelInner[1] = 0.0;
+        emit(vec4(0.0), vec2(0.0));
         return;
     }
     // GL's quad edges: outer[0] u=0 (p0-p3), outer[1] v=0 (p0-p1), outer[2] u=1 (p1-p2),
@@ -102,21 +126,11 @@ void main()
     if (cap) {
         float l0 = cantlay(e[0], e[3]);
         float l2 = cantlay(e[1], e[2]);
-        gl_TessLevelOuter[0] = l0;
-        gl_TessLevelOuter[1] = l1;
-        gl_TessLevelOuter[2] = l2;
-        gl_TessLevelOuter[3] = l3;
-        gl_TessLevelInner[0] = max(l1, l3);
-        gl_TessLevelInner[1] = max(l0, l2);
+        emit(vec4(l0, l1, l2, l3), vec2(max(l1, l3), max(l0, l2)));
     } else {
         // The head's side faces meet at the apex: their v=1 edge collapses to a point
         // once tapered, so subdividing it only makes zero-area triangles.
         float top = head ? 1.0 : l3;
-        gl_TessLevelOuter[0] = 1.0;
-        gl_TessLevelOuter[1] = l1;
-        gl_TessLevelOuter[2] = 1.0;
-        gl_TessLevelOuter[3] = top;
-        gl_TessLevelInner[0] = max(l1, top);
-        gl_TessLevelInner[1] = 1.0;
+        emit(vec4(1.0, l1, 1.0, top), vec2(max(l1, top), 1.0));
     }
 }

@@ -16,10 +16,19 @@ in vec3 c_center[];
 in vec2 c_dir[];
 in float c_length[];
 in float c_color_t[];
+in float c_id[];
 
 out vec3 e_eye;
 out vec3 e_normal;
 out float e_color_t;
+out float e_id;
+
+#ifdef CAPTURE_STAGES
+// For the stage check: where the primitive generator put this vertex, and its patch
+// (instance * 10 + part), so that the CPU twin can be evaluated at the same point.
+out vec2 e_tess_coord;
+flat out uint e_patch;
+#endif
 
 const float CONE_NORMAL = 0.70710677;
 
@@ -64,5 +73,10 @@ void main()
     e_eye = eye.xyz;
     e_normal = ne;
     e_color_t = c_color_t[0];
+    e_id = c_id[0];
+#ifdef CAPTURE_STAGES
+    e_tess_coord = vec2(u, v);
+    e_patch = (uint(c_id[0]) - 1u) * 10u + uint(part);
+#endif
     gl_Position = mat_vec(u_proj, eye);
 }

@@ -9,6 +9,9 @@ layout(location = 0) in vec3 a_local;
 layout(location = 1) in vec3 a_center;
 layout(location = 2) in vec2 a_dir_and_scale;
 layout(location = 3) in float a_color_value;
+// The instance's index in the whole layer: gl_InstanceID restarts at 0 in each batched
+// draw, an attribute with divisor 1 honours the draw's base instance.
+layout(location = 4) in uint a_instance;
 
 uniform float u_max_length;
 uniform vec2 u_range;
@@ -18,6 +21,7 @@ out vec3 v_center;
 out vec2 v_dir;
 out float v_length;
 out float v_color_t;
+out float v_id;
 
 void main()
 {
@@ -45,5 +49,6 @@ void main()
     v_dir = dir;
     v_length = len;
     v_color_t = t;
+    v_id = float(a_instance + 1u);
     gl_Position = vec4(a_local, 1.0);
 }
