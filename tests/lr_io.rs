@@ -3,6 +3,7 @@
 
 use dunetess::lr::LrSurface;
 use dunetess::lr::io::{self, ReadError};
+use dunetess::lr::knots::{Dir, End, EndMultiplicity};
 use proptest::prelude::*;
 
 fn sample() -> String {
@@ -38,6 +39,32 @@ fn nan_reports_its_line() {
 fn decreasing_knots_report_their_line() {
     let a = sample().replacen("0: [0 0 0 1 ]", "0: [0 0 1 0 ]", 1);
     assert_eq!(io::read(&a).err(), Some(ReadError::KnotOrder { line: 5 }));
+}
+
+#[test]
+fn a_function_with_more_than_order_equal_end_knots_is_refused_naming_its_knot_vector() {
+    let a = sample().replacen("0: [0 0 0 1 ]", "0: [0 0 0 0 ]", 1);
+    let err = io::read(&a).err();
+    assert_eq!(
+        err,
+        Some(ReadError::KnotMultiplicity {
+            line: 5,
+            function: 0,
+            dir: Dir::U,
+            excess: EndMultiplicity {
+                end: End::Lower,
+                found: 4,
+                allowed: 3,
+            },
+        })
+    );
+    let msg = err.map(|e| e.to_string());
+    assert_eq!(
+        msg.as_deref(),
+        Some(
+            "line 5: basis function 0, knot vector in u: 4 equal knots at the lower end, at most 3 (the order) allowed"
+        )
+    );
 }
 
 #[test]

@@ -23,7 +23,7 @@
 use std::fmt::Write as _;
 
 use super::basis::BasisFunction;
-use super::knots::{Dir, MeshLine, canon};
+use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity};
 use super::surface::{LrSurface, MAX_ORDER};
 
 /// Largest dimension accepted, to bound the work per record on hostile input.
@@ -75,6 +75,19 @@ pub enum ReadError {
     KnotOrder {
         /// Where.
         line: usize,
+    },
+    /// A local knot vector with more than `order` equal knots at an end, which makes
+    /// the function's support zero-width.
+    #[error("line {line}: basis function {function}, knot vector in {dir}: {excess}")]
+    KnotMultiplicity {
+        /// Where.
+        line: usize,
+        /// The function's id as written in the file.
+        function: i64,
+        /// Which of its two knot vectors.
+        dir: Dir,
+        /// Which end, how many equal knots, and how many the order allows.
+        excess: EndMultiplicity,
     },
     /// An element or mesh line with empty or inverted extent.
     #[error("line {line}: empty or inverted interval")]
@@ -278,7 +291,7 @@ pub fn read(text: &str) -> Result<LrSurface, ReadError> {
     let mut funcs: Vec<(BasisFunction, usize)> = Vec::with_capacity(cap(nb, 16));
     t.skip(true);
     for _ in 0..nb {
-        let (_, line) = t.integer("a basis function id")?;
+        let (function, line) = t.integer("a basis function id")?;
         t.punct(b':', "`:`")?;
         let mut kn = [Vec::new(), Vec::new()];
         for (d, k) in kn.iter_mut().enumerate() {
@@ -290,9 +303,15 @@ pub fn read(text: &str) -> Result<LrSurface, ReadError> {
                 k.push(canon(t.number()?.0));
             }
             t.punct(b']', "`]`")?;
-            if k.windows(2).any(|w| w[0] > w[1]) || k[0] == k[order[d]] {
+            if k.windows(2).any(|w| w[0] > w[1]) {
                 return Err(ReadError::KnotOrder { line });
             }
+            check_end_multiplicity(k, order[d]).map_err(|excess| ReadError::KnotMultiplicity {
+                line,
+                function,
+                dir: if d == 0 { Dir::U } else { Dir::V },
+                excess,
+            })?;
         }
         let mut coef = Vec::with_capacity(dim);
         for _ in 0..dim {

@@ -40,6 +40,69 @@ impl Dir {
     }
 }
 
+impl std::fmt::Display for Dir {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Dir::U => "u",
+            Dir::V => "v",
+        })
+    }
+}
+
+/// One end of a knot vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum End {
+    /// The first knots.
+    Lower,
+    /// The last knots.
+    Upper,
+}
+
+impl std::fmt::Display for End {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            End::Lower => "lower",
+            End::Upper => "upper",
+        })
+    }
+}
+
+/// A knot vector that starts or ends with more than `order` equal knots.
+///
+/// A B-spline of order `k` spans `k + 1` consecutive knots, so with `k + 1` equal knots
+/// at an end some function has a support of zero width: it is zero everywhere, yet it
+/// takes a coefficient and a place in the basis, which is then linearly dependent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{found} equal knots at the {end} end, at most {allowed} (the order) allowed")]
+pub struct EndMultiplicity {
+    /// Which end.
+    pub end: End,
+    /// How many knots there equal the end knot.
+    pub found: usize,
+    /// The most allowed: the order.
+    pub allowed: usize,
+}
+
+/// Checks that neither end of the non-decreasing knot vector `t` repeats its end knot
+/// more than `order` times (the lower end is reported first).
+pub fn check_end_multiplicity(t: &[f64], order: usize) -> Result<(), EndMultiplicity> {
+    let (Some(&first), Some(&last)) = (t.first(), t.last()) else {
+        return Ok(());
+    };
+    let lower = t.iter().take_while(|&&x| x == first).count();
+    let upper = t.iter().rev().take_while(|&&x| x == last).count();
+    for (end, found) in [(End::Lower, lower), (End::Upper, upper)] {
+        if found > order {
+            return Err(EndMultiplicity {
+                end,
+                found,
+                allowed: order,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// A mesh line segment: the set `{const_dir = value, start <= other <= stop}` with a
 /// multiplicity.
 ///

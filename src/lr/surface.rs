@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use super::basis::BasisFunction;
 use super::element::{Element, contains_rect};
 use super::index::RectIndex;
-use super::knots::{Dir, MeshLine, canon, key};
+use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity, key};
 
 /// Orders above this are refused: evaluation keeps its recursion tables on the stack.
 pub const MAX_ORDER: usize = 15;
@@ -21,8 +21,9 @@ pub enum BuildError {
     /// Dimension 0.
     #[error("dimension must be at least 1")]
     Dimension,
-    /// Too few knots, a decreasing pair, a non-finite knot or an interior knot
-    /// repeated more than `order` times, in direction `dir` (0 = u).
+    /// Too few knots, a decreasing pair, a non-finite knot, more than `order` equal
+    /// knots at an end or an interior knot repeated more than `order` times, in
+    /// direction `dir` (0 = u).
     #[error("knot vector in direction {dir} is invalid: {why}")]
     Knots {
         /// 0 for u, 1 for v.
@@ -30,7 +31,7 @@ pub enum BuildError {
         /// What is wrong with it.
         why: KnotProblem,
     },
-    /// The knot vector does not start and end with `order` equal knots.
+    /// The knot vector starts or ends with fewer than `order` equal knots.
     #[error("knot vector in direction {0} is not open (first and last `order` knots equal)")]
     NotOpen(usize),
     /// `coefs.len()` is not `n_u * n_v * dim`.
@@ -57,6 +58,8 @@ pub enum KnotProblem {
     NonFinite(usize),
     /// An interior knot repeated more than `order` times, at this index.
     Multiplicity(usize),
+    /// More than `order` equal knots at one end.
+    EndMultiplicity(EndMultiplicity),
 }
 
 impl std::fmt::Display for KnotProblem {
@@ -66,6 +69,7 @@ impl std::fmt::Display for KnotProblem {
             KnotProblem::Decreasing(i) => write!(f, "decreasing at index {i}"),
             KnotProblem::NonFinite(i) => write!(f, "not finite at index {i}"),
             KnotProblem::Multiplicity(i) => write!(f, "multiplicity above order at index {i}"),
+            KnotProblem::EndMultiplicity(e) => write!(f, "{e}"),
         }
     }
 }
@@ -124,7 +128,11 @@ fn check_knots(dir: usize, order: usize, t: &[f64]) -> Result<(), BuildError> {
             return err(KnotProblem::Decreasing(i));
         }
     }
-    if t[0] != t[order - 1] || t[t.len() - 1] != t[t.len() - order] || t[order - 1] == t[order] {
+    check_end_multiplicity(t, order).map_err(|e| BuildError::Knots {
+        dir,
+        why: KnotProblem::EndMultiplicity(e),
+    })?;
+    if t[0] != t[order - 1] || t[t.len() - 1] != t[t.len() - order] {
         return Err(BuildError::NotOpen(dir));
     }
     let mut run = 1;
@@ -531,5 +539,41 @@ impl LrSurface {
             }
         }
         map
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::knots::End;
+    use super::*;
+
+    #[test]
+    fn more_than_order_equal_knots_at_either_end_are_refused() {
+        let open = [0.0, 0.0, 1.0, 1.0];
+        let coefs = vec![0.0; 6];
+        let upper = LrSurface::from_tensor([2, 2], &[0.0, 0.0, 1.0, 1.0, 1.0], &open, &coefs, 1);
+        assert_eq!(
+            upper.err(),
+            Some(BuildError::Knots {
+                dir: 0,
+                why: KnotProblem::EndMultiplicity(EndMultiplicity {
+                    end: End::Upper,
+                    found: 3,
+                    allowed: 2,
+                }),
+            })
+        );
+        let lower = LrSurface::from_tensor([2, 2], &open, &[0.0, 0.0, 0.0, 1.0, 1.0], &coefs, 1);
+        assert_eq!(
+            lower.err(),
+            Some(BuildError::Knots {
+                dir: 1,
+                why: KnotProblem::EndMultiplicity(EndMultiplicity {
+                    end: End::Lower,
+                    found: 3,
+                    allowed: 2,
+                }),
+            })
+        );
     }
 }
