@@ -13,7 +13,7 @@
 
 use super::basis::{BasisFunction, split_1d};
 use super::knots::{Dir, MeshLine, canon, midpoint};
-use super::surface::LrSurface;
+use super::surface::{Before, LrSurface};
 
 /// How refinement chooses lines (Johannessen et al. 2014).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -242,29 +242,25 @@ impl LrSurface {
         self.gap_points.push(b);
     }
 
-    /// The lines a strategy inserts to refine element `e` (full or minimum span).
+    /// The lines a strategy inserts to refine the element `rect` on which `funcs` are
+    /// supported (full or minimum span), for orders `order`.
     fn element_lines(
-        &self,
-        e: usize,
+        order: [usize; 2],
+        rect: [f64; 4],
+        mut funcs: Vec<&BasisFunction>,
         opts: &RefineOptions,
         out: &mut Vec<MeshLine>,
     ) -> Result<(), RefineError> {
-        let el = &self.elements[e];
-        let [eu0, eu1, ev0, ev1] = el.rect;
+        let [eu0, eu1, ev0, ev1] = rect;
         let only_u = (ev1 - ev0) >= opts.max_aspect_ratio * (eu1 - eu0);
         let only_v = (eu1 - eu0) >= opts.max_aspect_ratio * (ev1 - ev0);
         let (mut u0, mut u1, mut v0, mut v1) = (eu0, eu1, ev0, ev1);
-        let mut funcs: Vec<&BasisFunction> = el
-            .support
-            .iter()
-            .filter_map(|&b| self.basis[b as usize].as_ref())
-            .collect();
         // Ties are broken by visiting order; LRSplines visits by its hash key.
         funcs.sort_by_key(|f| f.lrsplines_order_key());
         if opts.strategy == Strategy::MinSpan {
             // The smallest supported function in each direction; among equals, the one
             // whose knots sit most symmetrically around the element.
-            let p = self.order;
+            let p = order;
             let (mut best_du, mut best_dv) = (f64::INFINITY, f64::INFINITY);
             let (mut bsu, mut beu, mut bsv, mut bev) = (p[0] + 2, p[0] + 2, p[1] + 2, p[1] + 2);
             for f in funcs {
@@ -352,7 +348,13 @@ impl LrSurface {
         }
         let mut lines = Vec::new();
         for &e in ids {
-            self.element_lines(e, opts, &mut lines)?;
+            let el = &self.elements[e];
+            let funcs = el
+                .support
+                .iter()
+                .filter_map(|&b| self.basis[b as usize].as_ref())
+                .collect();
+            Self::element_lines(self.order, el.rect, funcs, opts, &mut lines)?;
         }
         self.insert_all(&lines, opts)
     }
@@ -381,7 +383,15 @@ impl LrSurface {
 
     /// Refines where the error is largest until the number of functions has grown by the
     /// factor `1 + beta`: elements (or, for the structured strategy, functions, each
-    /// given the summed error of its elements) are taken by decreasing error.
+    /// given the summed error of its elements) are taken by decreasing error, each with
+    /// the lines chosen on the mesh as it was when the call began (as LRSplines does).
+    ///
+    /// Only what is refined has its lines chosen, so only it can fail the call (an
+    /// interval too small to halve, [`RefineError::NoRoomForKnot`]), and the cost
+    /// follows what is refined rather than the size of the mesh. When the first item
+    /// fails, the surface is unchanged; when a later one fails, those before it stay
+    /// refined and the surface is finished as after a successful call (gaps closed,
+    /// support lists rebuilt).
     pub fn refine_by_error(
         &mut self,
         errors: &[f64],
@@ -397,8 +407,26 @@ impl LrSurface {
         if !(beta.is_finite() && beta > 0.0) || errors.iter().any(|e| e.is_nan()) {
             return Err(RefineError::InvalidValue);
         }
+        let ranked = self.ranked(errors, opts.strategy);
+        let target = ((self.num_basis() as f64) * (1.0 + beta)).ceil() as usize;
+        self.before = Some(Before::default());
+        let (inserted, done) = self.refine_ranked(&ranked, target, opts);
+        self.before = None;
+        if done.is_err() && !inserted {
+            return done;
+        }
+        if opts.close_gaps {
+            self.close_gaps(opts.multiplicity);
+        }
+        self.refresh_supports();
+        done
+    }
+
+    /// What `refine_by_error` refines, by decreasing error: element ids, or function ids
+    /// for the structured strategy.
+    fn ranked(&self, errors: &[f64], strategy: Strategy) -> Vec<usize> {
         let mut structured_ids: Vec<usize> = Vec::new();
-        let mut ranked: Vec<(f64, usize)> = if opts.strategy == Strategy::Structured {
+        let mut ranked: Vec<(f64, usize)> = if strategy == Strategy::Structured {
             let mut order: Vec<(i64, u32)> = self
                 .basis()
                 .map(|(id, f)| (f.lrsplines_order_key(), id))
@@ -423,41 +451,68 @@ impl LrSurface {
         };
         // Largest error first; equal errors by larger index first (LRSplines' order).
         ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)));
-        let target = ((self.num_basis() as f64) * (1.0 + beta)).ceil() as usize;
-        let mut per: Vec<Vec<MeshLine>> = Vec::with_capacity(ranked.len());
-        for &(_, i) in &ranked {
-            let i = if opts.strategy == Strategy::Structured {
-                structured_ids[i]
-            } else {
-                i
-            };
-            let mut l = Vec::new();
-            if opts.strategy == Strategy::Structured {
-                let f = self
-                    .basis_function(i as u32)
-                    .ok_or(RefineError::NoSuchFunction(i as u32))?;
-                Self::function_lines(f, opts.multiplicity, &mut l)?;
-            } else {
-                self.element_lines(i, opts, &mut l)?;
-            }
-            per.push(l);
+        if strategy == Strategy::Structured {
+            ranked.iter().map(|&(_, k)| structured_ids[k]).collect()
+        } else {
+            ranked.iter().map(|&(_, e)| e).collect()
         }
-        for l in per.iter().flatten() {
-            self.check_line(l)?;
-        }
-        for l in per {
+    }
+
+    /// Inserts the lines of the ranked items in turn until the basis has `target`
+    /// functions; returns whether any line was inserted, and the first error.
+    fn refine_ranked(
+        &mut self,
+        ranked: &[usize],
+        target: usize,
+        opts: &RefineOptions,
+    ) -> (bool, Result<(), RefineError>) {
+        let mut inserted = false;
+        for &i in ranked {
             if self.num_basis() >= target {
                 break;
             }
-            for m in l {
-                self.insert_line_unchecked(m);
+            let mut lines = Vec::new();
+            let chosen = self
+                .original_lines(i, opts, &mut lines)
+                .and_then(|()| lines.iter().try_for_each(|l| self.check_line(l)));
+            if let Err(e) = chosen {
+                return (inserted, Err(e));
             }
+            for l in lines {
+                self.insert_line_unchecked(l);
+            }
+            inserted = true;
         }
-        if opts.close_gaps {
-            self.close_gaps(opts.multiplicity);
+        (inserted, Ok(()))
+    }
+
+    /// The lines the strategy chooses for item `i` (an element, or a function for the
+    /// structured strategy) on the mesh as it was when `self.before` began recording.
+    fn original_lines(
+        &self,
+        i: usize,
+        opts: &RefineOptions,
+        out: &mut Vec<MeshLine>,
+    ) -> Result<(), RefineError> {
+        let before = self.before.as_ref().expect("called while recording");
+        // A function removed since is in `before`; one still in its slot is unchanged.
+        let function = |id: u32| {
+            before
+                .functions
+                .get(&id)
+                .or_else(|| self.basis_function(id))
+        };
+        if opts.strategy == Strategy::Structured {
+            let id = i as u32;
+            let f = function(id).ok_or(RefineError::NoSuchFunction(id))?;
+            return Self::function_lines(f, opts.multiplicity, out);
         }
-        self.refresh_supports();
-        Ok(())
+        let el = &self.elements[i];
+        let rect = before.rects.get(&(i as u32)).copied().unwrap_or(el.rect);
+        // Support lists are rebuilt only after the insertions, so this one still names
+        // the functions supported on the element when recording began.
+        let funcs = el.support.iter().filter_map(|&b| function(b)).collect();
+        Self::element_lines(self.order, rect, funcs, opts, out)
     }
 
     /// Where two collinear lines end on opposite sides of one element, join them across
@@ -540,5 +595,131 @@ fn split_into(f: &BasisFunction, dir: usize, x: f64, out: &mut Vec<BasisFunction
             g.knots_v = kn;
         }
         out.push(g);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::io;
+    use super::*;
+
+    /// Order 2, three elements per direction; the middle one is one ulp wide in both, so
+    /// it has no room for a knot in either.
+    fn with_a_full_element() -> LrSurface {
+        let k = [0.0, 0.0, 1.0, 1.0f64.next_up(), 2.0, 2.0];
+        LrSurface::from_tensor([2, 2], &k, &k, &[0.0; 16], 1).expect("tensor")
+    }
+
+    #[test]
+    fn an_element_that_is_not_refined_cannot_fail_refine_by_error() {
+        let mut s = with_a_full_element();
+        let full = 4;
+        let mut errors = vec![1.0; s.num_elements()];
+        errors[0] = 10.0;
+        errors[full] = 0.0;
+        let before = s.num_basis();
+        s.refine_by_error(&errors, 0.01, &RefineOptions::default())
+            .expect("only element 0 is refined");
+        assert!(s.num_basis() > before);
+        let rect = [1.0, 1.0f64.next_up(), 1.0, 1.0f64.next_up()];
+        assert!(s.elements().iter().any(|e| e.rect == rect));
+    }
+
+    /// `refine_by_error` as LRSplines writes it: every item's lines chosen on the mesh
+    /// before any is inserted, then inserted item by item up to the target.
+    fn refined_with_all_lines_chosen_first(
+        s: &LrSurface,
+        errors: &[f64],
+        beta: f64,
+        opts: &RefineOptions,
+    ) -> LrSurface {
+        let mut per = Vec::new();
+        for i in s.ranked(errors, opts.strategy) {
+            let mut lines = Vec::new();
+            if opts.strategy == Strategy::Structured {
+                let f = s.basis_function(i as u32).expect("live");
+                LrSurface::function_lines(f, opts.multiplicity, &mut lines).expect("room");
+            } else {
+                let el = &s.elements[i];
+                let funcs = el
+                    .support
+                    .iter()
+                    .map(|&b| s.basis_function(b).expect("live"));
+                LrSurface::element_lines(s.order, el.rect, funcs.collect(), opts, &mut lines)
+                    .expect("room");
+            }
+            per.push(lines);
+        }
+        let mut t = s.clone();
+        let target = ((s.num_basis() as f64) * (1.0 + beta)).ceil() as usize;
+        for lines in per {
+            if t.num_basis() >= target {
+                break;
+            }
+            for l in lines {
+                t.insert_line_unchecked(l);
+            }
+        }
+        if opts.close_gaps {
+            t.close_gaps(opts.multiplicity);
+        }
+        t.refresh_supports();
+        t
+    }
+
+    #[test]
+    fn refine_by_error_chooses_each_elements_lines_on_the_mesh_as_the_call_found_it() {
+        let k = [0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 5.0, 5.0];
+        let c: Vec<f64> = (0..49).map(f64::from).collect();
+        let s = LrSurface::from_tensor([3, 3], &k, &k, &c, 1).expect("tensor");
+        // Equal errors are taken by decreasing index, so neighbours are refined in turn
+        // and later ones have been split, or lost functions, before their turn.
+        let errors = vec![1.0; s.num_elements()];
+        for strategy in [Strategy::FullSpan, Strategy::MinSpan, Strategy::Structured] {
+            let opts = RefineOptions {
+                strategy,
+                ..RefineOptions::default()
+            };
+            let want = refined_with_all_lines_chosen_first(&s, &errors, 0.6, &opts);
+            let mut got = s.clone();
+            got.refine_by_error(&errors, 0.6, &opts).expect("refined");
+            assert_eq!(io::write(&got), io::write(&want), "{strategy:?}");
+        }
+    }
+
+    #[test]
+    fn a_refined_element_without_room_fails_refine_by_error_and_changes_nothing() {
+        let mut s = with_a_full_element();
+        let full = 4;
+        let mut errors = vec![1.0; s.num_elements()];
+        errors[full] = 10.0;
+        let before = io::write(&s);
+        let t = 1.0f64.next_up();
+        assert_eq!(
+            s.refine_by_error(&errors, 0.01, &RefineOptions::default()),
+            Err(RefineError::NoRoomForKnot(1.0, t))
+        );
+        assert_eq!(io::write(&s), before);
+    }
+
+    #[test]
+    fn a_later_element_without_room_fails_refine_by_error_on_a_consistent_surface() {
+        let mut s = with_a_full_element();
+        let full = 4;
+        let mut errors = vec![1.0; s.num_elements()];
+        errors[0] = 10.0;
+        errors[full] = 5.0;
+        let before = s.num_basis();
+        let t = 1.0f64.next_up();
+        assert_eq!(
+            s.refine_by_error(&errors, 1.0, &RefineOptions::default()),
+            Err(RefineError::NoRoomForKnot(1.0, t))
+        );
+        assert!(s.num_basis() > before, "element 0 stays refined");
+        for e in s.elements() {
+            let (u, v) = (0.5 * (e.umin() + e.umax()), 0.5 * (e.vmin() + e.vmax()));
+            let sum = s.basis_sum(u, v).expect("inside");
+            assert!((sum - 1.0).abs() < 1e-12, "{:?}: {sum}", e.rect);
+        }
     }
 }

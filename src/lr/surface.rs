@@ -103,6 +103,24 @@ pub struct LrSurface {
     /// Line ends and elements made since the last gap-closing pass (see `close_gaps`).
     pub(crate) gap_points: Vec<[f64; 2]>,
     pub(crate) gap_elements: Vec<u32>,
+    /// While set, what line insertion changes is first copied here (see [`Before`]).
+    pub(crate) before: Option<Before>,
+}
+
+/// The parts of the mesh that changed since recording began, as they were then.
+///
+/// `refine_by_error` chooses each element's lines from the mesh as it was when the call
+/// began (LRSplines' order), but only learns which elements it refines by inserting
+/// lines. Copying what insertion overwrites, when it overwrites it, lets the lines be
+/// chosen one element at a time at a cost proportional to what is refined, instead of
+/// choosing lines for every element up front.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Before {
+    /// The rectangles of the elements split since, by element id.
+    pub(crate) rects: HashMap<u32, [f64; 4]>,
+    /// The functions removed since, by id. Only a first removal is kept: a freed id is
+    /// reused, and a later removal under the same id is of a function made since.
+    pub(crate) functions: HashMap<u32, BasisFunction>,
 }
 
 pub(crate) fn knot_key(b: &BasisFunction) -> Vec<u64> {
@@ -255,6 +273,7 @@ impl LrSurface {
             dirty_flag: Vec::new(),
             gap_points: Vec::new(),
             gap_elements: Vec::new(),
+            before: None,
         }
     }
 
@@ -365,6 +384,9 @@ impl LrSurface {
             .expect("removing a live function");
         self.lookup.remove(&knot_key(&b));
         let sup = b.support();
+        if let Some(before) = &mut self.before {
+            before.functions.entry(id).or_insert_with(|| b.clone());
+        }
         self.basis_index.remove(id, sup);
         // Lowest free id is reused first, which keeps numbering deterministic.
         let at = self.free.partition_point(|&x| x > id);
@@ -390,6 +412,9 @@ impl LrSurface {
     /// upper part is appended (LRSplines' numbering, so element ids agree with it).
     pub(crate) fn split_element(&mut self, e: u32, dir: Dir, x: f64) {
         let old = self.elements[e as usize].rect;
+        if let Some(before) = &mut self.before {
+            before.rects.entry(e).or_insert(old);
+        }
         let (mut lo, mut hi) = (old, old);
         let d = dir.index() * 2;
         lo[d + 1] = x;
