@@ -79,7 +79,7 @@ fn eval(c: &mut Criterion) {
     c.bench_function("lr_eval_basis_10k", |b| {
         b.iter(|| {
             for p in &pts {
-                black_box(s.evaluate(p[0], p[1]));
+                let _ = black_box(s.evaluate(p[0], p[1]));
             }
         })
     });

@@ -1,7 +1,7 @@
 //! The fast evaluator's batch path: the same bits for any thread count, and the same
 //! bits as point-by-point evaluation.
 
-use dunetess::lr::{Evaluator, LrSurface, RefineOptions};
+use dunetess::lr::{EvalError, Evaluator, LrSurface, RefineOptions};
 
 fn refined() -> LrSurface {
     let mut k = vec![0.0; 4];
@@ -78,9 +78,13 @@ fn fast_path_agrees_with_the_basis_path_on_a_refined_surface() {
     let ev = Evaluator::new(&s);
     let mut out = vec![0.0; ev.stride(1)];
     for p in points(&s, 5_000) {
-        let Some(want) = s.evaluate(p[0], p[1]) else {
-            assert!(!ev.evaluate_into(p[0], p[1], 1, &mut out));
-            continue;
+        let want = match s.evaluate(p[0], p[1]) {
+            Ok(want) => want,
+            Err(EvalError::OutsideDomain { .. }) => {
+                assert!(!ev.evaluate_into(p[0], p[1], 1, &mut out));
+                continue;
+            }
+            Err(e) => panic!("{p:?}: {e}"),
         };
         assert_eq!(ev.element_at(p[0], p[1]), s.element_at(p[0], p[1]));
         assert!(ev.evaluate_into(p[0], p[1], 1, &mut out));

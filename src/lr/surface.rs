@@ -47,6 +47,26 @@ pub enum BuildError {
     NonFinite(usize),
 }
 
+/// Why a point could not be evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// The point is outside the domain (or NaN).
+    #[error("({u}, {v}) is outside the domain")]
+    OutsideDomain {
+        /// The first parameter.
+        u: f64,
+        /// The second parameter.
+        v: f64,
+    },
+    /// The element's support list was not rebuilt after the basis or the element
+    /// changed, so the functions it names are not the ones supported there.
+    #[error("element {element} has a stale support list")]
+    StaleSupport {
+        /// The element containing the point.
+        element: usize,
+    },
+}
+
 /// What is wrong with a knot vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KnotProblem {
@@ -507,16 +527,40 @@ impl LrSurface {
         best.map(|b| b as usize)
     }
 
+    /// The element containing `(u, v)` and the functions supported on it.
+    ///
+    /// Between a change to the mesh and [`Self::refresh_supports`] an element's support
+    /// list may name removed functions, or other functions under reused ids. That is
+    /// reported as its own error, so that a bookkeeping fault never reads as a point off
+    /// the surface, nor gives a value from the wrong functions.
+    fn element_support(
+        &self,
+        u: f64,
+        v: f64,
+    ) -> Result<(&Element, Vec<&BasisFunction>), EvalError> {
+        let element = self
+            .element_at(u, v)
+            .ok_or(EvalError::OutsideDomain { u, v })?;
+        let el = &self.elements[element];
+        if self.dirty_flag[element] {
+            return Err(EvalError::StaleSupport { element });
+        }
+        let funcs = el
+            .support
+            .iter()
+            .map(|&b| self.basis[b as usize].as_ref())
+            .collect::<Option<Vec<_>>>()
+            .ok_or(EvalError::StaleSupport { element })?;
+        Ok((el, funcs))
+    }
+
     /// Value and derivatives at `(u, v)` through the basis functions: `6 * dim` values,
-    /// the value then du, dv, duu, duv, dvv, each `dim` long. `None` outside the domain.
-    #[must_use]
-    pub fn evaluate(&self, u: f64, v: f64) -> Option<Vec<f64>> {
-        let e = self.element_at(u, v)?;
-        let el = &self.elements[e];
+    /// the value then du, dv, duu, duv, dvv, each `dim` long.
+    pub fn evaluate(&self, u: f64, v: f64) -> Result<Vec<f64>, EvalError> {
+        let (el, funcs) = self.element_support(u, v)?;
         let dim = self.dim;
         let mut out = vec![0.0; 6 * dim];
-        for &b in &el.support {
-            let f = self.basis[b as usize].as_ref()?;
+        for f in funcs {
             let n = f.eval_on(&el.rect, u, v);
             for (k, nk) in n.iter().enumerate() {
                 let s = f.weight * nk;
@@ -525,12 +569,11 @@ impl LrSurface {
                 }
             }
         }
-        Some(out)
+        Ok(out)
     }
 
-    /// The value at `(u, v)` (`dim` values), or `None` outside the domain.
-    #[must_use]
-    pub fn point(&self, u: f64, v: f64) -> Option<Vec<f64>> {
+    /// The value at `(u, v)` (`dim` values).
+    pub fn point(&self, u: f64, v: f64) -> Result<Vec<f64>, EvalError> {
         self.evaluate(u, v).map(|mut x| {
             x.truncate(self.dim);
             x
@@ -538,17 +581,12 @@ impl LrSurface {
     }
 
     /// `sum_i w_i B_i(u, v)`, which is 1 everywhere on the domain for a valid LR mesh.
-    #[must_use]
-    pub fn basis_sum(&self, u: f64, v: f64) -> Option<f64> {
-        let e = self.element_at(u, v)?;
-        let el = &self.elements[e];
-        Some(
-            el.support
-                .iter()
-                .filter_map(|&b| self.basis[b as usize].as_ref())
-                .map(|f| f.weight * f.eval_on(&el.rect, u, v)[0])
-                .sum(),
-        )
+    pub fn basis_sum(&self, u: f64, v: f64) -> Result<f64, EvalError> {
+        let (el, funcs) = self.element_support(u, v)?;
+        Ok(funcs
+            .iter()
+            .map(|f| f.weight * f.eval_on(&el.rect, u, v)[0])
+            .sum())
     }
 
     /// Compacts function ids to `0..n` in id order and returns the old-id -> new-id map
@@ -571,6 +609,34 @@ impl LrSurface {
 mod tests {
     use super::super::knots::End;
     use super::*;
+
+    #[test]
+    fn a_stale_support_list_is_not_reported_as_outside_the_domain() {
+        let k = [0.0, 0.0, 1.0, 2.0, 2.0];
+        let tensor = LrSurface::from_tensor([2, 2], &k, &k, &[1.0; 9], 1).expect("tensor");
+        let outside = Err(EvalError::OutsideDomain { u: 3.0, v: 0.5 });
+
+        // A support list naming a removed function.
+        let mut s = tensor.clone();
+        let id = s.elements[0].support[0];
+        let _ = s.remove_function(id);
+        let stale = EvalError::StaleSupport { element: 0 };
+        assert_eq!(s.evaluate(0.5, 0.5), Err(stale));
+        assert_eq!(s.basis_sum(0.5, 0.5), Err(stale));
+        assert_eq!(s.evaluate(3.0, 0.5), outside);
+
+        // A support list naming split functions whose ids now belong to their children.
+        let mut s = tensor;
+        s.insert_line_unchecked(MeshLine::const_u(0.5, 0.0, 2.0, 1));
+        let element = s.element_at(0.25, 0.5).expect("inside");
+        assert_eq!(
+            s.evaluate(0.25, 0.5),
+            Err(EvalError::StaleSupport { element })
+        );
+        assert_eq!(s.evaluate(3.0, 0.5), outside);
+        s.refresh_supports();
+        assert_eq!(s.basis_sum(0.25, 0.5), Ok(1.0));
+    }
 
     #[test]
     fn more_than_order_equal_knots_at_either_end_are_refused() {
