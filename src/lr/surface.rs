@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use super::basis::BasisFunction;
 use super::element::{Element, contains_rect};
 use super::index::RectIndex;
-use super::knots::{Dir, MeshLine, canon, key};
+use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity, key};
 
 /// Orders above this are refused: evaluation keeps its recursion tables on the stack.
 pub const MAX_ORDER: usize = 15;
@@ -21,8 +21,9 @@ pub enum BuildError {
     /// Dimension 0.
     #[error("dimension must be at least 1")]
     Dimension,
-    /// Too few knots, a decreasing pair, a non-finite knot or an interior knot
-    /// repeated more than `order` times, in direction `dir` (0 = u).
+    /// Too few knots, a decreasing pair, a non-finite knot, more than `order` equal
+    /// knots at an end or an interior knot repeated more than `order` times, in
+    /// direction `dir` (0 = u).
     #[error("knot vector in direction {dir} is invalid: {why}")]
     Knots {
         /// 0 for u, 1 for v.
@@ -30,7 +31,7 @@ pub enum BuildError {
         /// What is wrong with it.
         why: KnotProblem,
     },
-    /// The knot vector does not start and end with `order` equal knots.
+    /// The knot vector starts or ends with fewer than `order` equal knots.
     #[error("knot vector in direction {0} is not open (first and last `order` knots equal)")]
     NotOpen(usize),
     /// `coefs.len()` is not `n_u * n_v * dim`.
@@ -46,6 +47,26 @@ pub enum BuildError {
     NonFinite(usize),
 }
 
+/// Why a point could not be evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    /// The point is outside the domain (or NaN).
+    #[error("({u}, {v}) is outside the domain")]
+    OutsideDomain {
+        /// The first parameter.
+        u: f64,
+        /// The second parameter.
+        v: f64,
+    },
+    /// The element's support list was not rebuilt after the basis or the element
+    /// changed, so the functions it names are not the ones supported there.
+    #[error("element {element} has a stale support list")]
+    StaleSupport {
+        /// The element containing the point.
+        element: usize,
+    },
+}
+
 /// What is wrong with a knot vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KnotProblem {
@@ -57,6 +78,8 @@ pub enum KnotProblem {
     NonFinite(usize),
     /// An interior knot repeated more than `order` times, at this index.
     Multiplicity(usize),
+    /// More than `order` equal knots at one end.
+    EndMultiplicity(EndMultiplicity),
 }
 
 impl std::fmt::Display for KnotProblem {
@@ -66,6 +89,7 @@ impl std::fmt::Display for KnotProblem {
             KnotProblem::Decreasing(i) => write!(f, "decreasing at index {i}"),
             KnotProblem::NonFinite(i) => write!(f, "not finite at index {i}"),
             KnotProblem::Multiplicity(i) => write!(f, "multiplicity above order at index {i}"),
+            KnotProblem::EndMultiplicity(e) => write!(f, "{e}"),
         }
     }
 }
@@ -99,6 +123,24 @@ pub struct LrSurface {
     /// Line ends and elements made since the last gap-closing pass (see `close_gaps`).
     pub(crate) gap_points: Vec<[f64; 2]>,
     pub(crate) gap_elements: Vec<u32>,
+    /// While set, what line insertion changes is first copied here (see [`Before`]).
+    pub(crate) before: Option<Before>,
+}
+
+/// The parts of the mesh that changed since recording began, as they were then.
+///
+/// `refine_by_error` chooses each element's lines from the mesh as it was when the call
+/// began (LRSplines' order), but only learns which elements it refines by inserting
+/// lines. Copying what insertion overwrites, when it overwrites it, lets the lines be
+/// chosen one element at a time at a cost proportional to what is refined, instead of
+/// choosing lines for every element up front.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Before {
+    /// The rectangles of the elements split since, by element id.
+    pub(crate) rects: HashMap<u32, [f64; 4]>,
+    /// The functions removed since, by id. Only a first removal is kept: a freed id is
+    /// reused, and a later removal under the same id is of a function made since.
+    pub(crate) functions: HashMap<u32, BasisFunction>,
 }
 
 pub(crate) fn knot_key(b: &BasisFunction) -> Vec<u64> {
@@ -124,7 +166,11 @@ fn check_knots(dir: usize, order: usize, t: &[f64]) -> Result<(), BuildError> {
             return err(KnotProblem::Decreasing(i));
         }
     }
-    if t[0] != t[order - 1] || t[t.len() - 1] != t[t.len() - order] || t[order - 1] == t[order] {
+    check_end_multiplicity(t, order).map_err(|e| BuildError::Knots {
+        dir,
+        why: KnotProblem::EndMultiplicity(e),
+    })?;
+    if t[0] != t[order - 1] || t[t.len() - 1] != t[t.len() - order] {
         return Err(BuildError::NotOpen(dir));
     }
     let mut run = 1;
@@ -247,6 +293,7 @@ impl LrSurface {
             dirty_flag: Vec::new(),
             gap_points: Vec::new(),
             gap_elements: Vec::new(),
+            before: None,
         }
     }
 
@@ -357,6 +404,9 @@ impl LrSurface {
             .expect("removing a live function");
         self.lookup.remove(&knot_key(&b));
         let sup = b.support();
+        if let Some(before) = &mut self.before {
+            before.functions.entry(id).or_insert_with(|| b.clone());
+        }
         self.basis_index.remove(id, sup);
         // Lowest free id is reused first, which keeps numbering deterministic.
         let at = self.free.partition_point(|&x| x > id);
@@ -382,6 +432,9 @@ impl LrSurface {
     /// upper part is appended (LRSplines' numbering, so element ids agree with it).
     pub(crate) fn split_element(&mut self, e: u32, dir: Dir, x: f64) {
         let old = self.elements[e as usize].rect;
+        if let Some(before) = &mut self.before {
+            before.rects.entry(e).or_insert(old);
+        }
         let (mut lo, mut hi) = (old, old);
         let d = dir.index() * 2;
         lo[d + 1] = x;
@@ -474,16 +527,40 @@ impl LrSurface {
         best.map(|b| b as usize)
     }
 
+    /// The element containing `(u, v)` and the functions supported on it.
+    ///
+    /// Between a change to the mesh and [`Self::refresh_supports`] an element's support
+    /// list may name removed functions, or other functions under reused ids. That is
+    /// reported as its own error, so that a bookkeeping fault never reads as a point off
+    /// the surface, nor gives a value from the wrong functions.
+    fn element_support(
+        &self,
+        u: f64,
+        v: f64,
+    ) -> Result<(&Element, Vec<&BasisFunction>), EvalError> {
+        let element = self
+            .element_at(u, v)
+            .ok_or(EvalError::OutsideDomain { u, v })?;
+        let el = &self.elements[element];
+        if self.dirty_flag[element] {
+            return Err(EvalError::StaleSupport { element });
+        }
+        let funcs = el
+            .support
+            .iter()
+            .map(|&b| self.basis[b as usize].as_ref())
+            .collect::<Option<Vec<_>>>()
+            .ok_or(EvalError::StaleSupport { element })?;
+        Ok((el, funcs))
+    }
+
     /// Value and derivatives at `(u, v)` through the basis functions: `6 * dim` values,
-    /// the value then du, dv, duu, duv, dvv, each `dim` long. `None` outside the domain.
-    #[must_use]
-    pub fn evaluate(&self, u: f64, v: f64) -> Option<Vec<f64>> {
-        let e = self.element_at(u, v)?;
-        let el = &self.elements[e];
+    /// the value then du, dv, duu, duv, dvv, each `dim` long.
+    pub fn evaluate(&self, u: f64, v: f64) -> Result<Vec<f64>, EvalError> {
+        let (el, funcs) = self.element_support(u, v)?;
         let dim = self.dim;
         let mut out = vec![0.0; 6 * dim];
-        for &b in &el.support {
-            let f = self.basis[b as usize].as_ref()?;
+        for f in funcs {
             let n = f.eval_on(&el.rect, u, v);
             for (k, nk) in n.iter().enumerate() {
                 let s = f.weight * nk;
@@ -492,12 +569,11 @@ impl LrSurface {
                 }
             }
         }
-        Some(out)
+        Ok(out)
     }
 
-    /// The value at `(u, v)` (`dim` values), or `None` outside the domain.
-    #[must_use]
-    pub fn point(&self, u: f64, v: f64) -> Option<Vec<f64>> {
+    /// The value at `(u, v)` (`dim` values).
+    pub fn point(&self, u: f64, v: f64) -> Result<Vec<f64>, EvalError> {
         self.evaluate(u, v).map(|mut x| {
             x.truncate(self.dim);
             x
@@ -505,17 +581,12 @@ impl LrSurface {
     }
 
     /// `sum_i w_i B_i(u, v)`, which is 1 everywhere on the domain for a valid LR mesh.
-    #[must_use]
-    pub fn basis_sum(&self, u: f64, v: f64) -> Option<f64> {
-        let e = self.element_at(u, v)?;
-        let el = &self.elements[e];
-        Some(
-            el.support
-                .iter()
-                .filter_map(|&b| self.basis[b as usize].as_ref())
-                .map(|f| f.weight * f.eval_on(&el.rect, u, v)[0])
-                .sum(),
-        )
+    pub fn basis_sum(&self, u: f64, v: f64) -> Result<f64, EvalError> {
+        let (el, funcs) = self.element_support(u, v)?;
+        Ok(funcs
+            .iter()
+            .map(|f| f.weight * f.eval_on(&el.rect, u, v)[0])
+            .sum())
     }
 
     /// Compacts function ids to `0..n` in id order and returns the old-id -> new-id map
@@ -531,5 +602,69 @@ impl LrSurface {
             }
         }
         map
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::knots::End;
+    use super::*;
+
+    #[test]
+    fn a_stale_support_list_is_not_reported_as_outside_the_domain() {
+        let k = [0.0, 0.0, 1.0, 2.0, 2.0];
+        let tensor = LrSurface::from_tensor([2, 2], &k, &k, &[1.0; 9], 1).expect("tensor");
+        let outside = Err(EvalError::OutsideDomain { u: 3.0, v: 0.5 });
+
+        // A support list naming a removed function.
+        let mut s = tensor.clone();
+        let id = s.elements[0].support[0];
+        let _ = s.remove_function(id);
+        let stale = EvalError::StaleSupport { element: 0 };
+        assert_eq!(s.evaluate(0.5, 0.5), Err(stale));
+        assert_eq!(s.basis_sum(0.5, 0.5), Err(stale));
+        assert_eq!(s.evaluate(3.0, 0.5), outside);
+
+        // A support list naming split functions whose ids now belong to their children.
+        let mut s = tensor;
+        s.insert_line_unchecked(MeshLine::const_u(0.5, 0.0, 2.0, 1));
+        let element = s.element_at(0.25, 0.5).expect("inside");
+        assert_eq!(
+            s.evaluate(0.25, 0.5),
+            Err(EvalError::StaleSupport { element })
+        );
+        assert_eq!(s.evaluate(3.0, 0.5), outside);
+        s.refresh_supports();
+        assert_eq!(s.basis_sum(0.25, 0.5), Ok(1.0));
+    }
+
+    #[test]
+    fn more_than_order_equal_knots_at_either_end_are_refused() {
+        let open = [0.0, 0.0, 1.0, 1.0];
+        let coefs = vec![0.0; 6];
+        let upper = LrSurface::from_tensor([2, 2], &[0.0, 0.0, 1.0, 1.0, 1.0], &open, &coefs, 1);
+        assert_eq!(
+            upper.err(),
+            Some(BuildError::Knots {
+                dir: 0,
+                why: KnotProblem::EndMultiplicity(EndMultiplicity {
+                    end: End::Upper,
+                    found: 3,
+                    allowed: 2,
+                }),
+            })
+        );
+        let lower = LrSurface::from_tensor([2, 2], &open, &[0.0, 0.0, 0.0, 1.0, 1.0], &coefs, 1);
+        assert_eq!(
+            lower.err(),
+            Some(BuildError::Knots {
+                dir: 1,
+                why: KnotProblem::EndMultiplicity(EndMultiplicity {
+                    end: End::Lower,
+                    found: 3,
+                    allowed: 2,
+                }),
+            })
+        );
     }
 }
