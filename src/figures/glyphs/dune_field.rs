@@ -1,0 +1,55 @@
+//! The dune field of Figs. 4 and 5: one scene, placed and drawn by the real program, so
+//! that both figures show the same glyphs.
+
+use std::path::Path;
+
+use super::BACKGROUND;
+use crate::glyph::GlyphLayer;
+use crate::pipeline::{self, State};
+use crate::raster::Framebuffer;
+use crate::render;
+use crate::scene::Scene;
+
+/// The dune field seen obliquely through an orthographic camera (its scale is the same
+/// everywhere, so halving the view's height zooms in by exactly two); power-of-two
+/// spacing.
+const DUNES_SCENE: &str = r#"
+[image]
+width = 420
+height = 315
+
+[camera]
+projection = "orthographic"
+eye = [0.0, -60.0, 75.0]
+target = [0.0, 3.0, 0.0]
+height = 64.0
+near = 1.0
+far = 400.0
+
+[glyphs]
+field = { analytic = "dunes", size = [96, 96], rect = [-48.0, -48.0, 48.0, 48.0] }
+spacing_mode = "power_of_two"
+goal_spacing = 22.0
+length_scale = 2.5
+lod_factor = 3.0
+"#;
+
+pub(super) fn dunes_scene() -> Scene {
+    Scene::parse(DUNES_SCENE, Path::new("<glyph figures: dunes>"))
+        .expect("the built-in dunes scene parses")
+}
+
+fn prepare(scene: &Scene) -> GlyphLayer {
+    render::prepare(scene)
+        .expect("the built-in scenes place")
+        .glyphs
+        .expect("the built-in scenes have a glyph layer")
+}
+
+pub(super) fn render_scene(scene: &Scene) -> (Framebuffer, GlyphLayer) {
+    let layer = prepare(scene);
+    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND);
+    let program = layer.program();
+    pipeline::draw(&mut fb, &State::default(), &layer.draw(&program));
+    (fb, layer)
+}
