@@ -1,50 +1,37 @@
-//! The glyph figures and the LOD measurement behind `docs/glyphs.md`.
+//! The measurements behind the glyph figures of `docs/glyphs.md`: the LOD trade-off, the
+//! committed CSV its chart and table are drawn from, and the paper's cone normal. That
+//! the figures themselves are the committed bytes is `figures_reproducible.rs`.
 
 use std::fs;
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
-use dunetess::figures::chart::{LOD_FACTORS, lod_scene, lod_tradeoff, write_lod_chart};
 use dunetess::figures::glyphs::paper_normal_error;
-use dunetess::figures::write_glyph_figures;
+use dunetess::figures::lod::{
+    CSV_NAME, LOD_FACTORS, LodMeasurement, lod_scene, lod_table_markdown, measure, parse_csv,
+    to_csv,
+};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dunetess-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    dir
+fn docs() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs")
 }
 
-#[test]
-fn glyph_figures_are_the_same_bytes_every_run() {
-    let (a, b) = (temp_dir("glyph-figs-a"), temp_dir("glyph-figs-b"));
-    let first = write_glyph_figures(&a).unwrap();
-    let second = write_glyph_figures(&b).unwrap();
-    assert_eq!(first.len(), 6);
-    for (p, q) in first.iter().zip(&second) {
-        assert_eq!(p.file_name(), q.file_name());
-        let (x, y) = (fs::read(p).unwrap(), fs::read(q).unwrap());
-        assert!(x.len() > 1000, "{} is nearly empty", p.display());
-        assert!(x == y, "{} differs between runs", p.display());
-    }
-    // No temporary file is left behind.
-    let names: Vec<String> = fs::read_dir(&a)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
-    let _ = fs::remove_dir_all(&a);
-    let _ = fs::remove_dir_all(&b);
+/// The LOD scene measured once for every test of this file.
+fn measured() -> &'static [LodMeasurement] {
+    static ROWS: OnceLock<Vec<LodMeasurement>> = OnceLock::new();
+    ROWS.get_or_init(|| measure(&lod_scene()).unwrap())
 }
 
 #[test]
 fn lod_rows_trade_triangles_for_error_monotonically() {
-    let rows = lod_tradeoff(&lod_scene()).unwrap();
+    let rows = measured();
     assert_eq!(rows.len(), LOD_FACTORS.len());
     assert!(rows.iter().all(|r| r.glyphs > 100), "{rows:?}");
     for w in rows.windows(2) {
         let (fine, coarse) = (&w[0], &w[1]);
         assert!(fine.lod_factor < coarse.lod_factor);
         assert!(
-            coarse.triangles_per_glyph <= fine.triangles_per_glyph,
+            coarse.triangles <= fine.triangles,
             "triangles grow from lod {} to {}: {rows:?}",
             fine.lod_factor,
             coarse.lod_factor
@@ -59,15 +46,38 @@ fn lod_rows_trade_triangles_for_error_monotonically() {
     // The finest tessellation is within a pixel of the exact surface; the coarsest not.
     assert!(rows[0].max_error_px < 1.0, "{rows:?}");
     assert!(rows[rows.len() - 1].max_error_px > 1.0, "{rows:?}");
-    // The chart of given rows is deterministic too.
-    let (a, b) = (temp_dir("lod-chart-a"), temp_dir("lod-chart-b"));
-    let (p, q) = (
-        write_lod_chart(&a, &rows).unwrap(),
-        write_lod_chart(&b, &rows).unwrap(),
+}
+
+/// The chart and the table show the benchmark's timings beside the code's own columns;
+/// if the code's columns moved, the timings describe other work and must be taken again.
+#[test]
+fn committed_lod_csv_was_measured_on_this_code() {
+    let path = docs().join(CSV_NAME);
+    let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let rows = parse_csv(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let committed: Vec<LodMeasurement> = rows.iter().map(|r| r.measured).collect();
+    assert_eq!(
+        committed,
+        measured(),
+        "{} was measured on other code: rerun \
+         `GLYPH_LOD_CSV=docs/{CSV_NAME} cargo bench --bench glyph_lod`, redraw with \
+         `dunetess figures` and update the table in docs/glyphs.md",
+        path.display()
     );
-    assert!(fs::read(&p).unwrap() == fs::read(&q).unwrap());
-    let _ = fs::remove_dir_all(&a);
-    let _ = fs::remove_dir_all(&b);
+    assert!(
+        rows.iter()
+            .all(|r| r.frame_ms > 0.0 && r.frames > 0 && r.threads > 0),
+        "{rows:?}"
+    );
+    // The file is exactly what the benchmark writes, so the shortest-text floats read
+    // back to the same bits and nothing was edited by hand.
+    assert_eq!(to_csv(&rows), text, "{} is not as written", path.display());
+    let table = lod_table_markdown(&rows);
+    let doc = fs::read_to_string(docs().join("glyphs.md")).unwrap();
+    assert!(
+        doc.contains(&table),
+        "the LOD table in docs/glyphs.md is not the one of docs/{CSV_NAME}:\n{table}"
+    );
 }
 
 #[test]

@@ -168,16 +168,9 @@ fn mesh_figure_surface_is_refined_and_independent() {
 #[test]
 fn lr_figures_are_written() {
     let dir = std::env::temp_dir().join(format!("dunetess-lr-fig-{}", std::process::id()));
-    let out = dunetess::figures::lr::write_lr_figures(&dir.join("figures")).expect("figures");
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs");
+    let out = dunetess::figures::lr::write_lr_figures(&dir, &data).expect("figures");
     assert!(out[0].ends_with("lr-mesh.png") && out[0].exists());
+    assert!(out[1].ends_with("lr-refine-cost.png") && out[1].exists());
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// `cargo test --release --test lr_independence -- --ignored` redraws the LR figures
-/// in docs/figures (the chart from docs/lr-refine-sweep.csv) without the other figures.
-#[test]
-#[ignore]
-fn write_lr_doc_figures() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/figures");
-    dunetess::figures::lr::write_lr_figures(&dir).expect("figures");
 }

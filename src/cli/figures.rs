@@ -13,6 +13,11 @@ pub struct FiguresArgs {
     /// Folder to write into (created if missing).
     #[arg(long, default_value = "docs/figures")]
     out: PathBuf,
+    /// Folder with the benchmarks' CSV files that the charts of timings are drawn from
+    /// (glyph-lod-tradeoff.csv, lr-refine-sweep.csv); a chart whose file is missing is
+    /// left out.
+    #[arg(long, default_value = "docs")]
+    data: PathBuf,
 }
 
 pub fn run(args: FiguresArgs) -> Result<ExitCode, CliError> {
@@ -20,8 +25,19 @@ pub fn run(args: FiguresArgs) -> Result<ExitCode, CliError> {
         path: args.out.display().to_string(),
         source,
     })?;
-    for path in crate::figures::write_all(&args.out)? {
+    for path in crate::figures::write_all(&args.out, &args.data)? {
         println!("wrote {}", path.display());
+    }
+    for source in crate::figures::CHART_SOURCES {
+        let csv = args.data.join(source.csv);
+        if !csv.exists() {
+            eprintln!(
+                "note: {} not drawn: no {} (written by `{}`)",
+                source.chart,
+                csv.display(),
+                source.command
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,226 +1,37 @@
-//! Speed against accuracy of the glyphs' LOD factor (issue 3, section 5): for each LOD
-//! factor, the triangles the primitive generator emits per glyph, the CPU oracle's frame
-//! time, and the geometric error of the tessellated glyph on screen; and the chart of
-//! them in `docs/glyphs.md`.
-//!
-//! The error is measured, not estimated. Every side triangle of every glyph (as
-//! [`super::glyphs::tessellate_glyph`] runs the real stages) is sampled on a barycentric
-//! grid of step 1/8 (edges and interior); each sample of the flat triangle is compared
-//! with the point of the exact surface at the same height and angle (the unit cylinder
-//! for the tail, the cone `r = 1 - y` for the head), both projected to the window, and
-//! the largest distance in pixels over the whole scene is the error. Caps are flat discs
-//! in their own plane, so their points lie on the exact surface; the rim's sag shows up
-//! on the side triangles that share it.
-//!
-//! The frame time is wall-clock time ([`Instant`]) of [`render::cpu::render`], the median
-//! of [`TIMING_RUNS`] runs after one warm-up: it is a measurement of this machine, so the
-//! chart, unlike the other figures, differs from run to run.
+//! The chart of the glyphs' LOD trade-off in `docs/glyphs.md`, `glyphs-lod-tradeoff.png`:
+//! geometric error, triangles per glyph and the CPU oracle's frame time against the LOD
+//! factor, drawn from the CSV file the benchmark writes ([`lod`](super::lod) says what
+//! is in it and why the timing is not taken here). The same file gives the same bytes.
 
+use std::io;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-use glam::Vec3;
-use rayon::prelude::*;
 
 use super::draw::{ACCENT, Canvas, GREY, INK, Rgba, WIRE, text_width};
-use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas, corners, tessellate_glyph, world_to_window};
+use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
+use super::lod::{CSV_NAME, LodRow, parse_csv};
 use super::{FigureError, write_png};
-use crate::glyph::evaluate::{bilinear, surface};
-use crate::glyph::geometry::{is_cap, is_head};
-use crate::glyph::transform::to_world;
-use crate::glyph::{GlyphInstance, GlyphLayer, GlyphUniforms};
-use crate::render::{self, RenderError};
-use crate::scene::Scene;
-
-/// The LOD factors measured, in pixels per tessellated edge.
-pub const LOD_FACTORS: [f32; 7] = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
-
-/// Timed renders per LOD factor (after one untimed warm-up); the median is reported.
-pub const TIMING_RUNS: usize = 5;
-
-/// One LOD factor's measurements.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LodRow {
-    /// Pixels per tessellated edge.
-    pub lod_factor: f32,
-    /// Glyphs placed.
-    pub glyphs: usize,
-    /// Triangles emitted by the primitive generator, over the glyphs placed.
-    pub triangles_per_glyph: f64,
-    /// Median wall-clock time of one CPU oracle frame, in milliseconds.
-    pub frame_ms: f64,
-    /// Largest screen distance between a tessellated glyph and its exact surface, px.
-    pub max_error_px: f32,
-}
-
-/// The scene of the measurement: 640x480, the dune field seen obliquely, a few hundred
-/// glyphs.
-pub const LOD_SCENE: &str = r#"
-[image]
-width = 640
-height = 480
-
-[camera]
-eye = [0.0, -50.0, 42.0]
-target = [0.0, 0.0, 0.0]
-fov_y = 45.0
-near = 1.0
-far = 400.0
-
-[glyphs]
-field = { analytic = "dunes", size = [96, 96], rect = [-48.0, -48.0, 48.0, 48.0] }
-spacing_mode = "default"
-goal_spacing = 40.0
-"#;
-
-/// [`LOD_SCENE`], parsed.
-///
-/// # Panics
-/// Only if the built-in scene text is invalid, which the tests exercise.
-#[must_use]
-pub fn lod_scene() -> Scene {
-    Scene::parse(LOD_SCENE, Path::new("<lod trade-off scene>"))
-        .expect("the built-in LOD scene parses")
-}
-
-/// Measures `scene` at every LOD factor of [`LOD_FACTORS`] (the scene's own LOD factor is
-/// replaced; a scene without glyphs gives rows of zeros).
-pub fn lod_tradeoff(scene: &Scene) -> Result<Vec<LodRow>, RenderError> {
-    LOD_FACTORS
-        .iter()
-        .map(|&lod| {
-            let mut s = scene.clone();
-            if let Some(g) = s.glyphs.as_mut() {
-                g.params.lod_factor = lod;
-            }
-            let prepared = render::prepare(&s)?;
-            let frame = render::cpu::render(&s, &prepared);
-            let mut times: Vec<f64> = (0..TIMING_RUNS)
-                .map(|_| {
-                    let t = Instant::now();
-                    let f = render::cpu::render(&s, &prepared);
-                    let ms = t.elapsed().as_secs_f64() * 1e3;
-                    std::hint::black_box(f);
-                    ms
-                })
-                .collect();
-            times.sort_by(f64::total_cmp);
-            let glyphs = prepared.glyphs.as_ref().map_or(0, |l| l.instances.len());
-            let triangles_per_glyph = if glyphs > 0 {
-                frame.stats.triangles_in as f64 / glyphs as f64
-            } else {
-                0.0
-            };
-            Ok(LodRow {
-                lod_factor: lod,
-                glyphs,
-                triangles_per_glyph,
-                frame_ms: times[times.len() / 2],
-                max_error_px: prepared.glyphs.as_ref().map_or(0.0, max_screen_error),
-            })
-        })
-        .collect()
-}
-
-/// The barycentric sample grid of step 1/8 over a triangle: corners, edges and interior.
-fn samples() -> Vec<(f32, f32, f32)> {
-    const N: u32 = 8;
-    let mut s = Vec::new();
-    for i in 0..=N {
-        for j in 0..=N - i {
-            let (a, b) = (i as f32 / N as f32, j as f32 / N as f32);
-            s.push((a, b, 1.0 - a - b));
-        }
-    }
-    s
-}
-
-/// The largest screen distance, in pixels, between a tessellated glyph of `layer` and
-/// its exact surface (see the module docs).
-#[must_use]
-pub fn max_screen_error(layer: &GlyphLayer) -> f32 {
-    let grid = samples();
-    layer
-        .instances
-        .par_iter()
-        .enumerate()
-        .map(|(i, inst)| glyph_error(inst, i as u32, &layer.uniforms, &grid))
-        .reduce(|| 0.0, f32::max)
-}
-
-fn glyph_error(
-    inst: &GlyphInstance,
-    index: u32,
-    u: &GlyphUniforms,
-    grid: &[(f32, f32, f32)],
-) -> f32 {
-    let mut worst = 0.0f32;
-    for p in tessellate_glyph(inst, index, u, None) {
-        if is_cap(p.part) {
-            continue;
-        }
-        let head = is_head(p.part);
-        let c = corners(&p);
-        let g = &p.verts[0];
-        // The evaluation stage's local positions at the generated points.
-        let local: Vec<Vec3> = p
-            .tess
-            .coords
-            .iter()
-            .map(|t| surface(bilinear(c, t[0], t[1]), t[0], t[1], false, head).0)
-            .collect();
-        let screen =
-            |q: Vec3| world_to_window(u, to_world(q, head, g.length, u.size, g.dir, g.center));
-        for tri in p.tess.indices.chunks_exact(3) {
-            let [a, b, d] = [0, 1, 2].map(|k| local[tri[k] as usize]);
-            for &(wa, wb, wd) in grid {
-                let s = a * wa + b * wb + d * wd;
-                let r = (s.x * s.x + s.z * s.z).sqrt();
-                if r.is_nan() || r <= 0.0 {
-                    continue;
-                }
-                let radius = if head { 1.0 - s.y } else { 1.0 };
-                let exact = Vec3::new(s.x / r * radius, s.y, s.z / r * radius);
-                if let (Some(ps), Some(pe)) = (screen(s), screen(exact)) {
-                    worst = worst.max(ps.truncate().distance(pe.truncate()));
-                }
-            }
-        }
-    }
-    worst
-}
-
-/// The rows as a markdown table.
-#[must_use]
-pub fn lod_table_markdown(rows: &[LodRow]) -> String {
-    let mut s = String::from(
-        "| LOD factor (px) | glyphs | triangles per glyph | max error (px) | CPU frame (ms) |\n\
-         | ---: | ---: | ---: | ---: | ---: |\n",
-    );
-    for r in rows {
-        s.push_str(&format!(
-            "| {} | {} | {:.1} | {:.2} | {:.1} |\n",
-            r.lod_factor, r.glyphs, r.triangles_per_glyph, r.max_error_px, r.frame_ms
-        ));
-    }
-    s
-}
-
-/// Measures [`lod_scene`] and writes the chart `glyphs-lod-tradeoff.png` into `dir`.
-///
-/// # Panics
-/// Only if the built-in scene cannot be placed, which the tests exercise.
-pub fn write_lod_tradeoff(dir: &Path) -> Result<(PathBuf, Vec<LodRow>), FigureError> {
-    let rows = lod_tradeoff(&lod_scene()).expect("the built-in LOD scene places");
-    Ok((write_lod_chart(dir, &rows)?, rows))
-}
 
 /// The chart's file name.
 pub const CHART_NAME: &str = "glyphs-lod-tradeoff.png";
 
+/// Draws the chart into `dir` from `data/glyph-lod-tradeoff.csv`; `None` (and nothing
+/// written) when there is no such file, as in a checkout without the benchmark's output.
+pub fn write_lod_tradeoff(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
+    let path = data.join(CSV_NAME);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(FigureError::Read { path, source }),
+    };
+    let rows = parse_csv(&text).map_err(|message| FigureError::Csv {
+        path: path.clone(),
+        message,
+    })?;
+    write_lod_chart(dir, &rows).map(Some)
+}
+
 /// Draws `rows` as the chart `glyphs-lod-tradeoff.png` in `dir`: error, triangles per
-/// glyph and frame time against the LOD factor on a log axis. The same rows give the
-/// same bytes.
+/// glyph and frame time against the LOD factor on a log axis.
 pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureError> {
     super::create_dir(dir)?;
     let (pw, ph) = (330.0f32, 250.0f32);
@@ -234,19 +45,23 @@ pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureErr
         width,
         height,
     })?;
-    let xs: Vec<f32> = rows.iter().map(|r| r.lod_factor).collect();
+    let xs: Vec<f32> = rows.iter().map(|r| r.measured.lod_factor).collect();
     let series: [(&str, &str, Vec<f64>, bool, Rgba); 3] = [
         (
             "geometric error",
             "px",
-            rows.iter().map(|r| f64::from(r.max_error_px)).collect(),
+            rows.iter()
+                .map(|r| f64::from(r.measured.max_error_px))
+                .collect(),
             false,
             ACCENT,
         ),
         (
             "triangles per glyph",
             "",
-            rows.iter().map(|r| r.triangles_per_glyph).collect(),
+            rows.iter()
+                .map(|r| r.measured.triangles_per_glyph())
+                .collect(),
             true,
             WIRE,
         ),
@@ -258,7 +73,7 @@ pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureErr
             Rgba(40, 140, 60, 255),
         ),
     ];
-    let glyphs = rows.first().map_or(0, |r| r.glyphs);
+    let glyphs = rows.first().map_or(0, |r| r.measured.glyphs);
     let heading = format!("speed against accuracy: 640x480, {glyphs} glyphs");
     c.text(MARGIN, MARGIN, TEXT, &heading, INK);
     for (k, (title, unit, ys, log_y, color)) in series.iter().enumerate() {

@@ -16,6 +16,12 @@ use crate::lr::{LrSurface, RefineOptions};
 
 const SIZE: u32 = 520;
 
+/// The sweep's CSV file, in the data folder.
+pub const SWEEP_CSV: &str = "lr-refine-sweep.csv";
+
+/// The chart drawn from [`SWEEP_CSV`].
+pub const COST_CHART: &str = "lr-refine-cost.png";
+
 fn canvas(dir: &Path, name: &str, w: u32, h: u32) -> Result<Canvas, FigureError> {
     Canvas::new(w, h).ok_or_else(|| FigureError::Canvas {
         path: dir.join(name),
@@ -111,7 +117,7 @@ fn read_sweep(path: &Path) -> Option<Vec<(String, f64, f64)>> {
 }
 
 fn cost_chart(dir: &Path, csv: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let name = "lr-refine-cost.png";
+    let name = COST_CHART;
     let Some(rows) = read_sweep(csv) else {
         return Ok(None);
     };
@@ -159,15 +165,11 @@ fn cost_chart(dir: &Path, csv: &Path) -> Result<Option<PathBuf>, FigureError> {
     write_png(&c.pixmap, dir, name).map(Some)
 }
 
-/// Writes the LR B-spline figures into `dir` (the chart only if
-/// `dir/../lr-refine-sweep.csv` exists) and returns the written paths.
-pub fn write_lr_figures(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
+/// Writes the LR B-spline figures into `dir` (the chart only if `data/lr-refine-sweep.csv`
+/// exists) and returns the written paths.
+pub fn write_lr_figures(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     create_dir(dir)?;
     let mut out = vec![mesh(dir)?];
-    let csv = dir
-        .parent()
-        .unwrap_or(Path::new("."))
-        .join("lr-refine-sweep.csv");
-    out.extend(cost_chart(dir, &csv)?);
+    out.extend(cost_chart(dir, &data.join(SWEEP_CSV))?);
     Ok(out)
 }

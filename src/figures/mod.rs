@@ -2,21 +2,25 @@
 //!
 //! The figures in `docs/` are generated, not drawn by hand, so that they always show what
 //! the code does: when the generator changes, `dunetess figures` redraws them. Every
-//! figure is deterministic (the same bytes on every run) so regenerating them produces
-//! no spurious changes, and each file is written through a temporary file and a rename
-//! so that a failed run never leaves half a PNG behind.
+//! figure is deterministic (the same bytes on every run and for any thread count), so
+//! regenerating them produces no spurious changes and `tests/figures_reproducible.rs`
+//! can hold `docs/figures/` to the code byte for byte. Nothing is timed while drawing:
+//! the charts of timings are drawn from CSV files that benchmarks write into `docs/`
+//! ([`CHART_SOURCES`]). Each file is written through a temporary file and a rename so
+//! that a failed run never leaves half a PNG behind.
 //!
 //! - [`write_tessellation_figures`]: the primitive generator's figures (`tess-*.png`).
 //! - [`write_glyph_figures`]: the arrow glyphs' figures, the paper's Figs. 4-9
 //!   (`glyphs-fig*.png`).
 //! - [`chart::write_lod_tradeoff`]: the glyphs' speed against accuracy
-//!   (`glyphs-lod-tradeoff.png`); it times renders, so unlike the others its bytes differ
-//!   between runs.
+//!   (`glyphs-lod-tradeoff.png`), from `glyph-lod-tradeoff.csv` ([`lod`]).
+//! - [`lr::write_lr_figures`]: the LR B-spline mesh and refinement cost (`lr-*.png`).
 //! - [`write_all`]: all of them.
 
 pub mod chart;
 mod draw;
 pub mod glyphs;
+pub mod lod;
 pub mod lr;
 mod tess;
 
@@ -27,13 +31,41 @@ use std::path::{Path, PathBuf};
 pub use glyphs::write_glyph_figures;
 pub use tess::write_tessellation_figures;
 
-/// Writes every figure into `dir`: the tessellation figures, the glyph figures and the
-/// LOD chart, and returns the written paths in that order.
-pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
+/// The CSV files in the data folder that charts are drawn from, each with its chart and
+/// the command that writes it.
+pub const CHART_SOURCES: [ChartSource; 2] = [
+    ChartSource {
+        csv: lod::CSV_NAME,
+        chart: chart::CHART_NAME,
+        command: "GLYPH_LOD_CSV=docs/glyph-lod-tradeoff.csv cargo bench --bench glyph_lod",
+    },
+    ChartSource {
+        csv: lr::SWEEP_CSV,
+        chart: lr::COST_CHART,
+        command: "LRS_TOOL=lrs_tool python3 benches/lr_compare.py",
+    },
+];
+
+/// A chart drawn from a benchmark's CSV file.
+#[derive(Clone, Copy, Debug)]
+pub struct ChartSource {
+    /// The CSV file's name in the data folder.
+    pub csv: &'static str,
+    /// The chart's file name.
+    pub chart: &'static str,
+    /// What writes the CSV file, run from the repository's root.
+    pub command: &'static str,
+}
+
+/// Writes every figure into `dir`: the tessellation figures, the glyph figures, the LOD
+/// chart and the LR figures, and returns the written paths in that order. The charts
+/// are drawn from the CSV files of [`CHART_SOURCES`] in `data` (`docs/` in a checkout);
+/// a chart whose file is missing is left out.
+pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = write_tessellation_figures(dir)?;
     written.extend(write_glyph_figures(dir)?);
-    written.push(chart::write_lod_tradeoff(dir)?.0);
-    written.extend(lr::write_lr_figures(dir)?);
+    written.extend(chart::write_lod_tradeoff(dir, data)?);
+    written.extend(lr::write_lr_figures(dir, data)?);
     Ok(written)
 }
 
@@ -72,6 +104,10 @@ pub enum FigureError {
     Encode { path: PathBuf, message: String },
     #[error("{}: cannot write: {source}", .path.display())]
     Write { path: PathBuf, source: io::Error },
+    #[error("{}: cannot read: {source}", .path.display())]
+    Read { path: PathBuf, source: io::Error },
+    #[error("{}: {message}", .path.display())]
+    Csv { path: PathBuf, message: String },
 }
 
 /// Encodes `pixmap` and writes it to `dir/name` through a temporary file in the same
