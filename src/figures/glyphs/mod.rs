@@ -6,7 +6,7 @@
 //! (Fig. 7 steps 1-5) or a rejected alternative (Fig. 9's paper normal), a small variant
 //! program defined beside its figure that reuses the real vertex and control stages and
 //! changes only what the figure is about. Wireframes are the primitive generator's
-//! triangles as the stages produce them ([`tessellate_glyph`]), projected like the
+//! triangles as the stages produce them (`stages::tessellate_glyph`), projected like the
 //! pipeline projects them and drawn with the raster module's lines, depth-tested against
 //! the shaded picture so that hidden edges stay hidden.
 //!
