@@ -59,7 +59,7 @@ fn overdraw(n: usize) -> Vec<FlatQuad> {
 }
 
 fn render(program: &FlatQuads<'_>, state: &State) -> Stats {
-    let mut fb = Framebuffer::new(W, H, [0, 0, 0, 255]);
+    let mut fb = Framebuffer::new(W, H, [0, 0, 0, 255]).unwrap();
     let d = Draw {
         program,
         input: &(),

@@ -23,7 +23,7 @@ fn layer(name: &str, w: u32, h: u32, params: &GlyphParams) -> GlyphLayer {
 }
 
 fn cpu(layer: &GlyphLayer, w: u32, h: u32) -> Framebuffer {
-    let mut fb = Framebuffer::new(w, h, BACKGROUND);
+    let mut fb = Framebuffer::new(w, h, BACKGROUND).unwrap();
     let program = layer.program();
     draw(&mut fb, &State::default(), &layer.draw(&program));
     fb
@@ -79,23 +79,23 @@ fn glyph_cpu_and_gpu_renders_agree() {
         let fb = cpu(&l, w, h);
         let img = render_glyphs(&ctx, w, h, BACKGROUND, &l).unwrap();
         let n = (w * h) as usize;
-        let equal = (0..n).filter(|&i| fb.color[i] == img.color[i]).count();
+        let equal = (0..n).filter(|&i| fb.color()[i] == img.color[i]).count();
         let near = (0..n)
             .filter(|&i| {
-                fb.color[i]
+                fb.color()[i]
                     .iter()
                     .zip(img.color[i])
                     .all(|(a, b)| a.abs_diff(b) <= 2)
             })
             .count();
-        let cov_cpu = fb.color.iter().filter(|&&c| c != BACKGROUND).count();
+        let cov_cpu = fb.color().iter().filter(|&&c| c != BACKGROUND).count();
         let cov_gpu = img.color.iter().filter(|&&c| c != BACKGROUND).count();
-        let depth_equal = (0..n).filter(|&i| fb.depth[i] == img.depth[i]).count();
-        let covered = (0..n).filter(|&i| fb.color[i] != BACKGROUND || img.color[i] != BACKGROUND);
+        let depth_equal = (0..n).filter(|&i| fb.depth()[i] == img.depth[i]).count();
+        let covered = (0..n).filter(|&i| fb.color()[i] != BACKGROUND || img.color[i] != BACKGROUND);
         let (mut cov, mut cov_equal) = (0usize, 0usize);
         for i in covered {
             cov += 1;
-            cov_equal += usize::from(fb.color[i] == img.color[i]);
+            cov_equal += usize::from(fb.color()[i] == img.color[i]);
         }
         println!(
             "{name}: {} glyphs, exact {:.4} (of glyph pixels {:.4}), within 2/255 {:.4}, depth exact {:.4}, coverage cpu {cov_cpu} gpu {cov_gpu} ({})",
@@ -139,8 +139,8 @@ fn glyphs_crossing_the_near_plane_render_on_both_paths() {
         .count();
     assert!(near > 0, "some glyph reaches the near plane");
     let fb = cpu(&l, w, h);
-    assert!(fb.depth.iter().all(|d| (0.0..=1.0).contains(d)));
-    let cov_cpu = fb.color.iter().filter(|&&c| c != BACKGROUND).count();
+    assert!(fb.depth().iter().all(|d| (0.0..=1.0).contains(d)));
+    let cov_cpu = fb.color().iter().filter(|&&c| c != BACKGROUND).count();
     assert!(cov_cpu > 0);
     let Some(ctx) = context_or_skip("glyphs_crossing_the_near_plane_render_on_both_paths") else {
         return;
@@ -148,7 +148,7 @@ fn glyphs_crossing_the_near_plane_render_on_both_paths() {
     let img = render_glyphs(&ctx, w, h, BACKGROUND, &l).unwrap();
     let cov_gpu = img.color.iter().filter(|&&c| c != BACKGROUND).count();
     let n = (w * h) as usize;
-    let equal = (0..n).filter(|&i| fb.color[i] == img.color[i]).count();
+    let equal = (0..n).filter(|&i| fb.color()[i] == img.color[i]).count();
     println!(
         "near plane: {} glyphs, coverage cpu {cov_cpu} gpu {cov_gpu}, exact {:.4}",
         l.instances.len(),

@@ -51,11 +51,11 @@ fn hex(bytes: impl AsRef<[u8]>) -> String {
 /// encoder update cannot change them).
 fn digests(fb: &Framebuffer) -> (String, String) {
     let depth: Vec<u8> = fb
-        .depth
+        .depth()
         .iter()
         .flat_map(|d| d.to_bits().to_le_bytes())
         .collect();
-    (hex(fb.color.concat()), hex(depth))
+    (hex(fb.color().concat()), hex(depth))
 }
 
 /// The dunes scene reads its field from an EXR file, written from the analytic field.
@@ -150,7 +150,7 @@ fn oracle_reproduces_every_golden_bit_for_bit() {
         let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(
             bits(&exr),
-            bits(&fb.depth),
+            bits(fb.depth()),
             "{name}: depth differs from its EXR"
         );
     }
@@ -183,9 +183,9 @@ fn one_thread_and_many_threads_give_identical_bytes() {
             pool.install(|| render_cpu(&scene))
         };
         let (one, many) = (run(1), run(5));
-        assert_eq!(one.color, many.color, "{}", path.display());
+        assert_eq!(one.color(), many.color(), "{}", path.display());
         assert_eq!(digests(&one), digests(&many), "{}", path.display());
-        assert_eq!(one.ids, many.ids, "{}", path.display());
+        assert_eq!(one.ids(), many.ids(), "{}", path.display());
     }
 }
 

@@ -171,7 +171,7 @@ fn fill_rule_draws_each_pixel_of_a_full_screen_tessellated_grid_exactly_once() {
         let mut program = FlatQuads::new(&quads, Mat4::IDENTITY);
         program.spacing = spacing;
         let rec = Recording::new(program, w, h);
-        let mut fb = Framebuffer::new(w, h, BG);
+        let mut fb = Framebuffer::new(w, h, BG).unwrap();
         let stats = run(&mut fb, &no_depth(), &rec, quads.len());
         let counts = rec.counts();
         let bad: Vec<_> = (0..counts.len())
@@ -183,7 +183,7 @@ fn fill_rule_draws_each_pixel_of_a_full_screen_tessellated_grid_exactly_once() {
             "{spacing:?}: pixels not drawn exactly once: {bad:?}"
         );
         assert_eq!(stats.fragments_shaded, (w * h) as u64);
-        assert!(fb.ids.iter().all(|&id| id != 0));
+        assert!(fb.ids().iter().all(|&id| id != 0));
     }
 }
 
@@ -204,7 +204,7 @@ fn watertight_tessellated_patch_grid() {
         let mut program = FlatQuads::new(&quads, proj * view);
         program.spacing = spacing;
         let rec = Recording::new(program, w, h);
-        let mut fb = Framebuffer::new(w, h, BG);
+        let mut fb = Framebuffer::new(w, h, BG).unwrap();
         run(&mut fb, &no_depth(), &rec, quads.len());
         let counts = rec.counts();
         // The plane fills the view below its horizon, and ends far beyond it: every
@@ -235,24 +235,24 @@ fn near_plane_crossing_patch_is_clipped_not_exploded() {
     )];
     let program = FlatQuads::new(&quads, proj * view);
     let rec = Recording::new(program, w, h);
-    let mut fb = Framebuffer::new(w, h, BG);
+    let mut fb = Framebuffer::new(w, h, BG).unwrap();
     let stats = run(&mut fb, &State::default(), &rec, 1);
     assert!(stats.triangles_clipped > 0 && stats.triangles_in > 0);
     // Horizon at the middle row (the eye looks horizontally): the plane ends at y = 20,
     // below it; nothing above the middle row may be drawn.
     for y in h / 2..h {
         for x in 0..w {
-            assert_eq!(fb.ids[fb.index(x, y)], 0, "sky painted at ({x}, {y})");
+            assert_eq!(fb.ids()[fb.index(x, y)], 0, "sky painted at ({x}, {y})");
         }
     }
     // The bottom rows are ground.
-    assert!((0..w).all(|x| fb.ids[fb.index(x, 0)] == 1));
+    assert!((0..w).all(|x| fb.ids()[fb.index(x, 0)] == 1));
     assert!(rec.counts().iter().all(|&c| c <= 1));
     // Depth stays within [0, 1] and varyings within the patch's domain.
-    assert!(fb.depth.iter().all(|&d| (0.0..=1.0).contains(&d)));
+    assert!(fb.depth().iter().all(|&d| (0.0..=1.0).contains(&d)));
     for y in 0..h {
         for x in 0..w {
-            if fb.ids[fb.index(x, y)] == 1 {
+            if fb.ids()[fb.index(x, y)] == 1 {
                 let [u, v, _] = rec.recorded(x, y);
                 assert!(
                     (-1e-4..=1.0001).contains(&u) && (-1e-4..=1.0001).contains(&v),
@@ -278,14 +278,14 @@ fn perspective_correct_interpolation_matches_analytic() {
     ];
     let quads = [quad(c, [1.0; 4], 1, 1.0)];
     let rec = Recording::new(FlatQuads::new(&quads, proj), w, h);
-    let mut fb = Framebuffer::new(w, h, BG);
+    let mut fb = Framebuffer::new(w, h, BG).unwrap();
     run(&mut fb, &State::default(), &rec, 1);
     let tan = (fovy as f64 * 0.5).tan();
     let (mut checked, mut worst) = (0, 0.0f64);
     let mut nonlinearity = 0.0f64;
     for y in 0..h {
         for x in 0..w {
-            if fb.ids[fb.index(x, y)] != 1 {
+            if fb.ids()[fb.index(x, y)] != 1 {
                 continue;
             }
             let dx = ((x as f64 + 0.5) / w as f64 * 2.0 - 1.0) * tan;
@@ -336,13 +336,13 @@ fn depth_test_keeps_nearest() {
     let mut results = Vec::new();
     for order in [[near, far], [far, near]] {
         let program = FlatQuads::new(&order, Mat4::IDENTITY);
-        let mut fb = Framebuffer::new(w, h, BG);
+        let mut fb = Framebuffer::new(w, h, BG).unwrap();
         run(&mut fb, &State::default(), &program, 2);
         let centre = fb.index(32, 32);
-        assert_eq!(fb.ids[centre], 1);
-        assert_eq!(fb.color[centre], [255, 0, 0, 255]);
+        assert_eq!(fb.ids()[centre], 1);
+        assert_eq!(fb.color()[centre], [255, 0, 0, 255]);
         // z_ndc = -0.5 -> window depth 0.25.
-        assert_eq!(fb.depth[centre], 0.25);
+        assert_eq!(fb.depth()[centre], 0.25);
         results.push(fb);
     }
     assert_eq!(
@@ -370,7 +370,7 @@ fn blending_is_in_submission_order() {
         ..State::default()
     };
     let render = |qs: &[FlatQuad]| {
-        let mut fb = Framebuffer::new(w, h, [20, 40, 60, 255]);
+        let mut fb = Framebuffer::new(w, h, [20, 40, 60, 255]).unwrap();
         run(
             &mut fb,
             &state,
@@ -385,11 +385,11 @@ fn blending_is_in_submission_order() {
         expect = blend_src_over(c, expect);
     }
     let centre = fb.index(34, 32);
-    assert_eq!(fb.color[centre], expect);
-    assert_eq!(fb.ids[centre], 3, "the last fragment's id");
+    assert_eq!(fb.color()[centre], expect);
+    assert_eq!(fb.ids()[centre], 3, "the last fragment's id");
     let reversed: Vec<FlatQuad> = squares.iter().rev().copied().collect();
     assert_ne!(
-        render(&reversed).color[centre],
+        render(&reversed).color()[centre],
         expect,
         "order must matter here"
     );
@@ -402,13 +402,13 @@ fn back_faces_are_culled_only_when_asked() {
     back.corners.swap(1, 3); // clockwise on screen
     let quads = [back];
     for (cull, expect) in [(false, 1), (true, 0)] {
-        let mut fb = Framebuffer::new(w, h, BG);
+        let mut fb = Framebuffer::new(w, h, BG).unwrap();
         let state = State {
             cull_back: cull,
             ..State::default()
         };
         run(&mut fb, &state, &FlatQuads::new(&quads, Mat4::IDENTITY), 1);
-        assert_eq!(fb.ids[fb.index(16, 16)], expect);
+        assert_eq!(fb.ids()[fb.index(16, 16)], expect);
     }
 }
 
@@ -418,7 +418,7 @@ fn point_mode_draws_a_square_per_generated_point() {
     let quads = [flat_square(0.0, [1.0; 4], 1, 0.75, 0.0)];
     let mut program = FlatQuads::new(&quads, Mat4::IDENTITY);
     program.point_mode = true;
-    let mut fb = Framebuffer::new(w, h, BG);
+    let mut fb = Framebuffer::new(w, h, BG).unwrap();
     let state = State {
         point_size: 3.0,
         depth_test: false,
@@ -428,7 +428,7 @@ fn point_mode_draws_a_square_per_generated_point() {
     // Level 2 everywhere: a 3 x 3 lattice of points, well apart, 9 pixels each.
     assert_eq!(stats.points_in, 9);
     assert_eq!(stats.fragments_shaded, 81);
-    assert_eq!(fb.ids.iter().filter(|&&i| i == 1).count(), 81);
+    assert_eq!(fb.ids().iter().filter(|&&i| i == 1).count(), 81);
 }
 
 #[test]
@@ -476,7 +476,7 @@ fn one_thread_and_many_threads_give_identical_bytes() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut fb = Framebuffer::new(w, h, [10, 20, 30, 255]);
+            let mut fb = Framebuffer::new(w, h, [10, 20, 30, 255]).unwrap();
             let stats = run(&mut fb, &state, &program, quads.len());
             (fb, stats)
         })
@@ -484,13 +484,17 @@ fn one_thread_and_many_threads_give_identical_bytes() {
     let (one, s1) = render(1);
     for threads in [2, 4, 7] {
         let (many, sn) = render(threads);
-        assert_eq!(one.color, many.color, "{threads} threads: colour differs");
         assert_eq!(
-            one.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
-            many.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+            one.color(),
+            many.color(),
+            "{threads} threads: colour differs"
+        );
+        assert_eq!(
+            one.depth().iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+            many.depth().iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
             "{threads} threads: depth differs"
         );
-        assert_eq!(one.ids, many.ids, "{threads} threads: ids differ");
+        assert_eq!(one.ids(), many.ids(), "{threads} threads: ids differ");
         assert_eq!(s1, sn);
     }
     assert!(s1.triangles_clipped > 0 && s1.fragments_shaded > (w * h) as u64 / 2);
@@ -504,13 +508,13 @@ fn isolines_draw_one_pixel_per_column_per_line() {
     let quads = [q];
     let mut program = FlatQuads::new(&quads, Mat4::IDENTITY);
     program.domain = dunetess::tess::Domain::Isolines;
-    let mut fb = Framebuffer::new(w, h, BG);
+    let mut fb = Framebuffer::new(w, h, BG).unwrap();
     let stats = run(&mut fb, &no_depth(), &program, 1);
     assert_eq!(stats.lines_in, 32);
     // Lines at v = 0, 1/4, 1/2, 3/4: window rows 0, 16, 32, 48; segments meet without
     // sharing a column.
     assert_eq!(stats.fragments_shaded, 4 * w as u64);
     for y in [0, 16, 32, 48] {
-        assert!((0..w).all(|x| fb.ids[fb.index(x, y)] == 1), "row {y}");
+        assert!((0..w).all(|x| fb.ids()[fb.index(x, y)] == 1), "row {y}");
     }
 }

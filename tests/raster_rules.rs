@@ -267,10 +267,10 @@ fn src_over_blending_matches_the_blend_equation() {
 fn framebuffer_files_are_written_top_row_first() {
     let dir = std::env::temp_dir().join(format!("dunetess-raster-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut fb = Framebuffer::new(3, 2, [0, 0, 0, 255]);
+    let mut fb = Framebuffer::new(3, 2, [0, 0, 0, 255]).unwrap();
     let bottom_left = fb.index(0, 0);
-    fb.color[bottom_left] = [255, 0, 0, 255];
-    fb.depth[bottom_left] = 0.25;
+    fb.color_mut()[bottom_left] = [255, 0, 0, 255];
+    fb.depth_mut()[bottom_left] = 0.25;
     let png = dir.join("c.png");
     fb.write_png(&png).unwrap();
     let img = image::open(&png).unwrap().to_rgba8();
@@ -307,7 +307,7 @@ fn framebuffer_files_are_written_top_row_first() {
 
 #[test]
 fn writing_into_a_missing_directory_names_the_file() {
-    let fb = Framebuffer::new(2, 2, [0; 4]);
+    let fb = Framebuffer::new(2, 2, [0; 4]).unwrap();
     let path = std::path::Path::new("/nonexistent-dunetess-dir/out.png");
     let err = fb.write_png(path).unwrap_err().to_string();
     assert!(err.contains("/nonexistent-dunetess-dir/out.png"), "{err}");

@@ -37,7 +37,7 @@ pub enum CheckError {
 
 /// Top-down RGBA8 rows, as image files hold them.
 pub fn image(fb: &Framebuffer) -> Rgba8Image {
-    Rgba8Image::new(fb.width, fb.height, fb.to_rgba8_top_down())
+    Rgba8Image::new(fb.width(), fb.height(), fb.to_rgba8_top_down())
         .expect("a framebuffer has width * height pixels")
 }
 

@@ -68,8 +68,9 @@ pub fn cpu_frame(
 
 /// The id buffer as a PNG (top row first), ids spread over r, g and b.
 fn write_ids(fb: &Framebuffer, path: &Path) -> Result<(), CliError> {
-    let mut ids = Framebuffer::new(fb.width, fb.height, [0, 0, 0, 255]);
-    for (dst, &id) in ids.color.iter_mut().zip(&fb.ids) {
+    let mut ids = Framebuffer::new(fb.width(), fb.height(), [0, 0, 0, 255])
+        .expect("the same size as an existing framebuffer");
+    for (dst, &id) in ids.color_mut().iter_mut().zip(fb.ids()) {
         let [r, g, b, _] = id.to_le_bytes();
         *dst = [r, g, b, 255];
     }

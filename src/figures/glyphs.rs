@@ -79,7 +79,7 @@ pub(super) fn canvas(width: u32, height: u32) -> Result<Canvas, CanvasSize> {
 /// Pastes a framebuffer with its top-left corner at (x, y), rows flipped to the canvas's
 /// y-down order. Framebuffers here are opaque, so straight and premultiplied alpha agree.
 fn paste(c: &mut Canvas, fb: &Framebuffer, x: f32, y: f32) {
-    paste_rgba(c, fb.to_rgba8_top_down(), fb.width, fb.height, x, y);
+    paste_rgba(c, fb.to_rgba8_top_down(), fb.width(), fb.height(), x, y);
 }
 
 fn paste_rgba(c: &mut Canvas, data: Vec<u8>, w: u32, h: u32, x: f32, y: f32) {
@@ -241,7 +241,7 @@ fn draw_wire(fb: &mut Framebuffer, segments: &[(Vec3, Vec3)], rgba: [f32; 4], bi
         line.rasterize(rect, |x, y, t| {
             let z = a.z + (b.z - a.z) * t;
             let i = fb.index(x, y);
-            if z <= fb.depth[i] + bias {
+            if z <= fb.depth()[i] + bias {
                 fb.put_color(x, y, rgba, true);
             }
         });
@@ -301,7 +301,7 @@ fn render_program<P: Program<Input = Vec<GlyphInstance>>>(
     layer: &GlyphLayer,
 ) -> (Framebuffer, pipeline::Stats) {
     let [w, h] = layer.uniforms.viewport;
-    let mut fb = Framebuffer::new(w as u32, h as u32, BACKGROUND);
+    let mut fb = Framebuffer::new(w as u32, h as u32, BACKGROUND).unwrap();
     let stats = pipeline::draw(
         &mut fb,
         &State::default(),
@@ -388,7 +388,7 @@ fn field_rect(scene: &Scene) -> [f32; 4] {
 
 fn render_scene(scene: &Scene) -> (Framebuffer, GlyphLayer) {
     let layer = prepare(scene);
-    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND);
+    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
     let program = layer.program();
     pipeline::draw(&mut fb, &State::default(), &layer.draw(&program));
     (fb, layer)
@@ -420,9 +420,9 @@ fn static_image(scene: &Scene, layer: &GlyphLayer) -> Framebuffer {
     let inv = (u.proj * u.view).inverse();
     let [x0, y0, x1, y1] = field.rect();
     let (fw, fh) = (field.width(), field.height());
-    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND);
-    for py in 0..fb.height {
-        for px in 0..fb.width {
+    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
+    for py in 0..fb.height() {
+        for px in 0..fb.width() {
             let Some(p) = ground_point(&inv, u, px as f32 + 0.5, py as f32 + 0.5) else {
                 continue;
             };
@@ -440,7 +440,7 @@ fn static_image(scene: &Scene, layer: &GlyphLayer) -> Framebuffer {
                 [215, 215, 220, 255]
             };
             let idx = fb.index(px, py);
-            fb.color[idx] = rgba;
+            fb.color_mut()[idx] = rgba;
         }
     }
     fb
@@ -848,10 +848,10 @@ fn fig7() -> Result<Pixmap, CanvasSize> {
                 let rect = fb.rect();
                 for &(a, b) in &normals {
                     let (ax, ay) = (a.x as u32, a.y as u32);
-                    if ax >= fb.width || ay >= fb.height {
+                    if ax >= fb.width() || ay >= fb.height() {
                         continue;
                     }
-                    if a.z > fb.depth[fb.index(ax, ay)] + CLOSE_UP_BIAS {
+                    if a.z > fb.depth()[fb.index(ax, ay)] + CLOSE_UP_BIAS {
                         continue;
                     }
                     if let Some(line) = Line::setup([a.x, a.y], [b.x, b.y]) {
@@ -876,7 +876,7 @@ fn fig7() -> Result<Pixmap, CanvasSize> {
                     line.rasterize(rect, |px, py, t| {
                         let z = a.z + (b.z - a.z) * t;
                         let i = fb.index(px, py);
-                        if z <= fb.depth[i] + CLOSE_UP_BIAS {
+                        if z <= fb.depth()[i] + CLOSE_UP_BIAS {
                             fb.put_color(px, py, faint, true);
                         }
                     });

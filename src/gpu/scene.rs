@@ -12,13 +12,8 @@ use crate::scene::Scene;
 /// framebuffer.
 pub fn framebuffer(img: GpuImage) -> Framebuffer {
     let n = img.color.len();
-    Framebuffer {
-        width: img.width,
-        height: img.height,
-        color: img.color,
-        depth: img.depth,
-        ids: vec![0; n],
-    }
+    Framebuffer::from_parts(img.width, img.height, img.color, img.depth, vec![0; n])
+        .expect("a read-back holds width * height pixels")
 }
 
 /// Draws the scene's prepared layers (`glyphs`: its glyph layer, if any) on `ctx`.

@@ -62,11 +62,11 @@ impl std::ops::AddAssign for Stats {
 /// thread pool; the bytes written do not depend on its size.
 pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>) -> Stats {
     let n = draw.program.patch_vertices() as u32;
-    if n == 0 || fb.width == 0 || fb.height == 0 {
+    if n == 0 {
         return Stats::default();
     }
     let per_instance = draw.vertices / n;
-    let fixed = Fixed::new(state, fb.width, fb.height);
+    let fixed = Fixed::new(state, fb.width(), fb.height());
     // Patches of one draw share few distinct level sets (a glyph's sides, say): each
     // worker keeps its own memo of the primitive generator.
     let patches: Vec<PatchGeometry> = (0..draw.instances as u64 * per_instance as u64)
@@ -85,8 +85,8 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
     }
 
     // Binning, in submission order.
-    let tiles_x = fb.width.div_ceil(TILE);
-    let tiles_y = fb.height.div_ceil(TILE);
+    let tiles_x = fb.width().div_ceil(TILE);
+    let tiles_y = fb.height().div_ceil(TILE);
     let mut bins: Vec<Vec<(u32, u32)>> = vec![Vec::new(); (tiles_x * tiles_y) as usize];
     for (pi, p) in patches.iter().enumerate() {
         for (k, prim) in p.primitives.iter().enumerate() {
@@ -108,8 +108,8 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
             let rect = Rect::new(
                 tx * TILE,
                 ty * TILE,
-                ((tx + 1) * TILE).min(fb_ref.width),
-                ((ty + 1) * TILE).min(fb_ref.height),
+                ((tx + 1) * TILE).min(fb_ref.width()),
+                ((ty + 1) * TILE).min(fb_ref.height()),
             );
             // A tile no primitive touches keeps the framebuffer as it is: no copies.
             if bin.is_empty() {
@@ -145,9 +145,9 @@ impl TileBuffers {
         };
         for y in r.y0..r.y1 {
             let (a, b) = (fb.index(r.x0, y), fb.index(r.x1 - 1, y) + 1);
-            t.color.extend_from_slice(&fb.color[a..b]);
-            t.depth.extend_from_slice(&fb.depth[a..b]);
-            t.ids.extend_from_slice(&fb.ids[a..b]);
+            t.color.extend_from_slice(&fb.color()[a..b]);
+            t.depth.extend_from_slice(&fb.depth()[a..b]);
+            t.ids.extend_from_slice(&fb.ids()[a..b]);
         }
         t
     }
@@ -157,9 +157,9 @@ impl TileBuffers {
         for (row, y) in (r.y0..r.y1).enumerate() {
             let a = fb.index(r.x0, y);
             let s = row * w;
-            fb.color[a..a + w].copy_from_slice(&self.color[s..s + w]);
-            fb.depth[a..a + w].copy_from_slice(&self.depth[s..s + w]);
-            fb.ids[a..a + w].copy_from_slice(&self.ids[s..s + w]);
+            fb.color_mut()[a..a + w].copy_from_slice(&self.color[s..s + w]);
+            fb.depth_mut()[a..a + w].copy_from_slice(&self.depth[s..s + w]);
+            fb.ids_mut()[a..a + w].copy_from_slice(&self.ids[s..s + w]);
         }
     }
 }

@@ -65,7 +65,7 @@ impl Fixed {
     pub fn new(state: &State, width: u32, height: u32) -> Fixed {
         let half = [width as f32 * 0.5, height as f32 * 0.5];
         // The guard band reaches MAX_WINDOW_COORD / 2 pixels beyond the viewport's
-        // centre, so with viewports up to MAX_DIMENSION = MAX_WINDOW_COORD / 2 every
+        // centre, so with viewports up to MAX_IMAGE_SIDE = MAX_WINDOW_COORD / 2 every
         // window coordinate stays within MAX_WINDOW_COORD.
         let band = MAX_WINDOW_COORD * 0.5;
         let planes = ClipPlanes {

@@ -9,71 +9,189 @@ use thiserror::Error;
 use super::blend;
 use super::fixed::Rect;
 
-/// The largest width or height: the guard band ([`super::MAX_WINDOW_COORD`]) must
-/// reach at least half a viewport beyond each side.
-pub const MAX_DIMENSION: u32 = 16384;
+/// The largest width or height of an image, for every layer that makes one: the guard
+/// band ([`super::MAX_WINDOW_COORD`]) must reach at least half a viewport beyond each
+/// side, and it keeps a typo in a scene file from allocating gigabytes.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
 
 /// Colour, depth and id planes of `width * height` pixels, row 0 at the bottom.
+///
+/// The fields are private so that the planes always hold exactly `width * height`
+/// pixels and the size stays within `1..=MAX_IMAGE_SIDE`: every index computed from
+/// (x, y) is then in bounds. The planes can be written through the `_mut` accessors,
+/// which hand out slices, never the vectors.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Framebuffer {
-    pub width: u32,
-    pub height: u32,
-    /// Straight-alpha RGBA8, row-major, row 0 = bottom.
-    pub color: Vec<[u8; 4]>,
-    /// Window depth in [0, 1], cleared to 1.0 (the far plane).
-    pub depth: Vec<f32>,
-    /// Object ids; 0 is the background.
-    pub ids: Vec<u32>,
+    width: u32,
+    height: u32,
+    color: Vec<[u8; 4]>,
+    depth: Vec<f32>,
+    ids: Vec<u32>,
+}
+
+/// Why a framebuffer could not be made: its size, or planes that do not match it.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum FramebufferSizeError {
+    /// A side is 0 or larger than [`MAX_IMAGE_SIDE`].
+    #[error("framebuffer {width}x{height}: width and height must be 1..={MAX_IMAGE_SIDE}")]
+    Size {
+        /// The width asked for.
+        width: u32,
+        /// The height asked for.
+        height: u32,
+    },
+    /// A plane given to [`Framebuffer::from_parts`] does not hold `width * height` values.
+    #[error(
+        "framebuffer {width}x{height} needs {} values per plane, got {color} colours, {depth} depths and {ids} ids",
+        *width as u64 * *height as u64
+    )]
+    PlaneLength {
+        /// The width given.
+        width: u32,
+        /// The height given.
+        height: u32,
+        /// Length of the colour plane given.
+        color: usize,
+        /// Length of the depth plane given.
+        depth: usize,
+        /// Length of the id plane given.
+        ids: usize,
+    },
 }
 
 /// Why writing a framebuffer to a file failed; each names the file.
 #[derive(Debug, Error)]
 pub enum FramebufferError {
+    /// The PNG encoder or the file system refused the colour plane.
     #[error("cannot write PNG {path}: {source}")]
     Png {
+        /// The file asked for.
         path: PathBuf,
+        /// The encoder's error.
         #[source]
         source: image::ImageError,
     },
+    /// The EXR encoder or the file system refused the depth plane.
     #[error("cannot write EXR {path}: {source}")]
     Exr {
+        /// The file asked for.
         path: PathBuf,
+        /// The encoder's error.
         #[source]
         source: exr::error::Error,
     },
+    /// The finished temporary file could not be renamed to its final name.
     #[error("cannot move the finished file into place at {path}: {source}")]
     Rename {
+        /// The file asked for.
         path: PathBuf,
+        /// The file system's error.
         #[source]
         source: std::io::Error,
-    },
-    #[error("cannot write {path}: the framebuffer is empty ({width}x{height})")]
-    Empty {
-        path: PathBuf,
-        width: u32,
-        height: u32,
     },
 }
 
 impl Framebuffer {
     /// A framebuffer cleared to `clear_rgba`, depth 1.0 and id 0.
-    ///
-    /// # Panics
-    /// If `width` or `height` exceeds [`MAX_DIMENSION`].
-    #[must_use]
-    pub fn new(width: u32, height: u32, clear_rgba: [u8; 4]) -> Framebuffer {
-        assert!(
-            width <= MAX_DIMENSION && height <= MAX_DIMENSION,
-            "framebuffer {width}x{height} exceeds {MAX_DIMENSION} pixels on a side"
-        );
+    pub fn new(
+        width: u32,
+        height: u32,
+        clear_rgba: [u8; 4],
+    ) -> Result<Framebuffer, FramebufferSizeError> {
+        check_size(width, height)?;
         let n = width as usize * height as usize;
-        Framebuffer {
+        Ok(Framebuffer {
             width,
             height,
             color: vec![clear_rgba; n],
             depth: vec![1.0; n],
             ids: vec![0; n],
+        })
+    }
+
+    /// A framebuffer of planes made elsewhere (a GL read-back, say), each of
+    /// `width * height` values, row 0 at the bottom.
+    pub fn from_parts(
+        width: u32,
+        height: u32,
+        color: Vec<[u8; 4]>,
+        depth: Vec<f32>,
+        ids: Vec<u32>,
+    ) -> Result<Framebuffer, FramebufferSizeError> {
+        check_size(width, height)?;
+        let n = width as usize * height as usize;
+        if color.len() != n || depth.len() != n || ids.len() != n {
+            return Err(FramebufferSizeError::PlaneLength {
+                width,
+                height,
+                color: color.len(),
+                depth: depth.len(),
+                ids: ids.len(),
+            });
         }
+        Ok(Framebuffer {
+            width,
+            height,
+            color,
+            depth,
+            ids,
+        })
+    }
+
+    /// Width in pixels, at least 1.
+    #[inline]
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels, at least 1.
+    #[inline]
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Straight-alpha RGBA8, row-major, row 0 at the bottom; index it with
+    /// [`Framebuffer::index`].
+    #[inline]
+    #[must_use]
+    pub fn color(&self) -> &[[u8; 4]] {
+        &self.color
+    }
+
+    /// Window depth in [0, 1], cleared to 1.0 (the far plane); laid out as
+    /// [`Framebuffer::color`].
+    #[inline]
+    #[must_use]
+    pub fn depth(&self) -> &[f32] {
+        &self.depth
+    }
+
+    /// Object ids, 0 for the background; laid out as [`Framebuffer::color`].
+    #[inline]
+    #[must_use]
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// The colour plane for writing: what the pipeline's tiles and hand-drawn
+    /// overlays store into.
+    #[inline]
+    pub fn color_mut(&mut self) -> &mut [[u8; 4]] {
+        &mut self.color
+    }
+
+    /// The depth plane for writing, as [`Framebuffer::color_mut`].
+    #[inline]
+    pub fn depth_mut(&mut self) -> &mut [f32] {
+        &mut self.depth
+    }
+
+    /// The id plane for writing, as [`Framebuffer::color_mut`].
+    #[inline]
+    pub fn ids_mut(&mut self) -> &mut [u32] {
+        &mut self.ids
     }
 
     /// The whole framebuffer as a rectangle.
@@ -106,11 +224,12 @@ impl Framebuffer {
 
     /// Flips rows so that the first row is the top one, as image files store them.
     fn top_down<T: Copy>(&self, plane: &[T]) -> Vec<T> {
-        let w = self.width as usize;
-        if w == 0 {
-            return Vec::new();
-        }
-        plane.chunks_exact(w).rev().flatten().copied().collect()
+        plane
+            .chunks_exact(self.width as usize)
+            .rev()
+            .flatten()
+            .copied()
+            .collect()
     }
 
     /// Colour as RGBA8 bytes, top row first (the layout of PNG and most image APIs).
@@ -131,22 +250,10 @@ impl Framebuffer {
         self.top_down(&self.ids)
     }
 
-    fn check_not_empty(&self, path: &Path) -> Result<(), FramebufferError> {
-        if self.width == 0 || self.height == 0 {
-            return Err(FramebufferError::Empty {
-                path: path.to_path_buf(),
-                width: self.width,
-                height: self.height,
-            });
-        }
-        Ok(())
-    }
-
     /// Writes the colour plane as an RGBA8 PNG, top row first. The file appears whole or
     /// not at all: it is written beside `path` and renamed.
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<(), FramebufferError> {
         let path = path.as_ref();
-        self.check_not_empty(path)?;
         let tmp = temp_path(path);
         image::save_buffer_with_format(
             &tmp,
@@ -171,7 +278,6 @@ impl Framebuffer {
     pub fn write_depth_exr(&self, path: impl AsRef<Path>) -> Result<(), FramebufferError> {
         use exr::prelude::*;
         let path = path.as_ref();
-        self.check_not_empty(path)?;
         let tmp = temp_path(path);
         let size = (self.width as usize, self.height as usize);
         let z = AnyChannel::new("Z", FlatSamples::F32(self.depth_top_down()));
@@ -195,6 +301,14 @@ impl Framebuffer {
     }
 }
 
+fn check_size(width: u32, height: u32) -> Result<(), FramebufferSizeError> {
+    if (1..=MAX_IMAGE_SIDE).contains(&width) && (1..=MAX_IMAGE_SIDE).contains(&height) {
+        Ok(())
+    } else {
+        Err(FramebufferSizeError::Size { width, height })
+    }
+}
+
 /// `dir/.name.tmp`: same directory, so the rename cannot cross file systems.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -212,4 +326,51 @@ fn rename(tmp: &Path, path: &Path) -> Result<(), FramebufferError> {
             source,
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_outside_one_to_the_largest_side_are_refused() {
+        for (w, h) in [
+            (0, 1),
+            (1, 0),
+            (MAX_IMAGE_SIDE + 1, 1),
+            (1, MAX_IMAGE_SIDE + 1),
+        ] {
+            assert_eq!(
+                Framebuffer::new(w, h, [0; 4]),
+                Err(FramebufferSizeError::Size {
+                    width: w,
+                    height: h
+                })
+            );
+        }
+        let fb = Framebuffer::new(3, 2, [1, 2, 3, 4]).unwrap();
+        assert_eq!((fb.width(), fb.height(), fb.color().len()), (3, 2, 6));
+    }
+
+    #[test]
+    fn parts_must_hold_one_value_per_pixel() {
+        let ok = Framebuffer::from_parts(2, 1, vec![[9; 4]; 2], vec![0.5; 2], vec![7; 2]);
+        assert_eq!(ok.unwrap().ids(), &[7, 7]);
+        let short = Framebuffer::from_parts(2, 1, vec![[9; 4]; 2], vec![0.5; 1], vec![7; 2]);
+        let err = short.unwrap_err();
+        assert_eq!(
+            err,
+            FramebufferSizeError::PlaneLength {
+                width: 2,
+                height: 1,
+                color: 2,
+                depth: 1,
+                ids: 2
+            }
+        );
+        assert!(
+            err.to_string().contains("needs 2 values per plane"),
+            "{err}"
+        );
+    }
 }

@@ -19,12 +19,17 @@ pub struct CpuFrame {
 }
 
 /// Draws the scene's prepared layers (`glyphs`: its glyph layer, if any).
+///
+/// # Panics
+/// If the scene's image size is outside `1..=`[`crate::raster::MAX_IMAGE_SIDE`], which
+/// [`Scene::parse`] refuses.
 pub fn render(scene: &Scene, glyphs: Option<&GlyphLayer>) -> CpuFrame {
     let mut framebuffer = Framebuffer::new(
         scene.image.width,
         scene.image.height,
         scene.image.background,
-    );
+    )
+    .expect("Scene::parse keeps the image size within the framebuffer's limits");
     let mut stats = Stats::default();
     if let Some(layer) = glyphs {
         let program = layer.program();

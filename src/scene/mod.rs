@@ -34,6 +34,7 @@ use serde::Deserialize;
 pub use camera::{Camera, CameraError, Projection};
 
 use crate::compare::Tolerance;
+use crate::raster::MAX_IMAGE_SIDE;
 
 /// `[image]`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -122,10 +123,6 @@ struct SceneFile {
     #[serde(default)]
     check: CheckSettings,
 }
-
-/// The largest image a scene may ask for (both sides), to keep a typo from allocating
-/// gigabytes.
-pub const MAX_IMAGE_SIDE: u32 = 16384;
 
 impl Scene {
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
