@@ -212,10 +212,10 @@ impl<'a> TessCapture<'a> {
                 // The first patch alone may have filled the buffer: retry it with more room.
                 let bigger = self.capacity * 2;
                 if bigger > MAX_CAPACITY {
-                    return Err(GpuError::Capture(format!(
-                        "one patch fills {} bytes of feedback buffer: {:?}",
-                        self.capacity, params[start]
-                    )));
+                    return Err(GpuError::FeedbackFull {
+                        capacity: self.capacity,
+                        patch: params[start],
+                    });
                 }
                 self.resize_buffer(bigger)?;
             }
@@ -285,10 +285,10 @@ impl<'a> TessCapture<'a> {
         for &n in &counts {
             let after = used + n * stride;
             if after > self.capacity {
-                return Err(GpuError::Capture(format!(
-                    "GL reports {after} bytes written into a {} byte buffer",
-                    self.capacity
-                )));
+                return Err(GpuError::FeedbackCount {
+                    written: after,
+                    capacity: self.capacity,
+                });
             }
             if self.capacity - after < stride {
                 break;
@@ -391,9 +391,13 @@ impl<'a> TessCapture<'a> {
         let (Some(outer), Some(inner)) = (outer, inner) else {
             // SAFETY: as above.
             unsafe { gl.delete_program(program) };
-            return Err(GpuError::Link {
+            return Err(GpuError::InactiveUniform {
                 program: name,
-                log: "uniforms u_outer/u_inner are not active".to_string(),
+                uniform: if outer.is_none() {
+                    "u_outer"
+                } else {
+                    "u_inner"
+                },
             });
         };
         self.programs.insert(

@@ -18,6 +18,8 @@ use std::sync::Mutex;
 use glow::HasContext;
 use khronos_egl as egl;
 
+use crate::tess::TessParams;
+
 /// Env var that picks the EGL platform: `device`, `surfaceless` or `auto` (the default:
 /// a hardware device if one works, else surfaceless). Forcing `surfaceless` on a machine
 /// with a GPU is how one compares against llvmpipe there.
@@ -28,43 +30,236 @@ const PLATFORM_SURFACELESS_MESA: egl::Enum = 0x31DD;
 const DRM_DEVICE_FILE_EXT: egl::Int = 0x3233;
 const RENDERER_EXT: egl::Int = 0x335F;
 
+/// The smallest `GL_MAX_TESS_GEN_LEVEL` the project accepts: GL 4.5's required minimum,
+/// and the level the glyph program and the tessellation tests reach.
+pub const REQUIRED_TESS_GEN_LEVEL: i32 = 64;
+
+/// An EGL platform a context was tried or made on, for errors and reports: `device`
+/// with the device's name where EGL gives one, or `surfaceless`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Platform {
+    /// `device` or `surfaceless`.
+    pub name: &'static str,
+    /// The EGL device's name or DRM node, on the device platform.
+    pub device: Option<String>,
+}
+
+impl std::fmt::Display for Platform {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.device {
+            Some(d) => write!(f, "{} ({d})", self.name),
+            None => f.write_str(self.name),
+        }
+    }
+}
+
+/// Why a platform that was asked for was not even tried.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PlatformSkip {
+    /// The client extensions lack `EGL_EXT_platform_device`.
+    #[error("EGL_EXT_platform_device not offered")]
+    NoDeviceExtension,
+    /// The device platform lists no device beyond Mesa's software one.
+    #[error("device platform: no hardware device")]
+    NoHardwareDevice,
+    /// The client extensions lack device enumeration.
+    #[error("device platform: no EGL_EXT_device_enumeration")]
+    NoDeviceEnumeration,
+    /// An entry point the device platform needs is missing.
+    #[error("device platform: no {function}")]
+    MissingFunction {
+        /// The EGL function.
+        function: &'static str,
+    },
+    /// `eglQueryDevicesEXT` returned false.
+    #[error("device platform: eglQueryDevicesEXT failed")]
+    DeviceQuery,
+    /// The client extensions lack `EGL_MESA_platform_surfaceless`.
+    #[error("EGL_MESA_platform_surfaceless not offered")]
+    NoSurfacelessExtension,
+}
+
 /// What went wrong while making a context or running GL work on it.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
+    /// libEGL could not be loaded, or offers less than EGL 1.4.
     #[error("EGL library not found or unusable (libEGL.so.1): {0}")]
-    LibraryNotFound(String),
-    #[error("no usable EGL platform/display: {0}")]
-    NoDisplay(String),
+    LibraryNotFound(#[source] egl::LoadError<libloading::Error>),
+    /// [`PLATFORM_ENV`] names no platform.
+    #[error(
+        "no usable EGL platform/display: {PLATFORM_ENV}='{value}': expected device, surfaceless or auto"
+    )]
+    PlatformChoice {
+        /// The variable's value.
+        value: String,
+    },
+    /// No platform that was asked for is offered.
+    #[error("no usable EGL platform/display: {}", join(.skipped))]
+    NoPlatform {
+        /// Why each platform asked for was left out.
+        skipped: Vec<PlatformSkip>,
+    },
+    /// `eglGetPlatformDisplay` (or its EXT form) gave no display.
+    #[error(
+        "no usable EGL platform/display: {platform}: {function}(0x{platform_enum:X}): {}",
+        egl_error(.error)
+    )]
+    GetDisplay {
+        /// The platform tried.
+        platform: Platform,
+        /// The EGL function called.
+        function: &'static str,
+        /// The `EGL_PLATFORM_*` enum passed to it.
+        platform_enum: u32,
+        /// EGL's error, where it set one.
+        error: Option<egl::Error>,
+    },
+    /// EGL 1.4 without `eglGetPlatformDisplayEXT`: no platform display can be made.
+    #[error("no usable EGL platform/display: {platform}: EGL 1.4 without eglGetPlatformDisplayEXT")]
+    NoGetPlatformDisplay {
+        /// The platform tried.
+        platform: Platform,
+    },
+    /// Every platform tried failed; each failure in the order tried.
+    #[error("no usable EGL platform/display: {}", join(.0))]
+    AllPlatformsFailed(Vec<GpuError>),
+    /// `eglInitialize` failed.
     #[error("eglInitialize failed on the {platform} platform: {error}")]
-    Initialize { platform: String, error: String },
-    #[error("no EGL config with OpenGL support on the {platform} platform: {error}")]
-    NoConfig { platform: String, error: String },
-    #[error("could not create an OpenGL 4.5 core context on the {platform} platform: {error}")]
-    ContextCreation { platform: String, error: String },
-    #[error("eglMakeCurrent failed: {0}")]
-    MakeCurrent(String),
-    #[error("OpenGL implementation unsuitable: {0}")]
-    Unsupported(String),
+    Initialize {
+        /// The platform tried.
+        platform: Platform,
+        /// EGL's error.
+        error: egl::Error,
+    },
+    /// No config renders with OpenGL.
+    #[error("no EGL config with OpenGL support on the {platform} platform: {}", config_error(.error))]
+    NoConfig {
+        /// The platform tried.
+        platform: Platform,
+        /// EGL's error; `None` where the query succeeded but matched no config.
+        error: Option<egl::Error>,
+    },
+    /// Binding the OpenGL API or creating the 4.5 core context failed.
+    #[error(
+        "could not create an OpenGL 4.5 core context on the {platform} platform: {function}: {error}"
+    )]
+    ContextCreation {
+        /// The platform tried.
+        platform: Platform,
+        /// The EGL call that failed.
+        function: &'static str,
+        /// EGL's error.
+        error: egl::Error,
+    },
+    /// `eglMakeCurrent` failed.
+    #[error("eglMakeCurrent failed on the {platform} platform: {error}")]
+    MakeCurrent {
+        /// The context's platform.
+        platform: Platform,
+        /// EGL's error.
+        error: egl::Error,
+    },
+    /// The context is older than OpenGL 4.5 core, or an ES context.
+    #[error("OpenGL implementation unsuitable: need OpenGL 4.5 core, got '{version}' ({renderer})")]
+    OldVersion {
+        /// `GL_VERSION`.
+        version: String,
+        /// `GL_RENDERER`.
+        renderer: String,
+    },
+    /// The primitive generator stops below [`REQUIRED_TESS_GEN_LEVEL`].
+    #[error(
+        "OpenGL implementation unsuitable: GL_MAX_TESS_GEN_LEVEL is {max_level} (< {REQUIRED_TESS_GEN_LEVEL}) on {renderer}"
+    )]
+    TessGenLevel {
+        /// `GL_MAX_TESS_GEN_LEVEL`.
+        max_level: i32,
+        /// `GL_RENDERER`.
+        renderer: String,
+    },
+    /// A `glCreate*` call failed; `error` is glow's report of it.
     #[error("could not create GL object ({what}): {error}")]
-    ObjectCreation { what: &'static str, error: String },
+    ObjectCreation {
+        /// The kind of object.
+        what: &'static str,
+        /// What glow reported.
+        error: String,
+    },
+    /// A shader did not compile.
     #[error("{stage} shader failed to compile:\n{log}\n--- source ---\n{code}")]
     ShaderCompile {
+        /// The stage's name.
         stage: &'static str,
+        /// The GL's info log.
         log: String,
+        /// The source compiled.
         code: String,
     },
+    /// A program did not link.
     #[error("program '{program}' failed to link:\n{log}")]
-    Link { program: String, log: String },
+    Link {
+        /// The program's name.
+        program: String,
+        /// The GL's info log.
+        log: String,
+    },
+    /// A linked program lacks a uniform its user sets (the GL optimised it out, or the
+    /// source lost it).
+    #[error("program '{program}': uniform {uniform} is not active")]
+    InactiveUniform {
+        /// The program's name.
+        program: String,
+        /// The uniform's name.
+        uniform: &'static str,
+    },
+    /// A framebuffer object is incomplete.
     #[error("incomplete framebuffer (status 0x{0:04X})")]
     Framebuffer(u32),
-    #[error("GL error {name} (0x{code:04X}) {during}")]
+    /// `glGetError` reported an error.
+    #[error("GL error {} (0x{code:04X}) {during}", gl_error_name(*.code))]
     Gl {
+        /// The first error code reported.
         code: u32,
-        name: &'static str,
+        /// When it was seen: the GL work just done.
         during: String,
     },
-    #[error("transform feedback capture failed: {0}")]
-    Capture(String),
+    /// One patch alone fills the largest feedback buffer the capture allows.
+    #[error(
+        "transform feedback capture failed: one patch fills {capacity} bytes of feedback buffer: {patch:?}"
+    )]
+    FeedbackFull {
+        /// The buffer's size in bytes when it was filled.
+        capacity: usize,
+        /// The patch drawn.
+        patch: TessParams,
+    },
+    /// The GL counts more primitives written than the buffer holds.
+    #[error(
+        "transform feedback capture failed: GL reports {written} bytes written into a {capacity} byte buffer"
+    )]
+    FeedbackCount {
+        /// Bytes the primitives-written queries add up to.
+        written: usize,
+        /// The buffer's size in bytes.
+        capacity: usize,
+    },
+}
+
+/// A list of errors as one line, for the variants that collect several.
+fn join<T: std::fmt::Display>(items: &[T]) -> String {
+    items
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+fn egl_error(error: &Option<egl::Error>) -> String {
+    error.map_or("no error code".to_string(), |e| e.to_string())
+}
+
+fn config_error(error: &Option<egl::Error>) -> String {
+    error.map_or("no matching config".to_string(), |e| e.to_string())
 }
 
 /// The name of a `glGetError` code.
@@ -104,8 +299,7 @@ pub struct GlContext {
     egl: Egl,
     display: egl::Display,
     context: egl::Context,
-    platform: &'static str,
-    device_name: Option<String>,
+    platform: Platform,
     renderer: String,
     version: String,
     vendor: String,
@@ -113,11 +307,10 @@ pub struct GlContext {
     _not_send: PhantomData<*const ()>,
 }
 
-/// One display to try, with a label for errors.
+/// One display to try.
 struct Candidate {
-    platform: &'static str,
+    platform: Platform,
     native: *mut c_void,
-    name: Option<String>,
 }
 
 impl GlContext {
@@ -125,8 +318,7 @@ impl GlContext {
     /// and makes it current on this thread.
     pub fn new() -> Result<GlContext, GpuError> {
         // SAFETY: libEGL is a system library following the EGL ABI.
-        let egl = unsafe { Egl::load_required() }
-            .map_err(|e| GpuError::LibraryNotFound(e.to_string()))?;
+        let egl = unsafe { Egl::load_required() }.map_err(GpuError::LibraryNotFound)?;
         let client_ext = egl
             .query_string(None, egl::EXTENSIONS)
             .map(|s| s.to_string_lossy().into_owned())
@@ -139,40 +331,40 @@ impl GlContext {
             "device" => (true, false),
             "surfaceless" => (false, true),
             other => {
-                return Err(GpuError::NoDisplay(format!(
-                    "{PLATFORM_ENV}='{other}': expected device, surfaceless or auto"
-                )));
+                return Err(GpuError::PlatformChoice {
+                    value: other.to_string(),
+                });
             }
         };
 
         let mut candidates = Vec::new();
-        let mut notes = Vec::new();
+        let mut skipped = Vec::new();
         if want_device {
             if has("EGL_EXT_platform_device") {
                 match hardware_devices(&egl, &client_ext) {
-                    Ok(devs) if devs.is_empty() => {
-                        notes.push("device platform: no hardware device".to_string())
-                    }
+                    Ok(devs) if devs.is_empty() => skipped.push(PlatformSkip::NoHardwareDevice),
                     Ok(devs) => candidates.extend(devs),
-                    Err(e) => notes.push(format!("device platform: {e}")),
+                    Err(skip) => skipped.push(skip),
                 }
             } else {
-                notes.push("EGL_EXT_platform_device not offered".to_string());
+                skipped.push(PlatformSkip::NoDeviceExtension);
             }
         }
         if want_surfaceless {
             if has("EGL_MESA_platform_surfaceless") {
                 candidates.push(Candidate {
-                    platform: "surfaceless",
+                    platform: Platform {
+                        name: "surfaceless",
+                        device: None,
+                    },
                     native: std::ptr::null_mut(),
-                    name: None,
                 });
             } else {
-                notes.push("EGL_MESA_platform_surfaceless not offered".to_string());
+                skipped.push(PlatformSkip::NoSurfacelessExtension);
             }
         }
         if candidates.is_empty() {
-            return Err(GpuError::NoDisplay(notes.join("; ")));
+            return Err(GpuError::NoPlatform { skipped });
         }
 
         // A hardware device that fails (old driver, no 4.5) should not hide a working
@@ -189,8 +381,7 @@ impl GlContext {
         if errors.len() == 1 {
             Err(errors.pop().unwrap())
         } else {
-            let all: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
-            Err(GpuError::NoDisplay(all.join("; ")))
+            Err(GpuError::AllPlatformsFailed(errors))
         }
     }
 
@@ -198,24 +389,21 @@ impl GlContext {
         egl: &Egl,
         c: &Candidate,
     ) -> Result<(egl::Display, egl::Context, glow::Context), GpuError> {
-        let label = match &c.name {
-            Some(n) => format!("{} ({n})", c.platform),
-            None => c.platform.to_string(),
-        };
-        let platform_enum = if c.platform == "device" {
+        let platform = || c.platform.clone();
+        let platform_enum = if c.platform.name == "device" {
             PLATFORM_DEVICE_EXT
         } else {
             PLATFORM_SURFACELESS_MESA
         };
-        let display = platform_display(egl, platform_enum, c.native)
-            .map_err(|e| GpuError::NoDisplay(format!("{label}: {e}")))?;
+        let display = platform_display(egl, &c.platform, platform_enum, c.native)?;
 
         {
             let mut users = DISPLAY_USERS.lock().unwrap_or_else(|p| p.into_inner());
-            egl.initialize(display).map_err(|e| GpuError::Initialize {
-                platform: label.clone(),
-                error: e.to_string(),
-            })?;
+            egl.initialize(display)
+                .map_err(|error| GpuError::Initialize {
+                    platform: platform(),
+                    error,
+                })?;
             *users
                 .get_or_insert_with(HashMap::new)
                 .entry(display.as_ptr() as usize)
@@ -225,12 +413,13 @@ impl GlContext {
 
         let made = (|| {
             egl.bind_api(egl::OPENGL_API)
-                .map_err(|e| GpuError::ContextCreation {
-                    platform: label.clone(),
-                    error: format!("eglBindAPI(EGL_OPENGL_API): {e}"),
+                .map_err(|error| GpuError::ContextCreation {
+                    platform: platform(),
+                    function: "eglBindAPI(EGL_OPENGL_API)",
+                    error,
                 })?;
             let config = choose_config(egl, display).map_err(|error| GpuError::NoConfig {
-                platform: label.clone(),
+                platform: platform(),
                 error,
             })?;
             let attribs = [
@@ -244,13 +433,17 @@ impl GlContext {
             ];
             let context = egl
                 .create_context(display, config, None, &attribs)
-                .map_err(|e| GpuError::ContextCreation {
-                    platform: label.clone(),
-                    error: e.to_string(),
+                .map_err(|error| GpuError::ContextCreation {
+                    platform: platform(),
+                    function: "eglCreateContext",
+                    error,
                 })?;
-            if let Err(e) = egl.make_current(display, None, None, Some(context)) {
+            if let Err(error) = egl.make_current(display, None, None, Some(context)) {
                 let _ = egl.destroy_context(display, context);
-                return Err(GpuError::MakeCurrent(format!("{label}: {e}")));
+                return Err(GpuError::MakeCurrent {
+                    platform: platform(),
+                    error,
+                });
             }
             // SAFETY: the context is current; the loader returns entry points of the
             // library that made it, or null for ones it lacks (glow then panics only if
@@ -294,7 +487,6 @@ impl GlContext {
             display,
             context,
             platform: c.platform,
-            device_name: c.name,
             renderer,
             version,
             vendor,
@@ -304,16 +496,16 @@ impl GlContext {
         // From here on, Drop cleans up on every error path.
         let v = ctx.gl.version();
         if (v.major, v.minor) < (4, 5) || v.is_embedded {
-            return Err(GpuError::Unsupported(format!(
-                "need OpenGL 4.5 core, got '{}' ({})",
-                ctx.version, ctx.renderer
-            )));
+            return Err(GpuError::OldVersion {
+                version: ctx.version.clone(),
+                renderer: ctx.renderer.clone(),
+            });
         }
-        if ctx.max_tess_gen_level < 64 {
-            return Err(GpuError::Unsupported(format!(
-                "GL_MAX_TESS_GEN_LEVEL is {} (< 64) on {}",
-                ctx.max_tess_gen_level, ctx.renderer
-            )));
+        if ctx.max_tess_gen_level < REQUIRED_TESS_GEN_LEVEL {
+            return Err(GpuError::TessGenLevel {
+                max_level: ctx.max_tess_gen_level,
+                renderer: ctx.renderer.clone(),
+            });
         }
         ctx.check_error("after context creation")?;
         Ok(ctx)
@@ -342,12 +534,12 @@ impl GlContext {
 
     /// The EGL platform the context lives on: "device" or "surfaceless".
     pub fn platform(&self) -> &str {
-        self.platform
+        self.platform.name
     }
 
     /// The EGL device's name or DRM node, on the device platform.
     pub fn device_name(&self) -> Option<&str> {
-        self.device_name.as_deref()
+        self.platform.device.as_deref()
     }
 
     /// `GL_MAX_TESS_GEN_LEVEL`: levels above it are clamped by the generator.
@@ -362,7 +554,10 @@ impl GlContext {
         }
         self.egl
             .make_current(self.display, None, None, Some(self.context))
-            .map_err(|e| GpuError::MakeCurrent(e.to_string()))
+            .map_err(|error| GpuError::MakeCurrent {
+                platform: self.platform.clone(),
+                error,
+            })
     }
 
     /// Returns the pending `glGetError` (all of them are drained) as an error that says
@@ -382,7 +577,6 @@ impl GlContext {
             None => Ok(()),
             Some(code) => Err(GpuError::Gl {
                 code,
-                name: gl_error_name(code),
                 during: during.to_string(),
             }),
         }
@@ -392,8 +586,8 @@ impl GlContext {
 impl std::fmt::Debug for GlContext {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GlContext")
-            .field("platform", &self.platform)
-            .field("device", &self.device_name)
+            .field("platform", &self.platform.name)
+            .field("device", &self.platform.device)
             .field("renderer", &self.renderer)
             .field("version", &self.version)
             .finish()
@@ -432,28 +626,33 @@ fn release_display(egl: &Egl, display: egl::Display) {
 
 fn platform_display(
     egl: &Egl,
-    platform: egl::Enum,
+    platform: &Platform,
+    platform_enum: egl::Enum,
     native: *mut c_void,
-) -> Result<egl::Display, String> {
+) -> Result<egl::Display, GpuError> {
+    let failed = |function, error| GpuError::GetDisplay {
+        platform: platform.clone(),
+        function,
+        platform_enum,
+        error,
+    };
     if let Some(egl15) = egl.upcast::<egl::EGL1_5>() {
         // SAFETY: `native` is null (surfaceless) or an EGLDeviceEXT from eglQueryDevicesEXT.
-        return unsafe { egl15.get_platform_display(platform, native, &[egl::ATTRIB_NONE]) }
-            .map_err(|e| format!("eglGetPlatformDisplay(0x{platform:X}): {e}"));
+        return unsafe { egl15.get_platform_display(platform_enum, native, &[egl::ATTRIB_NONE]) }
+            .map_err(|e| failed("eglGetPlatformDisplay", Some(e)));
     }
     let f = egl
         .get_proc_address("eglGetPlatformDisplayEXT")
-        .ok_or("EGL 1.4 without eglGetPlatformDisplayEXT")?;
+        .ok_or_else(|| GpuError::NoGetPlatformDisplay {
+            platform: platform.clone(),
+        })?;
     // SAFETY: the signature is the one EGL_EXT_platform_base defines.
     let f: GetPlatformDisplayExt = unsafe { std::mem::transmute(f) };
     let attribs = [egl::NONE];
     // SAFETY: as above; the attribute list is terminated.
-    let d = unsafe { f(platform, native, attribs.as_ptr()) };
+    let d = unsafe { f(platform_enum, native, attribs.as_ptr()) };
     if d.is_null() {
-        Err(format!(
-            "eglGetPlatformDisplayEXT(0x{platform:X}): {}",
-            egl.get_error()
-                .map_or("no error code".to_string(), |e| e.to_string())
-        ))
+        Err(failed("eglGetPlatformDisplayEXT", egl.get_error()))
     } else {
         // SAFETY: non-null display from EGL.
         Ok(unsafe { egl::Display::from_ptr(d) })
@@ -461,19 +660,19 @@ fn platform_display(
 }
 
 /// The EGL devices that are not Mesa's software device, in EGL's order.
-fn hardware_devices(egl: &Egl, client_ext: &str) -> Result<Vec<Candidate>, String> {
+fn hardware_devices(egl: &Egl, client_ext: &str) -> Result<Vec<Candidate>, PlatformSkip> {
     if !client_ext
         .split_whitespace()
         .any(|e| e == "EGL_EXT_device_enumeration" || e == "EGL_EXT_device_base")
     {
-        return Err("no EGL_EXT_device_enumeration".to_string());
+        return Err(PlatformSkip::NoDeviceEnumeration);
     }
-    let query = egl
-        .get_proc_address("eglQueryDevicesEXT")
-        .ok_or("no eglQueryDevicesEXT")?;
-    let query_string = egl
-        .get_proc_address("eglQueryDeviceStringEXT")
-        .ok_or("no eglQueryDeviceStringEXT")?;
+    let function = |function| {
+        egl.get_proc_address(function)
+            .ok_or(PlatformSkip::MissingFunction { function })
+    };
+    let query = function("eglQueryDevicesEXT")?;
+    let query_string = function("eglQueryDeviceStringEXT")?;
     // SAFETY: the signatures are the ones EGL_EXT_device_enumeration/query define.
     let query: QueryDevices = unsafe { std::mem::transmute(query) };
     let query_string: QueryDeviceString = unsafe { std::mem::transmute(query_string) };
@@ -481,12 +680,12 @@ fn hardware_devices(egl: &Egl, client_ext: &str) -> Result<Vec<Candidate>, Strin
     let mut n: egl::Int = 0;
     // SAFETY: counting call with a null array, as the extension allows.
     if unsafe { query(0, std::ptr::null_mut(), &mut n) } != egl::TRUE {
-        return Err("eglQueryDevicesEXT failed".to_string());
+        return Err(PlatformSkip::DeviceQuery);
     }
     let mut devices = vec![std::ptr::null_mut::<c_void>(); n.max(0) as usize];
     // SAFETY: the array holds `n` slots.
     if unsafe { query(n, devices.as_mut_ptr(), &mut n) } != egl::TRUE {
-        return Err("eglQueryDevicesEXT failed".to_string());
+        return Err(PlatformSkip::DeviceQuery);
     }
     devices.truncate(n.max(0) as usize);
 
@@ -525,15 +724,19 @@ fn hardware_devices(egl: &Egl, client_ext: &str) -> Result<Vec<Candidate>, Strin
             }
         });
         out.push(Candidate {
-            platform: "device",
+            platform: Platform {
+                name: "device",
+                device: name,
+            },
             native: dev,
-            name,
         });
     }
     Ok(out)
 }
 
-fn choose_config(egl: &Egl, display: egl::Display) -> Result<egl::Config, String> {
+/// The first config that renders with OpenGL; the error is EGL's last one, `None` where
+/// every query succeeded and matched nothing.
+fn choose_config(egl: &Egl, display: egl::Display) -> Result<egl::Config, Option<egl::Error>> {
     // Surfaceless Mesa offers GL configs only among pbuffer-capable ones; a driver that
     // has none still works, since no surface is ever made.
     let with_pbuffer = [
@@ -544,13 +747,64 @@ fn choose_config(egl: &Egl, display: egl::Display) -> Result<egl::Config, String
         egl::NONE,
     ];
     let any = [egl::RENDERABLE_TYPE, egl::OPENGL_BIT, egl::NONE];
-    let mut last_err = String::from("no matching config");
+    let mut last_err = None;
     for attribs in [&with_pbuffer[..], &any[..]] {
         match egl.choose_first_config(display, attribs) {
             Ok(Some(c)) => return Ok(c),
             Ok(None) => {}
-            Err(e) => last_err = e.to_string(),
+            Err(e) => last_err = Some(e),
         }
     }
     Err(last_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_say_what_was_found_and_what_was_expected() {
+        let none = GpuError::NoPlatform {
+            skipped: vec![
+                PlatformSkip::MissingFunction {
+                    function: "eglQueryDevicesEXT",
+                },
+                PlatformSkip::NoSurfacelessExtension,
+            ],
+        };
+        assert_eq!(
+            none.to_string(),
+            "no usable EGL platform/display: device platform: no eglQueryDevicesEXT; \
+             EGL_MESA_platform_surfaceless not offered"
+        );
+        let gl = GpuError::Gl {
+            code: glow::INVALID_VALUE,
+            during: "drawing 3 glyphs".into(),
+        };
+        assert_eq!(
+            gl.to_string(),
+            "GL error GL_INVALID_VALUE (0x0501) drawing 3 glyphs"
+        );
+        let level = GpuError::TessGenLevel {
+            max_level: 32,
+            renderer: "llvmpipe".into(),
+        };
+        assert!(
+            level.to_string().contains("is 32 (< 64) on llvmpipe"),
+            "{level}"
+        );
+        let device = Platform {
+            name: "device",
+            device: Some("/dev/dri/renderD128".into()),
+        };
+        let config = GpuError::NoConfig {
+            platform: device,
+            error: None,
+        };
+        assert_eq!(
+            config.to_string(),
+            "no EGL config with OpenGL support on the device (/dev/dri/renderD128) platform: \
+             no matching config"
+        );
+    }
 }

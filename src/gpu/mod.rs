@@ -18,7 +18,7 @@ pub mod scene;
 use std::io::Write;
 
 pub use capture::TessCapture;
-pub use context::{GlContext, GpuError};
+pub use context::{GlContext, GpuError, Platform, PlatformSkip};
 
 /// Env var that turns a missing GL into a failure in tests/CI.
 pub const REQUIRE_GL_ENV: &str = "DUNETESS_REQUIRE_GL";
