@@ -170,7 +170,19 @@ fn unknown_colour_channel_is_an_error() {
         ..GlyphParams::default()
     };
     let (view, proj) = top_down(50.0, 50.0, 150.0);
-    assert!(place(&field, &params, view, proj, VIEWPORT).is_err());
+    let err = place(&field, &params, view, proj, VIEWPORT).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "colour channel `nope` is not in the field (it has dx, dy)"
+    );
+    let rect = [0.0, 0.0, 100.0, 100.0];
+    let extra = vec![("correlation".to_string(), vec![1.0])];
+    let with_extra = Field::new(1, 1, rect, vec![0.0], vec![0.0], extra).unwrap();
+    let err = place(&with_extra, &params, view, proj, VIEWPORT).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "colour channel `nope` is not in the field (it has dx, dy, correlation)"
+    );
 }
 
 #[test]

@@ -34,7 +34,9 @@ pub mod transform;
 pub mod vertex;
 
 pub use layer::{FieldSource, GlyphLayerError, GlyphSettings, prepare};
-pub use params::{ColorSource, GlyphParams, ParamError, RangeSpec, SpacingMode};
+pub use params::{
+    ColorSource, GlyphParams, ParamDomain, ParamError, RangeError, RangeSpec, SpacingMode,
+};
 pub use placement::{MAX_GLYPHS, PlacementError, SIZE_PER_SPACING, place};
 pub use program::{
     GlyphInstance, GlyphLayer, GlyphPatch, GlyphProgram, GlyphUniforms, GlyphVertex,

@@ -58,7 +58,28 @@ pub enum RangeSpec {
     #[default]
     Auto,
     /// A fixed range.
-    Fixed { min: f32, max: f32 },
+    Fixed {
+        /// The value drawn with the colour map's first entry.
+        min: f32,
+        /// The value drawn with its last entry.
+        max: f32,
+    },
+}
+
+/// Why a scene's `range` is not a [`RangeSpec`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RangeError {
+    /// A name other than `auto`.
+    #[error("range `{0}`: expected \"auto\", [min, max] or {{ min, max }}")]
+    UnknownName(String),
+    /// Bounds that are not finite, or out of order.
+    #[error("range [{min}, {max}]: expected finite min <= max")]
+    Bounds {
+        /// The lower bound given.
+        min: f32,
+        /// The upper bound given.
+        max: f32,
+    },
 }
 
 /// The spellings a scene file may use for a [`RangeSpec`].
@@ -71,22 +92,18 @@ enum RangeRepr {
 }
 
 impl TryFrom<RangeRepr> for RangeSpec {
-    type Error = String;
+    type Error = RangeError;
 
-    fn try_from(r: RangeRepr) -> Result<RangeSpec, String> {
+    fn try_from(r: RangeRepr) -> Result<RangeSpec, RangeError> {
         let (min, max) = match r {
             RangeRepr::Name(n) if n == "auto" => return Ok(RangeSpec::Auto),
-            RangeRepr::Name(n) => {
-                return Err(format!(
-                    "range `{n}`: expected \"auto\", [min, max] or {{ min, max }}"
-                ));
-            }
+            RangeRepr::Name(n) => return Err(RangeError::UnknownName(n)),
             RangeRepr::Pair([min, max]) | RangeRepr::Table { min, max } => (min, max),
         };
         if min.is_finite() && max.is_finite() && min <= max {
             Ok(RangeSpec::Fixed { min, max })
         } else {
-            Err(format!("range [{min}, {max}]: expected finite min <= max"))
+            Err(RangeError::Bounds { min, max })
         }
     }
 }
@@ -138,14 +155,27 @@ impl Default for GlyphParams {
     }
 }
 
+/// The domain a numeric glyph setting must lie in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ParamDomain {
+    /// Finite and above zero: spacings, sizes and lengths that divide or scale.
+    #[error("a finite number > 0")]
+    Positive,
+    /// Finite and not negative: a scale that may switch tails off.
+    #[error("a finite number >= 0")]
+    NonNegative,
+}
+
 /// A setting outside its domain.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("glyph setting `{field}` = {value}: expected {expected}")]
 pub struct ParamError {
     /// The scene-file key.
     pub field: &'static str,
+    /// The value given.
     pub value: f32,
-    pub expected: &'static str,
+    /// The domain it misses.
+    pub expected: ParamDomain,
 }
 
 impl GlyphParams {
@@ -158,7 +188,7 @@ impl GlyphParams {
                 Err(ParamError {
                     field,
                     value,
-                    expected: "a finite number > 0",
+                    expected: ParamDomain::Positive,
                 })
             }
         };
@@ -170,7 +200,7 @@ impl GlyphParams {
             return Err(ParamError {
                 field: "length_scale",
                 value: self.length_scale,
-                expected: "a finite number >= 0",
+                expected: ParamDomain::NonNegative,
             });
         }
         Ok(())
@@ -228,5 +258,32 @@ mod tests {
         };
         assert_eq!(p.validate().unwrap_err().field, "lod_factor");
         assert!(GlyphParams::default().validate().is_ok());
+        let e = GlyphParams {
+            length_scale: -1.0,
+            ..GlyphParams::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.expected, ParamDomain::NonNegative);
+        assert_eq!(
+            e.to_string(),
+            "glyph setting `length_scale` = -1: expected a finite number >= 0"
+        );
+    }
+
+    #[test]
+    fn bad_ranges_say_what_was_expected() {
+        let e = toml::from_str::<GlyphParams>("range = \"full\"").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("range `full`: expected \"auto\", [min, max] or { min, max }"),
+            "{e}"
+        );
+        let e = toml::from_str::<GlyphParams>("range = [2.0, 1.0]").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("range [2, 1]: expected finite min <= max"),
+            "{e}"
+        );
     }
 }

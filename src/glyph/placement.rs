@@ -44,8 +44,11 @@ pub const MAX_GLYPHS: usize = 1 << 22;
 pub enum PlacementError {
     #[error(transparent)]
     Param(#[from] ParamError),
-    #[error("colour channel `{name}` is not in the field (it has dx, dy{others})")]
-    UnknownChannel { name: String, others: String },
+    #[error(
+        "colour channel `{name}` is not in the field (it has dx, dy{})",
+        extra.iter().map(|n| format!(", {n}")).collect::<String>()
+    )]
+    UnknownChannel { name: String, extra: Vec<String> },
     #[error("viewport {width}x{height}: both must be at least 1")]
     EmptyViewport { width: u32, height: u32 },
     #[error("{count} glyphs in view (limit {MAX_GLYPHS}); raise goal_spacing")]
@@ -67,16 +70,16 @@ pub fn place(
     }
     let color_channel = match &params.color_source {
         ColorSource::Length => None,
-        ColorSource::Channel(name) => Some(field.channel(name).ok_or_else(|| {
-            PlacementError::UnknownChannel {
-                name: name.clone(),
-                others: field
-                    .channels()
-                    .iter()
-                    .map(|(n, _)| format!(", {n}"))
-                    .collect(),
-            }
-        })?),
+        ColorSource::Channel(name) => {
+            Some(
+                field
+                    .channel(name)
+                    .ok_or_else(|| PlacementError::UnknownChannel {
+                        name: name.clone(),
+                        extra: field.channels().iter().map(|(n, _)| n.clone()).collect(),
+                    })?,
+            )
+        }
     };
     let range = match params.range {
         RangeSpec::Fixed { min, max } => Range { min, max },
