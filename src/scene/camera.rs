@@ -48,45 +48,91 @@ impl Default for Camera {
     }
 }
 
-/// What is wrong with a camera.
+/// What is wrong with a camera; each names the `[camera]` key and the value found.
 #[derive(Debug, PartialEq, thiserror::Error)]
 pub enum CameraError {
-    #[error("camera.{field}: {why}")]
-    Invalid {
+    /// `eye` or `target` has a NaN or an infinity.
+    #[error("camera.{field}: expected three finite numbers, got {value:?}")]
+    NotFinite {
+        /// `eye` or `target`.
         field: &'static str,
-        why: &'static str,
+        /// The point given.
+        value: [f32; 3],
+    },
+    /// The camera looks at its own position: no view direction.
+    #[error("camera.target: must differ from eye, both are {eye:?}")]
+    TargetAtEye {
+        /// The common point.
+        eye: [f32; 3],
+    },
+    /// `up` is not finite, or parallel to the view direction (no roll is defined).
+    #[error(
+        "camera.up: expected a finite direction not parallel to the view direction, got {up:?}"
+    )]
+    Up {
+        /// The direction given.
+        up: [f32; 3],
+    },
+    /// The clip distances are not `0 < near < far`, both finite.
+    #[error("camera.near: expected 0 < near < far, both finite, got near {near}, far {far}")]
+    NearFar {
+        /// `near` given.
+        near: f32,
+        /// `far` given.
+        far: f32,
+    },
+    /// A perspective field of view outside (0, 180) degrees.
+    #[error("camera.fov_y: expected degrees in (0, 180), got {fov_y}")]
+    FovY {
+        /// The angle given.
+        fov_y: f32,
+    },
+    /// An orthographic view height that is not positive and finite.
+    #[error("camera.height: expected a positive view height, got {height}")]
+    Height {
+        /// The height given.
+        height: f32,
     },
 }
 
 impl Camera {
+    /// Checks every key's domain, in the order the keys are documented: the first
+    /// problem is the one reported.
     pub fn validate(&self) -> Result<(), CameraError> {
-        let bad = |field, why| Err(CameraError::Invalid { field, why });
         let all_finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
         if !all_finite(&self.eye) {
-            return bad("eye", "expected three finite numbers");
+            return Err(CameraError::NotFinite {
+                field: "eye",
+                value: self.eye,
+            });
         }
         if !all_finite(&self.target) {
-            return bad("target", "expected three finite numbers");
+            return Err(CameraError::NotFinite {
+                field: "target",
+                value: self.target,
+            });
         }
         if Vec3::from(self.eye) == Vec3::from(self.target) {
-            return bad("target", "must differ from eye");
+            return Err(CameraError::TargetAtEye { eye: self.eye });
         }
         let forward = Vec3::from(self.target) - Vec3::from(self.eye);
         if !all_finite(&self.up) || forward.cross(Vec3::from(self.up)).length_squared() == 0.0 {
-            return bad(
-                "up",
-                "expected a finite direction not parallel to the view direction",
-            );
+            return Err(CameraError::Up { up: self.up });
         }
         if !(self.near > 0.0 && self.near < self.far && self.far.is_finite()) {
-            return bad("near", "expected 0 < near < far, both finite");
+            return Err(CameraError::NearFar {
+                near: self.near,
+                far: self.far,
+            });
         }
         match self.projection {
             Projection::Perspective if !(self.fov_y > 0.0 && self.fov_y < 180.0) => {
-                bad("fov_y", "expected degrees in (0, 180)")
+                Err(CameraError::FovY { fov_y: self.fov_y })
             }
             Projection::Orthographic if !(self.height > 0.0 && self.height.is_finite()) => {
-                bad("height", "expected a positive view height")
+                Err(CameraError::Height {
+                    height: self.height,
+                })
             }
             _ => Ok(()),
         }
