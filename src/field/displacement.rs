@@ -38,7 +38,7 @@ pub enum FieldError {
     },
     #[error("channel `{name}` appears twice (dx and dy are reserved)")]
     DuplicateChannel { name: String },
-    #[error("unknown analytic field `{name}`; expected one of uniform, vortex, dunes, zero, huge")]
+    #[error("unknown analytic field `{name}`; expected one of {}", ANALYTIC_FIELDS.join(", "))]
     UnknownAnalytic { name: String },
 }
 

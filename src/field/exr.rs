@@ -19,18 +19,45 @@ pub struct FieldChannels {
     pub channels: Vec<(String, Vec<f32>)>,
 }
 
+/// Why an EXR file of channels could not be read or written; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ExrFieldError {
-    #[error("{path}: cannot read EXR: {message}")]
-    Read { path: PathBuf, message: String },
-    #[error("{path}: no channel '{name}' (found: {found})")]
-    MissingChannel {
+    /// The file is missing or not a readable EXR.
+    #[error("{path}: cannot read EXR: {source}")]
+    Read {
+        /// The file.
         path: PathBuf,
-        name: &'static str,
-        found: String,
+        /// The decoder's error.
+        source: exr::error::Error,
     },
-    #[error("{path}: cannot write EXR: {message}")]
-    Write { path: PathBuf, message: String },
+    /// A required channel is not in the file.
+    #[error("{path}: no channel '{name}' (found: {})", found.join(", "))]
+    MissingChannel {
+        /// The file.
+        path: PathBuf,
+        /// The channel asked for.
+        name: &'static str,
+        /// The channels the file has, in its order.
+        found: Vec<String>,
+    },
+    /// The encoder or the file system refused the temporary file.
+    #[error("{path}: cannot write EXR: {source}")]
+    Write {
+        /// The file asked for.
+        path: PathBuf,
+        /// The encoder's error.
+        source: exr::error::Error,
+    },
+    /// The finished temporary file could not be renamed to its final name.
+    #[error("{path}: cannot write EXR: renaming {} into place: {source}", tmp.display())]
+    Rename {
+        /// The file asked for.
+        path: PathBuf,
+        /// The finished temporary file.
+        tmp: PathBuf,
+        /// The file system's error.
+        source: std::io::Error,
+    },
 }
 
 fn flip_rows(values: Vec<f32>, width: usize) -> Vec<f32> {
@@ -44,9 +71,9 @@ fn flip_rows(values: Vec<f32>, width: usize) -> Vec<f32> {
 
 /// Every channel of the file's first layer, rows bottom-up, in the file's order.
 fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
-    let image = read_first_flat_layer_from_file(path).map_err(|e| ExrFieldError::Read {
+    let image = read_first_flat_layer_from_file(path).map_err(|source| ExrFieldError::Read {
         path: path.into(),
-        message: e.to_string(),
+        source,
     })?;
     let size = image.layer_data.size;
     let width = size.0;
@@ -72,12 +99,7 @@ fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
 /// One named channel, rows bottom-up (a depth image's `Z`, say).
 pub fn read_channel(path: &Path, name: &'static str) -> Result<Vec<f32>, ExrFieldError> {
     let all = read_all(path)?;
-    let found = all
-        .channels
-        .iter()
-        .map(|(n, _)| n.clone())
-        .collect::<Vec<_>>()
-        .join(", ");
+    let found = all.channels.iter().map(|(n, _)| n.clone()).collect();
     all.channels
         .into_iter()
         .find(|(n, _)| n == name)
@@ -96,11 +118,7 @@ pub fn read(path: &Path) -> Result<FieldChannels, ExrFieldError> {
         height,
         channels: mut named,
     } = read_all(path)?;
-    let found = named
-        .iter()
-        .map(|(n, _)| n.as_str())
-        .collect::<Vec<_>>()
-        .join(", ");
+    let found: Vec<String> = named.iter().map(|(n, _)| n.clone()).collect();
     let mut channels = Vec::with_capacity(named.len());
     for required in ["dx", "dy"] {
         let Some(i) = named.iter().position(|(n, _)| n == required) else {
@@ -134,14 +152,17 @@ pub fn write(path: &Path, field: &FieldChannels) -> Result<(), ExrFieldError> {
         .collect();
     let image = Image::from_channels((field.width, field.height), AnyChannels::sort(list));
     let tmp = path.with_extension("exr.tmp");
-    let err = |e: exr::error::Error| ExrFieldError::Write {
+    image
+        .write()
+        .to_file(&tmp)
+        .map_err(|source| ExrFieldError::Write {
+            path: path.into(),
+            source,
+        })?;
+    std::fs::rename(&tmp, path).map_err(|source| ExrFieldError::Rename {
         path: path.into(),
-        message: e.to_string(),
-    };
-    image.write().to_file(&tmp).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| ExrFieldError::Write {
-        path: path.into(),
-        message: e.to_string(),
+        tmp,
+        source,
     })
 }
 
