@@ -142,7 +142,8 @@ impl fmt::Display for ColorMap {
 /// A colour-map name that is not one of [`ColorMap::all`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown colour map `{name}`; expected one of viridis, magma, inferno, plasma, cividis, turbo, grey"
+    "unknown colour map `{name}`; expected one of {}",
+    ALL.map(ColorMap::name).join(", ")
 )]
 pub struct UnknownColorMap {
     /// The name as given.
