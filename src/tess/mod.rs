@@ -292,36 +292,41 @@ impl fmt::Display for Mode {
 
 /// A name that is none of an enum's spellings.
 #[derive(Debug, thiserror::Error)]
-#[error("unknown {what} '{got}': expected one of {expected}")]
+#[error("unknown {what} '{got}': expected one of {}", expected.join(", "))]
 pub struct ParseNameError {
+    /// What the name was to be: `domain`, `spacing`, `vertex order` or `mode`.
     pub what: &'static str,
+    /// The name given.
     pub got: String,
-    pub expected: &'static str,
+    /// Every spelling the enum accepts.
+    pub expected: &'static [&'static str],
 }
 
+// The accepted spellings and the error's list of them come from one list, so they
+// cannot drift apart.
 macro_rules! from_names {
-    ($ty:ty, $what:literal, $expected:literal, { $($name:literal => $val:expr),+ $(,)? }) => {
+    ($ty:ty, $what:literal, { $($name:literal => $val:expr),+ $(,)? }) => {
         impl FromStr for $ty {
             type Err = ParseNameError;
             fn from_str(s: &str) -> Result<Self, Self::Err> {
                 match s {
                     $($name => Ok($val),)+
-                    _ => Err(ParseNameError { what: $what, got: s.to_string(), expected: $expected }),
+                    _ => Err(ParseNameError { what: $what, got: s.to_string(), expected: &[$($name),+] }),
                 }
             }
         }
     };
 }
 
-from_names!(Domain, "domain", "quads, triangles, isolines", {
+from_names!(Domain, "domain", {
     "quads" => Domain::Quads, "triangles" => Domain::Triangles, "isolines" => Domain::Isolines,
 });
-from_names!(Spacing, "spacing", "equal, fractional_even, fractional_odd", {
+from_names!(Spacing, "spacing", {
     "equal" => Spacing::Equal, "fractional_even" => Spacing::FractionalEven,
     "fractional_odd" => Spacing::FractionalOdd,
 });
-from_names!(Order, "vertex order", "cw, ccw", { "cw" => Order::Cw, "ccw" => Order::Ccw });
-from_names!(Mode, "mode", "d3d11, spec", { "d3d11" => Mode::D3d11, "spec" => Mode::Spec });
+from_names!(Order, "vertex order", { "cw" => Order::Cw, "ccw" => Order::Ccw });
+from_names!(Mode, "mode", { "d3d11" => Mode::D3d11, "spec" => Mode::Spec });
 
 /// Every domain, spacing, order and point mode: the 36 configurations a test sweeps.
 pub fn all_configurations() -> Vec<(Domain, Spacing, Order, bool)> {
@@ -345,6 +350,18 @@ pub fn all_configurations() -> Vec<(Domain, Spacing, Order, bool)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unknown_names_list_every_spelling() {
+        let e = "fractional".parse::<Spacing>().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "unknown spacing 'fractional': expected one of equal, fractional_even, fractional_odd"
+        );
+        for name in e.expected {
+            assert!(name.parse::<Spacing>().is_ok(), "{name}");
+        }
+    }
 
     fn quad(spacing: Spacing, outer: [f32; 4], inner: [f32; 2]) -> TessParams {
         TessParams {
