@@ -94,14 +94,11 @@ fn compare_cli_rejects_bad_options_and_missing_files() {
     let (a, _) = pair("bad_options");
     assert!(matches!(
         run(args(&[&a, &a, "--exact-min", "1.5"])),
-        Err(CompareCliError::InvalidOption {
-            option: "exact-min",
-            ..
-        })
+        Err(CompareCliError::ExactMin(v)) if v == 1.5
     ));
     assert!(matches!(
         run(args(&[&a, &a, "--flip", "--ppd", "0"])),
-        Err(CompareCliError::InvalidOption { option: "ppd", .. })
+        Err(CompareCliError::PixelsPerDegree(v)) if v == 0.0
     ));
     let err = run(args(&[&a, "no/such.png"])).unwrap_err().to_string();
     assert!(err.contains("no/such.png"), "{err}");

@@ -28,7 +28,7 @@ pub fn run(args: CheckArgs) -> Result<ExitCode, CliError> {
     let ctx = crate::gpu::GlContext::new()?;
     let outcome = check::run(&ctx, &scene, !args.no_flip)?;
     std::fs::create_dir_all(&args.out).map_err(|source| CliError::Io {
-        path: args.out.display().to_string(),
+        path: args.out.clone(),
         source,
     })?;
     let stem = args

@@ -83,16 +83,12 @@ pub enum CompareCliError {
     /// Reading, comparing or writing failed.
     #[error(transparent)]
     Compare(#[from] CompareError),
-    /// An option with a value outside its domain.
-    #[error("--{option} {value}: expected {expected}")]
-    InvalidOption {
-        /// The option's name.
-        option: &'static str,
-        /// The value given.
-        value: String,
-        /// What it must be.
-        expected: &'static str,
-    },
+    /// `--exact-min` outside [0, 1].
+    #[error("--exact-min {0}: expected a share between 0 and 1")]
+    ExactMin(f64),
+    /// `--ppd` not a positive finite number.
+    #[error("--ppd {0}: expected a positive number of pixels per degree")]
+    PixelsPerDegree(f32),
     /// The report could not be printed.
     #[error("standard output: {0}")]
     Stdout(std::io::Error),
@@ -104,18 +100,10 @@ pub fn run(args: CompareArgs) -> Result<ExitCode, CompareCliError> {
     if let Some(v) = args.exact_min
         && !(0.0..=1.0).contains(&v)
     {
-        return Err(CompareCliError::InvalidOption {
-            option: "exact-min",
-            value: v.to_string(),
-            expected: "a share between 0 and 1",
-        });
+        return Err(CompareCliError::ExactMin(v));
     }
     if !(args.ppd.is_finite() && args.ppd > 0.0) {
-        return Err(CompareCliError::InvalidOption {
-            option: "ppd",
-            value: args.ppd.to_string(),
-            expected: "a positive number of pixels per degree",
-        });
+        return Err(CompareCliError::PixelsPerDegree(args.ppd));
     }
     let options = CompareOptions {
         threshold: args.threshold,

@@ -42,7 +42,7 @@ const VORTEX: &str = include_str!("../../golden/scenes/vortex.toml");
 
 pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     let io = |source| CliError::Io {
-        path: args.out.display().to_string(),
+        path: args.out.clone(),
         source,
     };
     std::fs::create_dir_all(&args.out).map_err(io)?;

@@ -17,7 +17,7 @@ pub struct FiguresArgs {
 
 pub fn run(args: FiguresArgs) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&args.out).map_err(|source| CliError::Io {
-        path: args.out.display().to_string(),
+        path: args.out.clone(),
         source,
     })?;
     for path in crate::figures::write_all(&args.out)? {

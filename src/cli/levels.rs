@@ -4,19 +4,78 @@
 //! the parser accepts every f32 spelling; what it rejects is text that is no number and a
 //! list of the wrong length for the domain.
 
+use std::fmt;
+
 use crate::tess::Domain;
 
+/// Which list of levels an option gives: `--outer` or `--inner`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LevelList {
+    /// `gl_TessLevelOuter`: up to 4.
+    Outer,
+    /// `gl_TessLevelInner`: up to 2.
+    Inner,
+}
+
+impl LevelList {
+    /// How many levels a domain's primitive generator reads from this list.
+    #[must_use]
+    pub fn needed(self, domain: Domain) -> usize {
+        match (self, domain) {
+            (LevelList::Outer, Domain::Quads) => 4,
+            (LevelList::Outer, Domain::Triangles) => 3,
+            (LevelList::Outer, Domain::Isolines) => 2,
+            (LevelList::Inner, Domain::Quads) => 2,
+            (LevelList::Inner, Domain::Triangles) => 1,
+            (LevelList::Inner, Domain::Isolines) => 0,
+        }
+    }
+
+    /// A well-formed value of the option, for error messages.
+    #[must_use]
+    pub fn example(self) -> &'static str {
+        match self {
+            LevelList::Outer => "2,3,4,5",
+            LevelList::Inner => "3,4",
+        }
+    }
+}
+
+/// The option's name without dashes.
+impl fmt::Display for LevelList {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            LevelList::Outer => "outer",
+            LevelList::Inner => "inner",
+        })
+    }
+}
+
+/// What is wrong with a level list on the command line.
 #[derive(Debug, PartialEq, thiserror::Error)]
 pub enum LevelsError {
-    #[error("--{field}: '{text}' is not a number (expected e.g. 2.5, NaN, inf, -1)")]
-    NotANumber { field: &'static str, text: String },
-    #[error("--{field}: {domain} need {need} value(s), got {got} (e.g. --{field} {example})")]
+    /// An entry that is no f32 spelling.
+    #[error("--{list}: '{text}' is not a number (expected e.g. 2.5, NaN, inf, -1)")]
+    NotANumber {
+        /// The option.
+        list: LevelList,
+        /// The entry as given.
+        text: String,
+    },
+    /// Fewer entries than the domain reads, or more than the list holds.
+    #[error(
+        "--{list}: {domain} need {need} value(s), got {got} (e.g. --{list} {})",
+        list.example()
+    )]
     Count {
-        field: &'static str,
+        /// The option.
+        list: LevelList,
+        /// The domain asked for.
         domain: Domain,
+        /// How many the domain reads.
         need: usize,
+        /// How many were given.
         got: usize,
-        example: &'static str,
     },
 }
 
@@ -24,11 +83,11 @@ pub enum LevelsError {
 /// needed; unused trailing entries default to 1, as a control shader that never writes
 /// them leaves them undefined and they do not matter.
 pub fn parse<const N: usize>(
-    field: &'static str,
+    list: LevelList,
     text: Option<&str>,
     domain: Domain,
 ) -> Result<[f32; N], LevelsError> {
-    let need = needed(field, domain);
+    let need = list.needed(domain);
     let mut out = [1.0f32; N];
     let values: Vec<&str> = match text {
         None => Vec::new(),
@@ -36,33 +95,20 @@ pub fn parse<const N: usize>(
     };
     let got = values.len();
     if got < need || got > N {
-        let example = if field == "outer" { "2,3,4,5" } else { "3,4" };
         return Err(LevelsError::Count {
-            field,
+            list,
             domain,
             need,
             got,
-            example,
         });
     }
     for (slot, v) in out.iter_mut().zip(&values) {
         *slot = v.parse::<f32>().map_err(|_| LevelsError::NotANumber {
-            field,
+            list,
             text: v.to_string(),
         })?;
     }
     Ok(out)
-}
-
-fn needed(field: &str, domain: Domain) -> usize {
-    match (field, domain) {
-        ("outer", Domain::Quads) => 4,
-        ("outer", Domain::Triangles) => 3,
-        ("outer", Domain::Isolines) => 2,
-        (_, Domain::Quads) => 2,
-        (_, Domain::Triangles) => 1,
-        (_, Domain::Isolines) => 0,
-    }
 }
 
 #[cfg(test)]
@@ -71,7 +117,7 @@ mod tests {
 
     #[test]
     fn accepts_special_values() {
-        let v: [f32; 4] = parse("outer", Some("NaN,inf,-1,1e30"), Domain::Quads).unwrap();
+        let v: [f32; 4] = parse(LevelList::Outer, Some("NaN,inf,-1,1e30"), Domain::Quads).unwrap();
         assert!(v[0].is_nan());
         assert_eq!(&v[1..], &[f32::INFINITY, -1.0, 1e30]);
     }
@@ -79,11 +125,11 @@ mod tests {
     #[test]
     fn rejects_text_and_wrong_counts() {
         assert!(matches!(
-            parse::<4>("outer", Some("2,x,3,4"), Domain::Quads),
+            parse::<4>(LevelList::Outer, Some("2,x,3,4"), Domain::Quads),
             Err(LevelsError::NotANumber { .. })
         ));
         assert!(matches!(
-            parse::<4>("outer", Some("2,3"), Domain::Quads),
+            parse::<4>(LevelList::Outer, Some("2,3"), Domain::Quads),
             Err(LevelsError::Count {
                 need: 4,
                 got: 2,
@@ -91,10 +137,19 @@ mod tests {
             })
         ));
         assert!(matches!(
-            parse::<2>("inner", Some("1,2,3"), Domain::Quads),
+            parse::<2>(LevelList::Inner, Some("1,2,3"), Domain::Quads),
             Err(LevelsError::Count { got: 3, .. })
         ));
-        assert_eq!(parse::<2>("inner", None, Domain::Isolines), Ok([1.0, 1.0]));
+        assert_eq!(
+            parse::<2>(LevelList::Inner, None, Domain::Isolines),
+            Ok([1.0, 1.0])
+        );
+        assert_eq!(
+            parse::<4>(LevelList::Outer, Some("2,3"), Domain::Triangles)
+                .unwrap_err()
+                .to_string(),
+            "--outer: triangles need 3 value(s), got 2 (e.g. --outer 2,3,4,5)"
+        );
     }
 }
 
@@ -108,15 +163,15 @@ mod fuzz {
         #[test]
         fn never_panics(text in ".{0,64}", domain in 0..3usize) {
             let domain = [Domain::Quads, Domain::Triangles, Domain::Isolines][domain];
-            let _ = parse::<4>("outer", Some(&text), domain);
-            let _ = parse::<2>("inner", Some(&text), domain);
+            let _ = parse::<4>(LevelList::Outer, Some(&text), domain);
+            let _ = parse::<2>(LevelList::Inner, Some(&text), domain);
         }
 
         /// Lists of numbers round-trip.
         #[test]
         fn numbers_round_trip(v in proptest::collection::vec(-100.0f32..100.0, 4)) {
             let text = v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
-            let got = parse::<4>("outer", Some(&text), Domain::Quads).unwrap();
+            let got = parse::<4>(LevelList::Outer, Some(&text), Domain::Quads).unwrap();
             prop_assert_eq!(got.to_vec(), v);
         }
     }

@@ -73,9 +73,51 @@ pub enum LrCliError {
         /// Where and what.
         source: io::ReadError,
     },
-    /// A bad argument value.
-    #[error("{0}: expected {1}")]
-    Arg(String, &'static str),
+    /// `--derivs` above 2.
+    #[error("--derivs {got}: expected 0, 1 or 2")]
+    Derivs {
+        /// The value given.
+        got: usize,
+    },
+    /// A `--uv` value that is not two numbers.
+    #[error("--uv {text}: expected U,V")]
+    Point {
+        /// The value given.
+        text: String,
+    },
+    /// A `--uv` point outside the surface's parameter domain.
+    #[error(
+        "--uv {u},{v}: expected a point inside the domain [{}, {}] x [{}, {}]",
+        domain[0], domain[1], domain[2], domain[3]
+    )]
+    OutsideDomain {
+        /// The first parameter.
+        u: f64,
+        /// The second parameter.
+        v: f64,
+        /// The surface's domain: u0, u1, v0, v1.
+        domain: [f64; 4],
+    },
+    /// A `--strategy` that names no refinement strategy.
+    #[error("--strategy {got}: expected full-span, min-span or structured")]
+    Strategy {
+        /// The value given.
+        got: String,
+    },
+    /// An `--elements` list with an entry that is no index.
+    #[error("--elements {text}: expected element indices I,J,...")]
+    Elements {
+        /// The value given.
+        text: String,
+    },
+    /// An `--element` beyond the surface's elements.
+    #[error("--element {index}: expected an element index below {count}")]
+    Element {
+        /// The value given.
+        index: usize,
+        /// How many elements the surface has.
+        count: usize,
+    },
     /// Refinement refused.
     #[error(transparent)]
     Refine(#[from] crate::lr::RefineError),
@@ -127,7 +169,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
         } => {
             let s = load(&file)?;
             if derivs > 2 {
-                return Err(LrCliError::Arg(derivs.to_string(), "0, 1 or 2"));
+                return Err(LrCliError::Derivs { got: derivs });
             }
             let ev = Evaluator::new(&s);
             let n = [1, 3, 6][derivs] * s.dim();
@@ -135,11 +177,15 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             for p in &uv {
                 let parts: Vec<f64> = p.split(',').filter_map(|x| x.trim().parse().ok()).collect();
                 let [u, v] = parts[..] else {
-                    return Err(LrCliError::Arg(p.clone(), "U,V"));
+                    return Err(LrCliError::Point { text: p.clone() });
                 };
                 let mut out = vec![0.0; 6 * s.dim()];
                 if !ev.evaluate_into(u, v, derivs, &mut out) {
-                    return Err(LrCliError::Arg(p.clone(), "a point inside the domain"));
+                    return Err(LrCliError::OutsideDomain {
+                        u,
+                        v,
+                        domain: s.domain(),
+                    });
                 }
                 out.truncate(n);
                 rows.push((u, v, out));
@@ -168,19 +214,15 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
                 "full-span" => Strategy::FullSpan,
                 "min-span" => Strategy::MinSpan,
                 "structured" => Strategy::Structured,
-                _ => {
-                    return Err(LrCliError::Arg(
-                        strategy,
-                        "full-span, min-span or structured",
-                    ));
-                }
+                _ => return Err(LrCliError::Strategy { got: strategy }),
             };
             let ids: Result<Vec<usize>, _> = elements
                 .split(',')
                 .map(|x| x.trim().parse::<usize>())
                 .collect();
-            let ids =
-                ids.map_err(|_| LrCliError::Arg(elements.clone(), "element indices I,J,..."))?;
+            let ids = ids.map_err(|_| LrCliError::Elements {
+                text: elements.clone(),
+            })?;
             s.refine_elements(
                 &ids,
                 &RefineOptions {
@@ -204,9 +246,10 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             format,
         } => {
             let s = load(&file)?;
-            let m = s
-                .bezier_extraction(element)
-                .ok_or(LrCliError::Arg(element.to_string(), "an element index"))?;
+            let m = s.bezier_extraction(element).ok_or(LrCliError::Element {
+                index: element,
+                count: s.num_elements(),
+            })?;
             let c = s.bezier_coefficients(element).unwrap_or_default();
             if format == "json" {
                 println!(

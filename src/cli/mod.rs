@@ -70,11 +70,13 @@ pub enum CliError {
     Gpu(#[from] crate::gpu::GpuError),
     #[error("figures: {0}")]
     Figures(#[from] crate::figures::FigureError),
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", path.display())]
     Io {
-        path: String,
+        path: std::path::PathBuf,
         source: std::io::Error,
     },
+    #[error("standard output: {0}")]
+    Stdout(std::io::Error),
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
     #[error("{0}")]
@@ -117,9 +119,6 @@ fn print_out(text: &str) -> Result<ExitCode, CliError> {
     match std::io::stdout().lock().write_all(text.as_bytes()) {
         Ok(()) => Ok(ExitCode::SUCCESS),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(ExitCode::SUCCESS),
-        Err(source) => Err(CliError::Io {
-            path: "standard output".into(),
-            source,
-        }),
+        Err(e) => Err(CliError::Stdout(e)),
     }
 }

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::{Value, json};
 
-use super::{CliError, levels};
+use super::CliError;
+use super::levels::{self, LevelList};
 use crate::gpu::{GlContext, TessCapture};
 use crate::tess::cases::{self, difference};
 use crate::tess::{Domain, Mode, Order, Spacing, TessParams, tessellate};
@@ -81,8 +82,8 @@ pub fn run(args: TessArgs) -> Result<ExitCode, CliError> {
     if let Some(TessCommand::Check(check)) = &args.command {
         return run_check(check);
     }
-    let outer = levels::parse::<4>("outer", args.outer.as_deref(), args.domain)?;
-    let inner = levels::parse::<2>("inner", args.inner.as_deref(), args.domain)?;
+    let outer = levels::parse::<4>(LevelList::Outer, args.outer.as_deref(), args.domain)?;
+    let inner = levels::parse::<2>(LevelList::Inner, args.inner.as_deref(), args.domain)?;
     let params = TessParams {
         domain: args.domain,
         spacing: args.spacing,
