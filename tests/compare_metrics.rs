@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use dunetess::color::{ColorMap, to_u8};
 use dunetess::compare::{
-    CompareError, CompareOptions, DiffStyle, Rgba8Image, Tolerance, compare, compare_files,
-    diff_image, exact, flip, read_png, sibling_path, threshold, tolerant, write_png,
+    CompareError, CompareOptions, DiffStyle, Rgba8Image, Tolerance, ToleranceFailure, compare,
+    compare_files, diff_image, exact, flip, read_png, sibling_path, threshold, tolerant, write_png,
 };
 use proptest::prelude::*;
 
@@ -208,7 +208,12 @@ fn compare_tolerance_lists_each_exceeded_bound() {
         tolerant_mismatch_max: Some(0),
         flip_mean_max: Some(0.0),
     };
-    let failures = t.check(&r).unwrap_err();
+    let typed = t.check(&r).unwrap_err();
+    assert!(matches!(
+        typed[1],
+        ToleranceFailure::MaxChannelDiff { diff, max: 0 } if diff == r.threshold.max_diff
+    ));
+    let failures: Vec<String> = typed.iter().map(ToString::to_string).collect();
     assert_eq!(failures.len(), 5, "{failures:#?}");
     assert!(failures[0].contains("exact-match share") && failures[0].contains("minimum 1"));
     assert!(failures[1].contains(&format!("max channel difference {}", r.threshold.max_diff)));
@@ -228,7 +233,9 @@ fn compare_tolerance_lists_each_exceeded_bound() {
         flip_mean_max: Some(1.0),
         ..Default::default()
     };
-    assert!(needs_flip.check(&no_flip).unwrap_err()[0].contains("not computed"));
+    let missing = needs_flip.check(&no_flip).unwrap_err();
+    assert_eq!(missing, [ToleranceFailure::FlipMissing { max: 1.0 }]);
+    assert!(missing[0].to_string().contains("not computed"));
 }
 
 #[test]

@@ -63,6 +63,6 @@ pub fn run(ctx: &GlContext, scene: &Scene, flip: bool) -> Result<Outcome, CheckE
         cpu,
         gpu,
         comparison,
-        failures,
+        failures: failures.iter().map(ToString::to_string).collect(),
     })
 }

@@ -34,7 +34,10 @@ pub use diff::{DiffStyle, diff_image, flip_image};
 pub use flip::{DEFAULT_PIXELS_PER_DEGREE, FlipOutput, FlipStats, flip};
 pub use io::{read_png, sibling_path, write_png};
 pub use metrics::{ExactMatch, ThresholdStats, TolerantStats, exact, threshold, tolerant};
-pub use report::{CompareOptions, Comparison, Report, Tolerance, compare, compare_files};
+pub use report::{
+    CompareOptions, Comparison, Direction, Report, Tolerance, ToleranceFailure, compare,
+    compare_files,
+};
 
 use std::path::PathBuf;
 

@@ -197,50 +197,120 @@ pub struct Tolerance {
     pub flip_mean_max: Option<f32>,
 }
 
+/// Which way a position-tolerant count goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    /// Pixels of the reference (a) with no match near them in b.
+    AInB,
+    /// Pixels of b with no match near them in the reference.
+    BInA,
+}
+
+impl fmt::Display for Direction {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Direction::AInB => "a unmatched in b",
+            Direction::BInA => "b unmatched in a",
+        })
+    }
+}
+
+/// One bound of a [`Tolerance`] that a [`Report`] exceeds, with the measured and the
+/// allowed value.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ToleranceFailure {
+    /// Too few exactly equal pixels.
+    #[error(
+        "exact-match share {share:.6} ({matching} of {total} pixels) is below the allowed minimum {min}"
+    )]
+    ExactShare {
+        /// The share measured.
+        share: f64,
+        /// Exactly equal pixels.
+        matching: u64,
+        /// All pixels.
+        total: u64,
+        /// The bound.
+        min: f64,
+    },
+    /// A channel differs by more than allowed.
+    #[error("max channel difference {diff} exceeds the allowed {max}")]
+    MaxChannelDiff {
+        /// The largest difference measured.
+        diff: u8,
+        /// The bound.
+        max: u8,
+    },
+    /// Too many pixels without a match within 1 px, in one direction.
+    #[error("tolerant mismatch ({direction}) {pixels} pixels exceeds the allowed {max}")]
+    TolerantMismatch {
+        /// Which image's pixels are unmatched.
+        direction: Direction,
+        /// How many.
+        pixels: u64,
+        /// The bound.
+        max: usize,
+    },
+    /// The FLIP mean is above the bound (or NaN).
+    #[error("FLIP mean {mean:.6} exceeds the allowed {max}")]
+    FlipMean {
+        /// The mean measured.
+        mean: f32,
+        /// The bound.
+        max: f32,
+    },
+    /// The FLIP mean is bounded but FLIP did not run.
+    #[error("FLIP mean is bounded by {max} but FLIP was not computed")]
+    FlipMissing {
+        /// The bound.
+        max: f32,
+    },
+}
+
 impl Tolerance {
     /// Checks `report` against every bound; on failure lists each exceeded bound with the
     /// measured and the allowed value.
-    pub fn check(&self, report: &Report) -> Result<(), Vec<String>> {
+    pub fn check(&self, report: &Report) -> Result<(), Vec<ToleranceFailure>> {
         let mut failures = Vec::new();
         if let Some(min) = self.exact_share_min {
             let share = report.exact.share();
             if share < min {
-                failures.push(format!(
-                    "exact-match share {share:.6} ({} of {} pixels) is below the allowed minimum {min}",
-                    report.exact.matching, report.exact.total
-                ));
+                failures.push(ToleranceFailure::ExactShare {
+                    share,
+                    matching: report.exact.matching,
+                    total: report.exact.total,
+                    min,
+                });
             }
         }
         if let Some(max) = self.max_channel_diff {
-            let d = report.threshold.max_diff;
-            if d > max {
-                failures.push(format!(
-                    "max channel difference {d} exceeds the allowed {max}"
-                ));
+            let diff = report.threshold.max_diff;
+            if diff > max {
+                failures.push(ToleranceFailure::MaxChannelDiff { diff, max });
             }
         }
         if let Some(max) = self.tolerant_mismatch_max {
             let t = &report.tolerant;
-            for (n, dir) in [
-                (t.a_unmatched, "a unmatched in b"),
-                (t.b_unmatched, "b unmatched in a"),
+            for (pixels, direction) in [
+                (t.a_unmatched, Direction::AInB),
+                (t.b_unmatched, Direction::BInA),
             ] {
-                if n > max as u64 {
-                    failures.push(format!(
-                        "tolerant mismatch ({dir}) {n} pixels exceeds the allowed {max}"
-                    ));
+                if pixels > max as u64 {
+                    failures.push(ToleranceFailure::TolerantMismatch {
+                        direction,
+                        pixels,
+                        max,
+                    });
                 }
             }
         }
         if let Some(max) = self.flip_mean_max {
             match &report.flip {
                 Some(s) if s.mean.is_nan() || s.mean > max => {
-                    failures.push(format!("FLIP mean {:.6} exceeds the allowed {max}", s.mean))
+                    failures.push(ToleranceFailure::FlipMean { mean: s.mean, max })
                 }
                 Some(_) => {}
-                None => failures.push(format!(
-                    "FLIP mean is bounded by {max} but FLIP was not computed"
-                )),
+                None => failures.push(ToleranceFailure::FlipMissing { max }),
             }
         }
         if failures.is_empty() {
