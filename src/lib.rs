@@ -2,6 +2,8 @@
 //! techniques used to visualise marine sand dune displacements, with the GLSL paths it
 //! checks. See `DESIGN.md` for the map; this crate is laid out as it describes.
 
+#![warn(missing_docs)]
+
 pub mod check;
 pub mod cli;
 pub mod color;

@@ -64,40 +64,58 @@ enum Command {
 /// What can go wrong in a subcommand, said so that a user can act on it.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
+    /// A `--outer`/`--inner` list that does not parse or fit the domain.
     #[error("{0}")]
     Levels(#[from] levels::LevelsError),
+    /// No OpenGL 4.5 context, or GL work on it failed.
     #[error("OpenGL is not available: {0}")]
     Gpu(#[from] crate::gpu::GpuError),
+    /// A documentation figure could not be drawn or written.
     #[error("figures: {0}")]
     Figures(#[from] crate::figures::FigureError),
+    /// A file or directory could not be created or written.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or directory.
         path: std::path::PathBuf,
+        /// The file system's error.
         source: std::io::Error,
     },
+    /// The command's output could not be written (a closed pipe is no error).
     #[error("standard output: {0}")]
     Stdout(std::io::Error),
+    /// The scene file could not be read or is invalid.
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
+    /// A layer of the scene could not be interpreted or placed.
     #[error("{0}")]
     Layer(#[from] crate::glyph::GlyphLayerError),
+    /// The CPU/GPU comparison of a scene failed to run.
     #[error("{0}")]
     Check(#[from] crate::check::CheckError),
+    /// An output image could not be written.
     #[error("{0}")]
     Framebuffer(#[from] crate::raster::FramebufferError),
+    /// The `--threads` pool could not be built.
     #[error("--threads {threads}: {source}")]
     Threads {
+        /// The thread count asked for.
         threads: usize,
+        /// rayon's error.
         source: rayon::ThreadPoolBuildError,
     },
+    /// Two images could not be read or compared.
     #[error("{0}")]
     Image(#[from] crate::compare::CompareError),
+    /// An `lr` subcommand failed.
     #[error("{0}")]
     Lr(#[from] lr::LrCliError),
+    /// The `compare` subcommand failed.
     #[error("{0}")]
     Compare(#[from] compare::CompareCliError),
 }
 
+/// Runs the parsed command line; the exit code says whether a check held.
 pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
     match cli.command {
         Command::Demo(args) => demo::run(args),

@@ -24,22 +24,46 @@ use std::f64::consts::PI;
 /// Why [`Field::new`] refused its arguments.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FieldError {
+    /// A grid without cells.
     #[error("field size {width}x{height}: both must be at least 1")]
-    EmptyGrid { width: usize, height: usize },
+    EmptyGrid {
+        /// Columns asked for.
+        width: usize,
+        /// Rows asked for.
+        height: usize,
+    },
+    /// A rectangle that is not finite or has no area.
     #[error("field rectangle {rect:?}: expected finite x0 < x1 and y0 < y1")]
-    BadRect { rect: [f32; 4] },
+    BadRect {
+        /// x0, y0, x1, y1 as given.
+        rect: [f32; 4],
+    },
+    /// A channel without one value per cell.
     #[error("channel `{name}` has {len} values; a {width}x{height} field needs {expected}")]
     ChannelLength {
+        /// The channel.
         name: String,
+        /// Values given.
         len: usize,
+        /// Columns of the field.
         width: usize,
+        /// Rows of the field.
         height: usize,
+        /// Values needed: `width * height`.
         expected: usize,
     },
+    /// A channel name given twice, or an extra channel called dx or dy.
     #[error("channel `{name}` appears twice (dx and dy are reserved)")]
-    DuplicateChannel { name: String },
+    DuplicateChannel {
+        /// The name.
+        name: String,
+    },
+    /// A name that is none of [`ANALYTIC_FIELDS`].
     #[error("unknown analytic field `{name}`; expected one of {}", ANALYTIC_FIELDS.join(", "))]
-    UnknownAnalytic { name: String },
+    UnknownAnalytic {
+        /// The name given.
+        name: String,
+    },
 }
 
 /// A displacement field over a world rectangle. See the module docs for the layout and

@@ -13,7 +13,9 @@ use exr::prelude::{
 /// A field's channels as read from an EXR file, rows bottom-up.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldChannels {
+    /// Columns of every channel.
     pub width: usize,
+    /// Rows of every channel.
     pub height: usize,
     /// `(name, values)`; `dx` and `dy` first, then the others in the file's order.
     pub channels: Vec<(String, Vec<f32>)>,

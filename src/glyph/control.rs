@@ -18,7 +18,7 @@
 //!   length are symmetric in the edge's ends, so the two patches of a shared edge get the
 //!   same level: no cracks.
 //! - Sides are subdivided around the circumference only (outer levels of the u=0 and
-//!   u=1 edges and inner[1] are 1); caps take Cantlay levels on all four edges and inner
+//!   u=1 edges and `inner[1]` are 1); caps take Cantlay levels on all four edges and inner
 //!   levels the maxima of the opposite edges, so the rings inside follow the rim.
 //! - A sphere centre on or behind the eye plane has no screen size; such an edge takes
 //!   the maximum level (the glyph is at the camera; clipping does the rest).

@@ -42,17 +42,34 @@ pub const MAX_GLYPHS: usize = 1 << 22;
 /// Why a glyph layer could not be placed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PlacementError {
+    /// A setting outside its domain.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// The colour source names a channel the field lacks.
     #[error(
         "colour channel `{name}` is not in the field (it has dx, dy{})",
         extra.iter().map(|n| format!(", {n}")).collect::<String>()
     )]
-    UnknownChannel { name: String, extra: Vec<String> },
+    UnknownChannel {
+        /// The channel asked for.
+        name: String,
+        /// The field's channels beyond dx and dy, in its order.
+        extra: Vec<String>,
+    },
+    /// A viewport without pixels.
     #[error("viewport {width}x{height}: both must be at least 1")]
-    EmptyViewport { width: u32, height: u32 },
+    EmptyViewport {
+        /// Width given.
+        width: u32,
+        /// Height given.
+        height: u32,
+    },
+    /// More than [`MAX_GLYPHS`] glyphs would be in view.
     #[error("{count} glyphs in view (limit {MAX_GLYPHS}); raise goal_spacing")]
-    TooManyGlyphs { count: usize },
+    TooManyGlyphs {
+        /// Glyphs the view would hold.
+        count: usize,
+    },
 }
 
 /// The layer for `field` seen through `view` and `proj` on a `viewport` of pixels.

@@ -27,7 +27,9 @@ pub struct GlyphInstance {
 /// The uniforms of one draw: the camera, the scales and the colour range.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlyphUniforms {
+    /// World to eye space (the camera's look-at).
     pub view: Mat4,
+    /// Eye to GL clip space.
     pub proj: Mat4,
     /// Viewport width and height in pixels.
     pub viewport: [f32; 2],
@@ -40,6 +42,7 @@ pub struct GlyphUniforms {
     pub max_length: f32,
     /// The colour range.
     pub range: Range,
+    /// The colour map the normalised value samples.
     pub color_map: ColorMap,
 }
 
@@ -48,7 +51,9 @@ pub struct GlyphUniforms {
 /// [`GlyphLayer::draw`] hand to the CPU pipeline.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GlyphLayer {
+    /// One instance per glyph, in draw order (the ids follow it).
     pub instances: Vec<GlyphInstance>,
+    /// The draw's uniforms.
     pub uniforms: GlyphUniforms,
     /// The world distance between neighbouring glyph centres.
     pub spacing: f32,
@@ -83,6 +88,7 @@ pub struct GlyphVertex {
     /// The cube vertex, untransformed: the control and evaluation stages work in local
     /// coordinates (section 3.3.2, "Tessellation Control Shader").
     pub local: Vec3,
+    /// The instance's centre, world space.
     pub center: Vec3,
     /// Unit direction of the glyph's +y in the x-y world plane.
     pub dir: Vec2,
@@ -97,6 +103,8 @@ pub struct GlyphVertex {
 /// The control stage's per-patch output: the evaluation stage's `gl_PrimitiveID`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GlyphPatch {
+    /// `gl_PrimitiveID`: the patch's index in the draw; modulo
+    /// [`super::geometry::PATCHES_PER_GLYPH`] it says which part of the glyph the patch is.
     pub primitive_id: u32,
 }
 
@@ -104,6 +112,7 @@ pub struct GlyphPatch {
 /// as in GL, uniforms belong to the program, attributes to the draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlyphProgram {
+    /// The bound uniforms.
     pub uniforms: GlyphUniforms,
 }
 

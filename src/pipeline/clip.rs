@@ -21,14 +21,18 @@ use super::{MAX_VARYINGS, Varyings};
 /// A vertex before the perspective divide.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClipVertex {
+    /// Clip-space position, as the last geometry stage wrote `gl_Position`.
     pub pos: Vec4,
+    /// The outputs interpolated across the primitive.
     pub varyings: Varyings,
 }
 
 /// The six clip planes, with the guard band's extent in x and y (in NDC units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClipPlanes {
+    /// Half-width of the guard band in NDC units: `|x| <= gx * w` is inside.
     pub gx: f32,
+    /// Half-height of the guard band in NDC units: `|y| <= gy * w` is inside.
     pub gy: f32,
 }
 

@@ -23,20 +23,28 @@ pub struct FlatQuad {
     pub corners: [Vec3; 4],
     /// Straight-alpha colour in [0, 1].
     pub color: [f32; 4],
+    /// Object id the fragments write (0 is the background).
     pub id: u32,
+    /// `gl_TessLevelOuter` of the patch.
     pub outer: [f32; 4],
+    /// `gl_TessLevelInner` of the patch.
     pub inner: [f32; 2],
 }
 
 /// The flat-quad program; its uniforms and its patch buffer.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlatQuads<'a> {
+    /// The patches, in submission order; patch `i` is vertices `4i..4i + 4`.
     pub quads: &'a [FlatQuad],
+    /// World to clip space.
     pub view_proj: Mat4,
     /// `Quads` (triangles) or `Isolines` (lines of constant v, u along each).
     pub domain: Domain,
+    /// The evaluation layout's spacing.
     pub spacing: Spacing,
+    /// The evaluation layout's vertex order.
     pub order: Order,
+    /// Whether the generator emits points instead of triangles or lines.
     pub point_mode: bool,
 }
 
@@ -58,8 +66,11 @@ impl<'a> FlatQuads<'a> {
 /// A corner as the vertex stage passes it on, with its patch's levels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlatVertex {
+    /// The corner, world space.
     pub position: Vec3,
+    /// Its patch's outer levels, for the control stage.
     pub outer: [f32; 4],
+    /// Its patch's inner levels, for the control stage.
     pub inner: [f32; 2],
 }
 

@@ -50,9 +50,13 @@ pub struct Varyings(pub [f32; MAX_VARYINGS]);
 /// The tessellation evaluation shader's layout qualifiers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TessLayout {
+    /// `quads`, `triangles` or `isolines`: which primitive generator runs.
     pub domain: Domain,
+    /// How fractional levels are spaced.
     pub spacing: Spacing,
+    /// The winding of the triangles emitted.
     pub order: Order,
+    /// `point_mode`: emit each generated point once instead of primitives.
     pub point_mode: bool,
 }
 
@@ -60,8 +64,11 @@ pub struct TessLayout {
 /// per-patch outputs (`patch out` variables) for the evaluation stage.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PatchControl<P> {
+    /// `gl_TessLevelOuter`.
     pub outer: [f32; 4],
+    /// `gl_TessLevelInner`.
     pub inner: [f32; 2],
+    /// The `patch out` values, as the evaluation stage reads them.
     pub patch: P,
 }
 
@@ -69,12 +76,16 @@ pub struct PatchControl<P> {
 /// `gl_PrimitiveID`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fragment {
-    /// Pixel column and row (row 0 at the bottom).
+    /// Pixel column.
     pub x: u32,
+    /// Pixel row, row 0 at the bottom.
     pub y: u32,
     /// `gl_FragCoord`: pixel centre, window depth, 1/w.
     pub frag_coord: Vec4,
+    /// `gl_FrontFacing`: counter-clockwise in window space (points and lines are
+    /// front-facing).
     pub front_facing: bool,
+    /// `gl_PrimitiveID`: the patch's index within its instance.
     pub primitive_id: u32,
 }
 
@@ -82,7 +93,9 @@ pub struct Fragment {
 /// to the id buffer (0 is the background).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FragmentOut {
+    /// Straight-alpha RGBA in [0, 1], before blending and conversion to 8 bits.
     pub color: [f32; 4],
+    /// The id written to the id buffer.
     pub id: u32,
 }
 
@@ -121,10 +134,13 @@ pub trait Program: Sync {
 /// instances)`.
 #[derive(Clone, Copy, Debug)]
 pub struct Draw<'a, P: Program> {
+    /// The program with its uniforms bound.
     pub program: &'a P,
+    /// What the vertex stage reads.
     pub input: &'a P::Input,
     /// Vertices per instance (a multiple of `patch_vertices`).
     pub vertices: u32,
+    /// How many instances (`gl_InstanceID` 0 to `instances - 1`).
     pub instances: u32,
 }
 

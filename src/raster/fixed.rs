@@ -54,37 +54,46 @@ pub fn last_centre_at_or_before(f: i64) -> i64 {
 /// A half-open rectangle of pixels, `[x0, x1) x [y0, y1)`, row 0 at the bottom.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct Rect {
+    /// First column inside.
     pub x0: u32,
+    /// First row inside.
     pub y0: u32,
+    /// First column past the right edge.
     pub x1: u32,
+    /// First row past the top edge.
     pub y1: u32,
 }
 
 impl Rect {
+    /// `[x0, x1) x [y0, y1)`; nothing checks that `x0 <= x1`: such a rectangle is empty.
     #[inline]
     #[must_use]
     pub fn new(x0: u32, y0: u32, x1: u32, y1: u32) -> Rect {
         Rect { x0, y0, x1, y1 }
     }
 
+    /// Whether it holds no pixel.
     #[inline]
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.x0 >= self.x1 || self.y0 >= self.y1
     }
 
+    /// Columns inside; 0 when empty.
     #[inline]
     #[must_use]
     pub fn width(&self) -> u32 {
         self.x1.saturating_sub(self.x0)
     }
 
+    /// Rows inside; 0 when empty.
     #[inline]
     #[must_use]
     pub fn height(&self) -> u32 {
         self.y1.saturating_sub(self.y0)
     }
 
+    /// The pixels in both; possibly empty, with `x0 > x1`.
     #[inline]
     #[must_use]
     pub fn intersect(&self, o: &Rect) -> Rect {
@@ -96,6 +105,7 @@ impl Rect {
         }
     }
 
+    /// Whether some pixel is in both: the binning test of a primitive against a tile.
     #[inline]
     #[must_use]
     pub fn overlaps(&self, o: &Rect) -> bool {

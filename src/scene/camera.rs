@@ -9,7 +9,9 @@ use serde::Deserialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Projection {
+    /// A pinhole camera: `fov_y` sets the view, things shrink with distance.
     Perspective,
+    /// Parallel rays: `height` sets the view, sizes keep with distance.
     Orthographic,
 }
 
@@ -17,6 +19,7 @@ pub enum Projection {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Camera {
+    /// Default perspective.
     pub projection: Projection,
     /// Where the camera is (world units).
     pub eye: [f32; 3],
@@ -28,8 +31,9 @@ pub struct Camera {
     pub fov_y: f32,
     /// Height of the view in world units (orthographic).
     pub height: f32,
-    /// Near and far clip distances.
+    /// Near clip distance, > 0.
     pub near: f32,
+    /// Far clip distance, > near and finite.
     pub far: f32,
 }
 
@@ -138,6 +142,7 @@ impl Camera {
         }
     }
 
+    /// World to eye space: a right-handed look-at from `eye` to `target`.
     pub fn view(&self) -> Mat4 {
         Mat4::look_at_rh(
             Vec3::from(self.eye),

@@ -40,7 +40,9 @@ use crate::raster::MAX_IMAGE_SIDE;
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ImageSettings {
+    /// Width in pixels, 1 to [`MAX_IMAGE_SIDE`]; default 640.
     pub width: u32,
+    /// Height in pixels, 1 to [`MAX_IMAGE_SIDE`]; default 480.
     pub height: u32,
     /// RGBA8, straight alpha.
     pub background: [u8; 4],
@@ -77,14 +79,19 @@ impl Default for CheckSettings {
     }
 }
 
+/// A parsed, validated scene file: what both paths draw.
 #[derive(Clone, Debug)]
 pub struct Scene {
+    /// The file it came from: named in errors, and the base of its relative paths.
     pub path: PathBuf,
+    /// `[image]`.
     pub image: ImageSettings,
+    /// `[camera]`, validated.
     pub camera: Camera,
     /// The `[glyphs]` table as written; the glyph program interprets it
     /// (`glyph::GlyphSettings`).
     pub glyphs: Option<toml::Table>,
+    /// `[check]`.
     pub check: CheckSettings,
 }
 
@@ -92,22 +99,39 @@ pub struct Scene {
 /// the line and field.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
+    /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
+        /// The scene file.
         path: PathBuf,
+        /// The file system's error.
         source: std::io::Error,
     },
+    /// The file is not TOML or has an unknown or mistyped key (the parser's error names
+    /// the line).
     #[error("{path}: {source}")]
     Parse {
+        /// The scene file.
         path: PathBuf,
+        /// The parser's error, with line and key.
         source: toml::de::Error,
     },
+    /// `[camera]` is invalid.
     #[error("{path}: {source}")]
-    Camera { path: PathBuf, source: CameraError },
+    Camera {
+        /// The scene file.
+        path: PathBuf,
+        /// What is wrong.
+        source: CameraError,
+    },
+    /// The image size is outside `1..=MAX_IMAGE_SIDE`.
     #[error("{path}: image: width and height must be 1..={MAX_IMAGE_SIDE}, got {width}x{height}")]
     ImageSize {
+        /// The scene file.
         path: PathBuf,
+        /// Width given.
         width: u32,
+        /// Height given.
         height: u32,
     },
 }
@@ -125,6 +149,7 @@ struct SceneFile {
 }
 
 impl Scene {
+    /// Reads and parses the scene file at `path`.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
             path: path.into(),
@@ -166,6 +191,7 @@ impl Scene {
         })
     }
 
+    /// Width over height: the projection's aspect ratio.
     pub fn aspect(&self) -> f32 {
         self.image.width as f32 / self.image.height as f32
     }

@@ -30,6 +30,7 @@ pub struct TessCache {
 }
 
 impl TessCache {
+    /// An empty cache.
     pub fn new() -> TessCache {
         TessCache::default()
     }
@@ -63,6 +64,7 @@ impl TessCache {
         self.map.len()
     }
 
+    /// Whether no level set has been seen yet.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

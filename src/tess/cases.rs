@@ -110,13 +110,20 @@ pub fn sweep(levels: &[Levels]) -> Vec<TessParams> {
 /// Where two emissions first differ.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Difference {
+    /// The two emit different numbers of primitives.
     Count {
+        /// Primitives of the expected emission.
         expected: usize,
+        /// Primitives of the actual one.
         actual: usize,
     },
+    /// The first primitive whose vertices differ in order or in any bit.
     Primitive {
+        /// Its index in emission order.
         index: usize,
+        /// Its vertices in the expected emission.
         expected: Vec<[f32; 3]>,
+        /// Its vertices in the actual one.
         actual: Vec<[f32; 3]>,
     },
 }

@@ -18,14 +18,19 @@ use super::fixed::{self, Fxp};
 
 /// The operations the point generators need on a coordinate.
 pub trait Arith {
+    /// A coordinate: 16.16 fixed point, or an exact ratio.
     type C: Copy + std::fmt::Debug;
+    /// 0.
     fn zero(&self) -> Self::C;
+    /// 1.
     fn one(&self) -> Self::C;
+    /// 1/2, the midpoint of an edge.
     fn half(&self) -> Self::C;
     /// The triangle's centre coordinate (1/3).
     fn third(&self) -> Self::C;
     /// `PlacePointIn1D`.
     fn place(&self, ctx: &FactorCtx, point: i32) -> Self::C;
+    /// `a - b`: mirrors a location (`1 - x`) and steps in from an edge.
     fn sub(&self, a: Self::C, b: Self::C) -> Self::C;
     /// Maps a ring's 1D location to its distance from the triangle's edge in barycentric
     /// units (`* 2/3` in the reference).
@@ -33,6 +38,7 @@ pub trait Arith {
     /// Shifts an edge-parallel parameter as the ring is pushed into the triangle
     /// (`param - perp / 2` in the reference).
     fn tri_along(&self, param: Self::C, perp: Self::C) -> Self::C;
+    /// The f32 the generator emits for `c`.
     fn to_f32(&self, c: Self::C) -> f32;
 }
 
@@ -89,6 +95,7 @@ fn gcd(mut a: i128, mut b: i128) -> i128 {
 }
 
 impl Ratio {
+    /// `num / den` in lowest terms, with a positive denominator.
     pub fn new(num: i128, den: i128) -> Ratio {
         debug_assert!(den != 0);
         let g = gcd(num, den).max(1);
@@ -98,6 +105,7 @@ impl Ratio {
             den: s * den / g,
         }
     }
+    /// The whole number `n`.
     pub fn int(n: i128) -> Ratio {
         Ratio { num: n, den: 1 }
     }

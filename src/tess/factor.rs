@@ -19,7 +19,10 @@ use super::fixed::{self, Fxp, d3d_max, d3d_min};
 /// Whether a factor is tessellated with an odd or an even number of segments.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Parity {
+    /// An even number of segments (equal and fractional_even spacing, levels rounded
+    /// to even).
     Even,
+    /// An odd number of segments (fractional_odd spacing).
     Odd,
 }
 
@@ -30,23 +33,42 @@ pub enum Placed {
     Middle,
     /// The point lies on the first half at `floor`/`ceil` segment indices, mirrored to
     /// the second half (`1 - x`) when `flip` is set.
-    Lerp { floor: u32, ceil: u32, flip: bool },
+    Lerp {
+        /// Segment index on the floor tessellation.
+        floor: u32,
+        /// Segment index on the ceil tessellation.
+        ceil: u32,
+        /// Whether the point is on the second half.
+        flip: bool,
+    },
 }
 
+/// The reference's `TESS_FACTOR_CONTEXT`: one level's floor and ceil tessellations
+/// and where they split.
 #[derive(Clone, Copy, Debug)]
 pub struct FactorCtx {
+    /// Whether the segments come in odd or even numbers.
     pub parity: Parity,
     /// The clamped (and, for equal spacing, rounded up) level in f32, before the
     /// fixed-point conversion. Only the `spec` mode reads it.
     pub level: f32,
     /// The level in 16.16.
     pub fixed: Fxp,
+    /// How far the half level lies past the floor half (`fxpHalfTessFactorFraction`):
+    /// the lerp weight between the floor and the ceil positions.
     pub half_fraction: Fxp,
+    /// Points on one half of the edge, the end included (`numHalfTessFactorPoints`).
     pub num_half_points: i32,
+    /// The point past which the floor tessellation has one point fewer
+    /// (`splitPointOnFloorHalfTessFactor`).
     pub split_point: i32,
+    /// Segments of the floor tessellation.
     pub floor_segments: i32,
+    /// Segments of the ceil tessellation.
     pub ceil_segments: i32,
+    /// `1 / floor_segments` in 16.16, from [`fixed::RECIPROCAL`].
     pub inv_floor_segments: Fxp,
+    /// `1 / ceil_segments` in 16.16, from [`fixed::RECIPROCAL`].
     pub inv_ceil_segments: Fxp,
 }
 

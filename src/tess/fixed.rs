@@ -9,13 +9,19 @@
 /// A 16.16 fixed-point number (the reference's `FXP`).
 pub type Fxp = i32;
 
+/// Bits after the binary point.
 pub const FRACTION_BITS: u32 = 16;
+/// The fraction's bits.
 pub const FRACTION_MASK: Fxp = 0x0000_ffff;
+/// The integer part's bits (the sign bit excluded: factors are never negative).
 pub const INTEGER_MASK: Fxp = 0x7fff_0000;
+/// 1.0.
 pub const ONE: Fxp = 1 << FRACTION_BITS;
+/// 0.5.
 pub const ONE_HALF: Fxp = 0x0000_8000;
-/// 1/3 and 2/3 truncated, as the reference's `FXP_ONE_THIRD` / `FXP_TWO_THIRDS`.
+/// 1/3 truncated, as the reference's `FXP_ONE_THIRD`.
 pub const ONE_THIRD: Fxp = 0x0000_5555;
+/// 2/3 truncated, as the reference's `FXP_TWO_THIRDS`.
 pub const TWO_THIRDS: Fxp = 0x0000_aaaa;
 
 /// Largest tess factor the hardware honours (D3D11 and `GL_MAX_TESS_GEN_LEVEL` = 64).
@@ -85,6 +91,7 @@ pub fn fixed_to_float(input: Fxp) -> f32 {
     (input >> FRACTION_BITS) as f32 + (input & FRACTION_MASK) as f32 / (1 << FRACTION_BITS) as f32
 }
 
+/// The smallest whole number at or above `input` (the reference's `fxpCeil`).
 pub fn ceil(input: Fxp) -> Fxp {
     if input & FRACTION_MASK != 0 {
         (input & INTEGER_MASK) + ONE
@@ -93,6 +100,7 @@ pub fn ceil(input: Fxp) -> Fxp {
     }
 }
 
+/// The whole part of a non-negative `input` (the reference's `fxpFloor`).
 pub fn floor(input: Fxp) -> Fxp {
     input & INTEGER_MASK
 }

@@ -17,8 +17,8 @@
 //!   section 11.2.2 describes them, rounded once (see [`coord`]).
 //!
 //! Conventions, as GL sees them (the GL-to-D3D glue is Mesa's `p_tessellator.cpp` plus
-//! the draw module): quad outer[0..3] are the edges u=0, v=0, u=1, v=1; triangle
-//! outer[0..2] the edges u=0, v=0, w=0; inner[0] subdivides along u; a triangle's w is
+//! the draw module): quad `outer[0..3]` are the edges u=0, v=0, u=1, v=1; triangle
+//! `outer[0..2]` the edges u=0, v=0, w=0; `inner[0]` subdivides along u; a triangle's w is
 //! `1 - u - v` (exact, since u and v are on a 2^-16 or 2^-24 grid); quads and isolines
 //! have w = 0. GL's `cw` selects the D3D tessellator's counter-clockwise output and `ccw`
 //! its clockwise one, because D3D's domain has v pointing the other way.
@@ -46,8 +46,11 @@ pub use cache::TessCache;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Domain {
+    /// The unit square, (u, v); emits triangles.
     Quads,
+    /// A triangle in barycentric (u, v, w); emits triangles.
     Triangles,
+    /// Lines of constant v across the unit square, u along each; emits lines.
     Isolines,
 }
 
@@ -55,8 +58,12 @@ pub enum Domain {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Spacing {
+    /// Levels rounded up to a whole number of equal segments.
     Equal,
+    /// An even number of segments, two of them shorter, growing smoothly with the
+    /// level.
     FractionalEven,
+    /// As [`Spacing::FractionalEven`] with an odd number of segments.
     FractionalOdd,
 }
 
@@ -64,7 +71,10 @@ pub enum Spacing {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Order {
+    /// Clockwise in (u, v).
     Cw,
+    /// Counter-clockwise in (u, v): front-facing where (u, v) maps to window space
+    /// without a flip.
     Ccw,
 }
 
@@ -82,8 +92,11 @@ pub enum Mode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PrimitiveKind {
+    /// Three vertices each: quads and triangles.
     Triangles,
+    /// Two vertices each: isolines.
     Lines,
+    /// One vertex each: point mode, each generated point once.
     Points,
 }
 
@@ -102,11 +115,18 @@ impl PrimitiveKind {
 /// the primitive generator for one patch.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct TessParams {
+    /// The evaluation layout's domain.
     pub domain: Domain,
+    /// The evaluation layout's spacing.
     pub spacing: Spacing,
+    /// The evaluation layout's vertex order.
     pub order: Order,
+    /// The evaluation layout's `point_mode`.
     pub point_mode: bool,
+    /// `gl_TessLevelOuter` as the control stage wrote it (NaN and negatives
+    /// included: discarding and clamping are the generator's).
     pub outer: [f32; 4],
+    /// `gl_TessLevelInner` likewise.
     pub inner: [f32; 2],
 }
 
@@ -126,6 +146,7 @@ impl TessParams {
 /// One patch's output: its points, and primitives as indices into them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tessellation {
+    /// What the indices group into.
     pub kind: PrimitiveKind,
     /// (u, v, w) of every generated point, in generation order.
     pub coords: Vec<[f32; 3]>,
@@ -137,6 +158,7 @@ pub struct Tessellation {
 }
 
 impl Tessellation {
+    /// Primitives emitted; 0 for a discarded patch.
     pub fn primitive_count(&self) -> usize {
         self.indices.len() / self.kind.arity()
     }
