@@ -23,7 +23,7 @@ fn layer(name: &str, w: u32, h: u32, params: &GlyphParams) -> GlyphLayer {
 }
 
 fn cpu(layer: &GlyphLayer, w: u32, h: u32) -> Framebuffer {
-    let mut fb = Framebuffer::new(w, h, BACKGROUND);
+    let mut fb = Framebuffer::new(w, h, BACKGROUND).unwrap();
     let program = layer.program();
     draw(&mut fb, &State::default(), &layer.draw(&program));
     fb
@@ -60,8 +60,8 @@ impl Agreement {
             max_channel_diff: 0,
             max_depth_diff: 0.0,
         };
-        for i in 0..fb.color.len() {
-            let cpu = fb.ids[i] != 0 || fb.color[i] != BACKGROUND;
+        for i in 0..fb.color().len() {
+            let cpu = fb.ids()[i] != 0 || fb.color()[i] != BACKGROUND;
             let gpu = img.depth[i] < 1.0 || img.color[i] != BACKGROUND;
             if !(cpu || gpu) {
                 continue;
@@ -69,8 +69,8 @@ impl Agreement {
             a.glyph_pixels += 1;
             a.cpu_only += usize::from(cpu && !gpu);
             a.gpu_only += usize::from(gpu && !cpu);
-            a.exact += usize::from(fb.color[i] == img.color[i]);
-            let diff = fb.color[i]
+            a.exact += usize::from(fb.color()[i] == img.color[i]);
+            let diff = fb.color()[i]
                 .iter()
                 .zip(img.color[i])
                 .map(|(a, b)| a.abs_diff(b))
@@ -79,7 +79,7 @@ impl Agreement {
             a.outliers += usize::from(diff > 2);
             a.max_channel_diff = a.max_channel_diff.max(diff);
             if cpu && gpu {
-                a.max_depth_diff = a.max_depth_diff.max((fb.depth[i] - img.depth[i]).abs());
+                a.max_depth_diff = a.max_depth_diff.max((fb.depth()[i] - img.depth[i]).abs());
             }
         }
         a
@@ -212,8 +212,8 @@ fn glyphs_crossing_the_near_plane_render_on_both_paths() {
         .count();
     assert!(near > 0, "some glyph reaches the near plane");
     let fb = cpu(&l, w, h);
-    assert!(fb.depth.iter().all(|d| (0.0..=1.0).contains(d)));
-    let cov_cpu = fb.color.iter().filter(|&&c| c != BACKGROUND).count();
+    assert!(fb.depth().iter().all(|d| (0.0..=1.0).contains(d)));
+    let cov_cpu = fb.color().iter().filter(|&&c| c != BACKGROUND).count();
     assert!(cov_cpu > 0);
     let Some(ctx) = context_or_skip("glyphs_crossing_the_near_plane_render_on_both_paths") else {
         return;

@@ -159,9 +159,9 @@ fn ids_and_levels_hold_across_batched_draws() {
     let gpu = dunetess::gpu::scene::render(&ctx, &scene, Some(&layer)).unwrap();
     // Every glyph's id, not just the first batch's: the instance index comes from an
     // attribute that honours the base instance.
-    let ids = IdAgreement::of(&cpu.framebuffer.ids, &gpu.ids);
+    let ids = IdAgreement::of(cpu.framebuffer.ids(), gpu.ids());
     assert_eq!(ids.mismatched, 0, "{ids}");
-    let drawn: std::collections::BTreeSet<u32> = gpu.ids.iter().copied().collect();
+    let drawn: std::collections::BTreeSet<u32> = gpu.ids().iter().copied().collect();
     let last_batch = b.last().unwrap().start as u32 + 1;
     assert!(
         drawn.iter().any(|&id| id > last_batch),

@@ -9,7 +9,7 @@ pub mod stages;
 
 use std::fmt;
 
-use crate::compare::{self, CompareOptions, Comparison, Rgba8Image};
+use crate::compare::{self, CompareOptions, Comparison, Rgba8Image, ToleranceFailure};
 use crate::glyph::{self, GlyphLayerError};
 use crate::gpu::glyph_stages::{StageCaptureError, capture_glyph_stages};
 use crate::gpu::{self, GlContext, GpuError};
@@ -99,8 +99,8 @@ pub enum Exceeded {
         /// Allowed (`id_mismatch_max`).
         max: usize,
     },
-    /// An image bound, as [`compare::Tolerance::check`] words it.
-    Image(String),
+    /// An image bound.
+    Image(ToleranceFailure),
 }
 
 impl fmt::Display for Exceeded {
@@ -121,7 +121,7 @@ impl fmt::Display for Exceeded {
                 f,
                 "{mismatched} pixels with unequal ids exceed the allowed {max} (id_mismatch_max)"
             ),
-            Exceeded::Image(why) => f.write_str(why),
+            Exceeded::Image(why) => write!(f, "{why}"),
         }
     }
 }
@@ -145,7 +145,7 @@ pub enum CheckError {
 
 /// Top-down RGBA8 rows, as image files hold them.
 pub fn image(fb: &Framebuffer) -> Rgba8Image {
-    Rgba8Image::new(fb.width, fb.height, fb.to_rgba8_top_down())
+    Rgba8Image::new(fb.width(), fb.height(), fb.to_rgba8_top_down())
         .expect("a framebuffer has width * height pixels")
 }
 
@@ -207,7 +207,7 @@ pub fn run(ctx: &GlContext, scene: &Scene, flip: bool) -> Result<Outcome, CheckE
     };
     let cpu_frame = render::render(scene, glyphs.as_ref());
     let gpu_fb = gpu::scene::render(ctx, scene, glyphs.as_ref())?;
-    let ids = IdAgreement::of(&cpu_frame.framebuffer.ids, &gpu_fb.ids);
+    let ids = IdAgreement::of(cpu_frame.framebuffer.ids(), gpu_fb.ids());
     let (cpu, gpu) = (image(&cpu_frame.framebuffer), image(&gpu_fb));
     let options = CompareOptions {
         threshold: scene.check.threshold,

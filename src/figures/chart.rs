@@ -23,9 +23,9 @@ pub fn write_lod_tradeoff(dir: &Path, data: &Path) -> Result<Option<PathBuf>, Fi
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
         Err(source) => return Err(FigureError::Read { path, source }),
     };
-    let rows = parse_csv(&text).map_err(|message| FigureError::Csv {
+    let rows = parse_csv(&text).map_err(|source| FigureError::Csv {
         path: path.clone(),
-        message,
+        source,
     })?;
     write_lod_chart(dir, &rows).map(Some)
 }

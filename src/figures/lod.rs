@@ -128,6 +128,7 @@ impl LodMeasurement {
 /// One row of the CSV: the measurement and the benchmark's timing of it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LodRow {
+    /// What the code determines at this LOD factor.
     pub measured: LodMeasurement,
     /// Median wall-clock time of one CPU oracle frame, ms.
     pub frame_ms: f64,
@@ -244,40 +245,88 @@ pub fn to_csv(rows: &[LodRow]) -> String {
     s
 }
 
-/// Reads the CSV written by [`to_csv`]; the error names the line (1-based) and what is
-/// wrong with it.
-pub fn parse_csv(text: &str) -> Result<Vec<LodRow>, String> {
+/// What is wrong with a LOD trade-off CSV; lines are 1-based.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CsvError {
+    /// No header line.
+    #[error("empty file")]
+    Empty,
+    /// The first line is not [`CSV_HEADER`].
+    #[error("line 1: header {found:?}, expected {CSV_HEADER:?}")]
+    Header {
+        /// The line found.
+        found: String,
+    },
+    /// A row without the seven columns.
+    #[error("line {line}: {columns} columns, expected 7: {text:?}")]
+    Columns {
+        /// The line.
+        line: usize,
+        /// Columns found.
+        columns: usize,
+        /// The row.
+        text: String,
+    },
+    /// A cell that does not parse.
+    #[error("line {line}: {column} {value:?} is not a number")]
+    NotANumber {
+        /// The line.
+        line: usize,
+        /// The column's name.
+        column: &'static str,
+        /// The cell.
+        value: String,
+    },
+}
+
+/// Reads the CSV written by [`to_csv`]; the error names the line and what is wrong
+/// with it.
+pub fn parse_csv(text: &str) -> Result<Vec<LodRow>, CsvError> {
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, h)) if h.trim_end() == CSV_HEADER => {}
-        Some((_, h)) => return Err(format!("line 1: header {h:?}, expected {CSV_HEADER:?}")),
-        None => return Err("empty file".into()),
+        Some((_, h)) => return Err(CsvError::Header { found: h.into() }),
+        None => return Err(CsvError::Empty),
     }
     lines
         .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| parse_row(l).map_err(|e| format!("line {}: {e}: {l:?}", i + 1)))
+        .map(|(i, l)| parse_row(i + 1, l))
         .collect()
 }
 
-fn parse_row(line: &str) -> Result<LodRow, String> {
-    let cells: Vec<&str> = line.trim_end().split(',').collect();
+fn parse_row(line: usize, text: &str) -> Result<LodRow, CsvError> {
+    let cells: Vec<&str> = text.trim_end().split(',').collect();
     let [lod, glyphs, triangles, error, frame_ms, frames, threads] = cells[..] else {
-        return Err(format!("{} columns, expected 7", cells.len()));
+        return Err(CsvError::Columns {
+            line,
+            columns: cells.len(),
+            text: text.into(),
+        });
     };
-    fn num<T: std::str::FromStr>(name: &str, v: &str) -> Result<T, String> {
-        v.parse()
-            .map_err(|_| format!("{name} {v:?} is not a number"))
-    }
+    let num = |column: &'static str, v: &str| -> Result<f64, CsvError> {
+        v.parse().map_err(|_| CsvError::NotANumber {
+            line,
+            column,
+            value: v.into(),
+        })
+    };
+    let count = |column: &'static str, v: &str| -> Result<usize, CsvError> {
+        v.parse().map_err(|_| CsvError::NotANumber {
+            line,
+            column,
+            value: v.into(),
+        })
+    };
     Ok(LodRow {
         measured: LodMeasurement {
-            lod_factor: num("lod_factor", lod)?,
-            glyphs: num("glyphs", glyphs)?,
-            triangles: num("triangles", triangles)?,
-            max_error_px: num("max_error_px", error)?,
+            lod_factor: num("lod_factor", lod)? as f32,
+            glyphs: count("glyphs", glyphs)?,
+            triangles: count("triangles", triangles)? as u64,
+            max_error_px: num("max_error_px", error)? as f32,
         },
         frame_ms: num("frame_ms", frame_ms)?,
-        frames: num("frames", frames)?,
-        threads: num("threads", threads)?,
+        frames: count("frames", frames)?,
+        threads: count("threads", threads)?,
     })
 }
 

@@ -92,22 +92,56 @@ fn write_each(dir: &Path, figures: &[(&str, Render)]) -> Result<Vec<PathBuf>, Fi
 /// A figure that could not be written; every variant names the file (or directory).
 #[derive(Debug, thiserror::Error)]
 pub enum FigureError {
+    /// The output folder could not be made.
     #[error("{}: cannot create the figure directory: {source}", .path.display())]
-    CreateDir { path: PathBuf, source: io::Error },
+    CreateDir {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        source: io::Error,
+    },
+    /// A canvas of that size could not be allocated.
     #[error("{}: cannot allocate a {width}x{height} canvas", .path.display())]
     Canvas {
+        /// The figure.
         path: PathBuf,
+        /// Pixels per row.
         width: u32,
+        /// Rows.
         height: u32,
     },
-    #[error("{}: PNG encoding failed: {message}", .path.display())]
-    Encode { path: PathBuf, message: String },
+    /// The PNG encoder failed (tiny-skia gives its reason as text only).
+    #[error("{}: PNG encoding failed: {reason}", .path.display())]
+    Encode {
+        /// The figure.
+        path: PathBuf,
+        /// The encoder's reason.
+        reason: String,
+    },
+    /// The file could not be written.
     #[error("{}: cannot write: {source}", .path.display())]
-    Write { path: PathBuf, source: io::Error },
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: io::Error,
+    },
+    /// A data file could not be read.
     #[error("{}: cannot read: {source}", .path.display())]
-    Read { path: PathBuf, source: io::Error },
-    #[error("{}: {message}", .path.display())]
-    Csv { path: PathBuf, message: String },
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: io::Error,
+    },
+    /// A benchmark's CSV does not parse.
+    #[error("{}: {source}", .path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        source: lod::CsvError,
+    },
 }
 
 /// Encodes `pixmap` and writes it to `dir/name` through a temporary file in the same
@@ -117,7 +151,7 @@ fn write_png(pixmap: &tiny_skia::Pixmap, dir: &Path, name: &str) -> Result<PathB
     let path = dir.join(name);
     let bytes = pixmap.encode_png().map_err(|e| FigureError::Encode {
         path: path.clone(),
-        message: e.to_string(),
+        reason: e.to_string(),
     })?;
     let tmp = dir.join(format!(".{name}.tmp"));
     let written = fs::write(&tmp, &bytes).and_then(|()| fs::rename(&tmp, &path));

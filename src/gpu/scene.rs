@@ -11,13 +11,8 @@ use crate::scene::Scene;
 /// A read-back (rows bottom-up, as GL and [`Framebuffer`] both store them) as a
 /// framebuffer.
 pub fn framebuffer(img: GpuImage) -> Framebuffer {
-    Framebuffer {
-        width: img.width,
-        height: img.height,
-        color: img.color,
-        depth: img.depth,
-        ids: img.ids,
-    }
+    Framebuffer::from_parts(img.width, img.height, img.color, img.depth, img.ids)
+        .expect("a read-back holds width * height pixels")
 }
 
 /// Draws the scene's prepared layers (`glyphs`: its glyph layer, if any) on `ctx`.

@@ -29,7 +29,7 @@ pub(super) fn draw_wire(
         line.rasterize(rect, |x, y, t| {
             let z = a.z + (b.z - a.z) * t;
             let i = fb.index(x, y);
-            if z <= fb.depth[i] + bias {
+            if z <= fb.depth()[i] + bias {
                 fb.put_color(x, y, rgba, true);
             }
         });
@@ -86,7 +86,7 @@ pub(super) fn render_program<P: Program<Input = Vec<GlyphInstance>>>(
     layer: &GlyphLayer,
 ) -> (Framebuffer, pipeline::Stats) {
     let [w, h] = layer.uniforms.viewport;
-    let mut fb = Framebuffer::new(w as u32, h as u32, BACKGROUND);
+    let mut fb = Framebuffer::new(w as u32, h as u32, BACKGROUND).unwrap();
     let stats = pipeline::draw(
         &mut fb,
         &State::default(),

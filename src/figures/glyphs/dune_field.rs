@@ -54,7 +54,7 @@ pub(super) fn field(scene: &Scene) -> crate::field::Field {
 
 pub(super) fn render_scene(scene: &Scene) -> (Framebuffer, GlyphLayer) {
     let layer = prepare(scene);
-    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND);
+    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
     let program = layer.program();
     pipeline::draw(&mut fb, &State::default(), &layer.draw(&program));
     (fb, layer)

@@ -43,9 +43,9 @@ fn static_image(scene: &Scene, layer: &GlyphLayer) -> Framebuffer {
     let inv = (u.proj * u.view).inverse();
     let [x0, y0, x1, y1] = field.rect();
     let (fw, fh) = (field.width(), field.height());
-    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND);
-    for py in 0..fb.height {
-        for px in 0..fb.width {
+    let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
+    for py in 0..fb.height() {
+        for px in 0..fb.width() {
             let Some(p) = ground_point(&inv, u, px as f32 + 0.5, py as f32 + 0.5) else {
                 continue;
             };
@@ -63,7 +63,7 @@ fn static_image(scene: &Scene, layer: &GlyphLayer) -> Framebuffer {
                 [215, 215, 220, 255]
             };
             let idx = fb.index(px, py);
-            fb.color[idx] = rgba;
+            fb.color_mut()[idx] = rgba;
         }
     }
     fb

@@ -235,10 +235,10 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
                 let rect = fb.rect();
                 for &(a, b) in &normals {
                     let (ax, ay) = (a.x as u32, a.y as u32);
-                    if ax >= fb.width || ay >= fb.height {
+                    if ax >= fb.width() || ay >= fb.height() {
                         continue;
                     }
-                    if a.z > fb.depth[fb.index(ax, ay)] + CLOSE_UP_BIAS {
+                    if a.z > fb.depth()[fb.index(ax, ay)] + CLOSE_UP_BIAS {
                         continue;
                     }
                     if let Some(line) = Line::setup([a.x, a.y], [b.x, b.y]) {
@@ -263,7 +263,7 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
                     line.rasterize(rect, |px, py, t| {
                         let z = a.z + (b.z - a.z) * t;
                         let i = fb.index(px, py);
-                        if z <= fb.depth[i] + CLOSE_UP_BIAS {
+                        if z <= fb.depth()[i] + CLOSE_UP_BIAS {
                             fb.put_color(px, py, faint, true);
                         }
                     });

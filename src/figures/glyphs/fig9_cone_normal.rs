@@ -17,6 +17,7 @@ use crate::pipeline::{Fragment, FragmentOut, PatchControl, Program, TessLayout, 
 
 /// by 1.25/sqrt(1.25).
 pub const PAPER_CONE_Y: f32 = 0.447_213_6;
+/// The factor the paper scales the cone normal's x-z part by, 1.25/sqrt(1.25).
 pub const PAPER_CONE_XZ: f32 = 1.118_034;
 
 /// The angle in degrees between the paper's cone normal and the exact normal of the cone
