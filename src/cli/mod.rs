@@ -57,7 +57,9 @@ enum Command {
     #[command(after_help = compare::EXAMPLES)]
     Compare(compare::CompareArgs),
     /// Regenerate the documentation figures into docs/figures/.
-    #[command(after_help = "Example:\n  dunetess figures\n  dunetess figures --out docs/figures")]
+    #[command(
+        after_help = "Example:\n  dunetess figures\n  dunetess figures --out /tmp/figures --data docs"
+    )]
     Figures(figures::FiguresArgs),
 }
 
