@@ -1,6 +1,7 @@
 //! `dunetess demo`: the main job on the embedded default data. So far: the tessellation
 //! oracle's figures, and displacement glyphs over two embedded fields rendered by the
-//! oracle, checked against the GPU path where OpenGL is present.
+//! oracle, checked against the GPU path stage by stage and then by image where OpenGL
+//! is present.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -71,9 +72,20 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         if let Ok(ctx) = &gl {
             let outcome = check::run(ctx, &scene, false)?;
             let r = &outcome.comparison.report;
+            if let Some(s) = &outcome.stages {
+                println!(
+                    "    against {}: {} of {} patches' levels and {} of {} vertices bit-exact, {} of {} ids unequal",
+                    ctx.renderer(),
+                    s.levels.patches - s.levels.mismatched,
+                    s.levels.patches,
+                    s.vertices.exact,
+                    s.vertices.vertices,
+                    outcome.ids.mismatched,
+                    outcome.ids.pixels
+                );
+            }
             println!(
-                "    against {}: {:.2}% of pixels identical, max channel difference {}",
-                ctx.renderer(),
+                "    images: {:.2}% of pixels identical, max channel difference {}",
                 100.0 * r.exact.share(),
                 r.threshold.max_diff
             );
