@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::program::{created, link};
+use super::program::{bind_one_pixel_target, created, link};
 use crate::tess::{Domain, Order, Spacing, TessParams};
 
 /// The TES layout qualifiers: one program each.
@@ -148,19 +148,7 @@ impl<'a> TessCapture<'a> {
                 queries: Vec::new(),
                 readback: Vec::new(),
             };
-            gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rbo));
-            gl.renderbuffer_storage(glow::RENDERBUFFER, glow::RGBA8, 1, 1);
-            gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
-            gl.framebuffer_renderbuffer(
-                glow::FRAMEBUFFER,
-                glow::COLOR_ATTACHMENT0,
-                glow::RENDERBUFFER,
-                Some(rbo),
-            );
-            let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
-            if status != glow::FRAMEBUFFER_COMPLETE {
-                return Err(GpuError::Framebuffer(status));
-            }
+            bind_one_pixel_target(gl, fbo, rbo)?;
             cap.resize_buffer(INITIAL_CAPACITY)?;
             ctx.check_error("setting up the capture objects")?;
             Ok(cap)

@@ -19,7 +19,7 @@ use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
 use super::glyph::{Objects, batches, bind_layer, build_glyph_program};
-use super::program::created;
+use super::program::{bind_one_pixel_target, created};
 use crate::glyph::GlyphLayer;
 use crate::glyph::geometry::{PATCHES_PER_GLYPH, VERTICES_PER_GLYPH};
 
@@ -115,24 +115,10 @@ pub fn capture_glyph_stages(
     // SAFETY: the context is current; every object made here is held by `objects`,
     // which deletes it on every path out; slices passed to GL outlive the calls.
     unsafe {
-        // A draw needs a complete framebuffer even with the rasterizer discarded, and a
-        // surfaceless context has no default one.
         let fbo = created("framebuffer", gl.create_framebuffer())?;
         objects.set_framebuffer(fbo);
-        gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
         let rb = objects.renderbuffer()?;
-        gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rb));
-        gl.renderbuffer_storage(glow::RENDERBUFFER, glow::RGBA8, 1, 1);
-        gl.framebuffer_renderbuffer(
-            glow::FRAMEBUFFER,
-            glow::COLOR_ATTACHMENT0,
-            glow::RENDERBUFFER,
-            Some(rb),
-        );
-        let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
-        if status != glow::FRAMEBUFFER_COMPLETE {
-            return Err(GpuError::Framebuffer(status).into());
-        }
+        bind_one_pixel_target(gl, fbo, rb)?;
         bind_layer(ctx, &mut objects, program, layer)?;
 
         let levels = objects.buffer()?;

@@ -76,3 +76,33 @@ pub fn link(
         Ok(program)
     }
 }
+
+/// Makes `fbo` a complete 1x1 RGBA8 framebuffer backed by `rbo`, and binds it: a draw
+/// with the rasterizer discarded (a capture) still needs a complete framebuffer, and a
+/// surfaceless context has no default one. The caller owns both objects.
+///
+/// # Safety
+/// The context must be current, and `fbo` and `rbo` objects of it.
+pub unsafe fn bind_one_pixel_target(
+    gl: &glow::Context,
+    fbo: glow::Framebuffer,
+    rbo: glow::Renderbuffer,
+) -> Result<(), GpuError> {
+    // SAFETY: as the caller promises.
+    unsafe {
+        gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rbo));
+        gl.renderbuffer_storage(glow::RENDERBUFFER, glow::RGBA8, 1, 1);
+        gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
+        gl.framebuffer_renderbuffer(
+            glow::FRAMEBUFFER,
+            glow::COLOR_ATTACHMENT0,
+            glow::RENDERBUFFER,
+            Some(rbo),
+        );
+        let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
+        if status != glow::FRAMEBUFFER_COMPLETE {
+            return Err(GpuError::Framebuffer(status));
+        }
+    }
+    Ok(())
+}
