@@ -52,7 +52,7 @@ fn next_ids(s: &LrSurface, seed: &mut u64) -> Vec<usize> {
 fn eval(c: &mut Criterion) {
     let s = surface(50);
     let pts = points(&s, 10_000);
-    let ev = Evaluator::new(&s);
+    let ev = Evaluator::new(&s).expect("fresh supports");
     let mut out = vec![0.0; 9];
     c.bench_function("lr_eval_bezier_d1_10k", |b| {
         b.iter(|| {

@@ -45,7 +45,7 @@ fn points(s: &LrSurface, n: usize) -> Vec<[f64; 2]> {
 #[test]
 fn batch_results_are_bit_identical_for_any_thread_count() {
     let s = refined();
-    let ev = Evaluator::new(&s);
+    let ev = Evaluator::new(&s).expect("fresh supports");
     let pts = points(&s, 20_000);
     for derivs in [0, 1, 2] {
         let k = ev.stride(derivs);
@@ -75,7 +75,7 @@ fn batch_results_are_bit_identical_for_any_thread_count() {
 #[test]
 fn fast_path_agrees_with_the_basis_path_on_a_refined_surface() {
     let s = refined();
-    let ev = Evaluator::new(&s);
+    let ev = Evaluator::new(&s).expect("fresh supports");
     let mut out = vec![0.0; ev.stride(1)];
     for p in points(&s, 5_000) {
         let want = match s.evaluate(p[0], p[1]) {

@@ -230,7 +230,7 @@ fn bezier_extraction_matches_lrsplines() {
                 floats(&b["rect"]),
                 "{case}: element {e}"
             );
-            let rows = s.bezier_extraction(e).expect("element");
+            let rows = s.bezier_extraction(e).expect("extraction");
             let el = &s.elements()[e];
             for (k, want) in b["support_knots"]
                 .as_array()
@@ -260,7 +260,7 @@ fn cached_bezier_evaluator_matches_lrsplines() {
     for case in CASES {
         let (lr, js) = load(case);
         let s = io::read(&lr).expect("reference");
-        let ev = dunetess::lr::Evaluator::new(&s);
+        let ev = dunetess::lr::Evaluator::new(&s).expect("fresh supports");
         let dim = s.dim();
         let mut out = vec![0.0; 6 * dim];
         for (p, want) in js["points"]
@@ -316,7 +316,7 @@ fn fast_evaluator_values_and_first_derivatives_match_lrsplines() {
     for case in CASES {
         let (lr, js) = load(case);
         let s = io::read(&lr).expect("reference");
-        let ev = dunetess::lr::Evaluator::new(&s);
+        let ev = dunetess::lr::Evaluator::new(&s).expect("fresh supports");
         let dim = s.dim();
         for derivs in [0, 1] {
             let mut out = vec![0.0; ev.stride(derivs)];

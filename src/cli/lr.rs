@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::lr::{Evaluator, LrSurface, RefineOptions, Strategy, io};
+use crate::lr::{BezierError, Evaluator, LrSurface, RefineOptions, Strategy, io};
 
 /// `dunetess lr ...`
 #[derive(Debug, clap::Args)]
@@ -118,9 +118,25 @@ pub enum LrCliError {
         /// How many elements the surface has.
         count: usize,
     },
+    /// An element whose support list is out of date (a fault in the surface's
+    /// bookkeeping, not in the input).
+    #[error("element {element} has a stale support list")]
+    StaleSupport {
+        /// The element.
+        element: usize,
+    },
     /// Refinement refused.
     #[error(transparent)]
     Refine(#[from] crate::lr::RefineError),
+}
+
+impl From<BezierError> for LrCliError {
+    fn from(e: BezierError) -> Self {
+        match e {
+            BezierError::NoSuchElement { index, count } => LrCliError::Element { index, count },
+            BezierError::StaleSupport { element } => LrCliError::StaleSupport { element },
+        }
+    }
 }
 
 fn load(path: &PathBuf) -> Result<LrSurface, LrCliError> {
@@ -171,7 +187,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             if derivs > 2 {
                 return Err(LrCliError::Derivs { got: derivs });
             }
-            let ev = Evaluator::new(&s);
+            let ev = Evaluator::new(&s)?;
             let n = [1, 3, 6][derivs] * s.dim();
             let mut rows = Vec::new();
             for p in &uv {
@@ -246,11 +262,8 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             format,
         } => {
             let s = load(&file)?;
-            let m = s.bezier_extraction(element).ok_or(LrCliError::Element {
-                index: element,
-                count: s.num_elements(),
-            })?;
-            let c = s.bezier_coefficients(element).unwrap_or_default();
+            let m = s.bezier_extraction(element)?;
+            let c = s.bezier_coefficients(element)?;
             if format == "json" {
                 println!(
                     "{}",

@@ -15,6 +15,7 @@
 
 use rayon::prelude::*;
 
+use super::bezier::BezierError;
 use super::surface::LrSurface;
 
 /// Bernstein values and first and second derivatives (with respect to `s` in [0, 1]).
@@ -213,8 +214,12 @@ pub struct Evaluator {
 
 impl Evaluator {
     /// Builds the snapshot (cost: one extraction per element).
-    #[must_use]
-    pub fn new(s: &LrSurface) -> Self {
+    ///
+    /// # Errors
+    ///
+    /// [`BezierError::StaleSupport`] for the first element whose support list is out
+    /// of date: the snapshot would otherwise hold wrong coefficients there.
+    pub fn new(s: &LrSurface) -> Result<Self, BezierError> {
         let grid = |lo: usize| {
             let mut g: Vec<f64> = s
                 .elements
@@ -242,10 +247,10 @@ impl Evaluator {
                     cell[i + nu * j] = e as u32;
                 }
             }
-            coefs.extend(s.bezier_coefficients(e).unwrap_or_else(|| vec![0.0; n]));
+            coefs.extend(s.bezier_coefficients(e)?);
             frames.push([u0, v0, 1.0 / (u1 - u0), 1.0 / (v1 - v0)]);
         }
-        Evaluator {
+        Ok(Evaluator {
             order: s.order,
             dim: s.dim,
             domain: s.domain,
@@ -254,7 +259,7 @@ impl Evaluator {
             cell,
             frames,
             coefs,
-        }
+        })
     }
 
     /// Values per point for `derivs` (0, 1 or 2): `dim * {1, 3, 6}`.

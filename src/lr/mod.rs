@@ -37,7 +37,7 @@ pub mod refine;
 pub mod surface;
 
 pub use basis::BasisFunction;
-pub use bezier::Evaluator;
+pub use bezier::{BezierError, Evaluator};
 pub use element::Element;
 pub use independence::IndependenceReport;
 pub use knots::{Dir, MeshLine};
