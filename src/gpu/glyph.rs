@@ -209,8 +209,8 @@ fn estimated_vertices(layer: &GlyphLayer, instance: usize) -> usize {
     total
 }
 
-/// The layer's instances cut into consecutive ranges of at most [`VERTICES_PER_DRAW`]
-/// estimated vertices (at least one instance each), drawn one range per draw call.
+/// The layer's instances cut into consecutive ranges of at most 65,000 estimated vertices
+/// (`VERTICES_PER_DRAW`; at least one instance each), drawn one range per draw call.
 pub fn batches(layer: &GlyphLayer) -> Vec<std::ops::Range<usize>> {
     let mut out = Vec::new();
     let mut start = 0;
