@@ -148,6 +148,12 @@ pub struct Scene {
     /// The `[glyphs]` table as written; the glyph program interprets it
     /// (`glyph::GlyphSettings`).
     pub glyphs: Option<toml::Table>,
+    /// The `[surface]` table as written; the surface program interprets it
+    /// (`surface::SurfaceSettings`).
+    pub surface: Option<toml::Table>,
+    /// The `[points]` table as written: the survey's points drawn against the surface
+    /// (`surface::points`).
+    pub points: Option<toml::Table>,
     /// `[check]`.
     pub check: CheckSettings,
 }
@@ -201,6 +207,8 @@ struct SceneFile {
     #[serde(default)]
     camera: Camera,
     glyphs: Option<toml::Table>,
+    surface: Option<toml::Table>,
+    points: Option<toml::Table>,
     #[serde(default)]
     check: CheckSettings,
 }
@@ -244,6 +252,8 @@ impl Scene {
             image,
             camera: file.camera,
             glyphs: file.glyphs,
+            surface: file.surface,
+            points: file.points,
             check: file.check,
         })
     }
