@@ -13,6 +13,7 @@ use crate::compare::{self, CompareOptions, Comparison, Rgba8Image, ToleranceFail
 use crate::glyph::{self, GlyphLayerError};
 use crate::gpu::glyph_stages::{StageCaptureError, capture_glyph_stages};
 use crate::gpu::{self, GlContext, GpuError};
+use crate::layers::Layers;
 use crate::raster::Framebuffer;
 use crate::render;
 use crate::scene::{Scene, StageTolerance};
@@ -205,8 +206,8 @@ pub fn run(ctx: &GlContext, scene: &Scene, flip: bool) -> Result<Outcome, CheckE
         Some(layer) => Some(compare_stages(layer, &capture_glyph_stages(ctx, layer)?)),
         None => None,
     };
-    let cpu_frame = render::render(scene, glyphs.as_ref());
-    let gpu_fb = gpu::scene::render(ctx, scene, glyphs.as_ref())?;
+    let cpu_frame = render::render(scene, Layers::glyphs(glyphs.as_ref()));
+    let gpu_fb = gpu::scene::render(ctx, scene, Layers::glyphs(glyphs.as_ref()))?;
     let ids = IdAgreement::of(cpu_frame.framebuffer.ids(), gpu_fb.ids());
     let (cpu, gpu) = (image(&cpu_frame.framebuffer), image(&gpu_fb));
     let options = CompareOptions {

@@ -11,7 +11,7 @@ use clap::Args;
 
 use super::CliError;
 use crate::scene::Scene;
-use crate::{glyph, gpu, render};
+use crate::{gpu, render};
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
@@ -38,16 +38,17 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     let frames = args.frames.max(1);
     let scene = Scene::load(&args.scene)?;
     let t = Instant::now();
-    let layer = glyph::prepare(&scene)?;
+    let prepared = crate::layers::prepare(&scene)?;
+    let layer = prepared.glyphs.as_ref();
     let placement = t.elapsed();
-    let glyphs = layer.as_ref().map_or(0, |g| g.instances.len());
+    let glyphs = layer.map_or(0, |g| g.instances.len());
     let gl = if args.cpu_only {
         None
     } else {
         Some(crate::gpu::GlContext::new()?)
     };
     if let Some(ctx) = &gl {
-        gpu::scene::render(ctx, &scene, layer.as_ref())?; // warm-up: shader compilation
+        gpu::scene::render(ctx, &scene, prepared.layers())?; // warm-up: shader compilation
     }
     // Frames alternate between the paths, so that whatever else the machine is doing
     // weighs on both alike.
@@ -55,12 +56,12 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     let mut stats = None;
     for _ in 0..frames {
         let t = Instant::now();
-        let frame = render::render(&scene, layer.as_ref());
+        let frame = render::render(&scene, prepared.layers());
         cpu.push(t.elapsed());
         stats = Some(frame.stats);
         if let Some(ctx) = &gl {
             let t = Instant::now();
-            gpu::scene::render(ctx, &scene, layer.as_ref())?;
+            gpu::scene::render(ctx, &scene, prepared.layers())?;
             gpu.push(t.elapsed());
         }
     }

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
+use crate::layers::Layers;
 use crate::scene::Scene;
 use crate::{check, glyph, render};
 
@@ -60,7 +61,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     for (name, text) in [("glyphs-dunes", DUNES), ("glyphs-vortex", VORTEX)] {
         let scene = Scene::parse(text, Path::new(&format!("<embedded>/{name}.toml")))?;
         let glyphs = glyph::prepare(&scene)?;
-        let frame = render::render(&scene, glyphs.as_ref());
+        let frame = render::render(&scene, Layers::glyphs(glyphs.as_ref()));
         let path = args.out.join(format!("{name}.png"));
         frame.framebuffer.write_png(&path)?;
         let glyphs = glyphs.as_ref().map_or(0, |g| g.instances.len());

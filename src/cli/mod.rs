@@ -92,6 +92,9 @@ pub enum CliError {
     /// A layer of the scene could not be interpreted or placed.
     #[error("{0}")]
     Layer(#[from] crate::glyph::GlyphLayerError),
+    /// A scene's layers could not be prepared.
+    #[error(transparent)]
+    Prepare(#[from] crate::layers::PrepareError),
     /// The CPU/GPU comparison of a scene failed to run.
     #[error("{0}")]
     Check(#[from] crate::check::CheckError),

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
-use crate::glyph::{self, GlyphLayer};
+use crate::layers::{Layers, Prepared};
 use crate::raster::Framebuffer;
 use crate::render;
 use crate::scene::Scene;
@@ -46,25 +46,25 @@ pub struct GpuArgs {
 }
 
 /// A scene file and its layers placed for its view.
-pub fn load(path: &Path) -> Result<(Scene, Option<GlyphLayer>), CliError> {
+pub fn load(path: &Path) -> Result<(Scene, Prepared), CliError> {
     let scene = Scene::load(path)?;
-    let glyphs = glyph::prepare(&scene)?;
-    Ok((scene, glyphs))
+    let prepared = crate::layers::prepare(&scene)?;
+    Ok((scene, prepared))
 }
 
 pub fn cpu_frame(
     scene: &Scene,
-    glyphs: Option<&GlyphLayer>,
+    layers: Layers<'_>,
     threads: Option<usize>,
 ) -> Result<render::CpuFrame, CliError> {
     match threads {
-        None => Ok(render::render(scene, glyphs)),
+        None => Ok(render::render(scene, layers)),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n.max(1))
                 .build()
                 .map_err(|source| CliError::Threads { threads: n, source })?;
-            Ok(pool.install(|| render::render(scene, glyphs)))
+            Ok(pool.install(|| render::render(scene, layers)))
         }
     }
 }
@@ -82,8 +82,8 @@ fn write_ids(fb: &Framebuffer, path: &Path) -> Result<(), CliError> {
 }
 
 pub fn run_render(args: RenderArgs) -> Result<ExitCode, CliError> {
-    let (scene, glyphs) = load(&args.scene)?;
-    let frame = cpu_frame(&scene, glyphs.as_ref(), args.threads)?;
+    let (scene, prepared) = load(&args.scene)?;
+    let frame = cpu_frame(&scene, prepared.layers(), args.threads)?;
     frame.framebuffer.write_png(&args.output)?;
     println!("wrote {}", args.output.display());
     if let Some(d) = &args.depth {
@@ -97,7 +97,7 @@ pub fn run_render(args: RenderArgs) -> Result<ExitCode, CliError> {
     let s = frame.stats;
     println!(
         "{} glyphs, {} patches, {} triangles generated, {} rasterized, {} fragments",
-        glyphs.as_ref().map_or(0, |g| g.instances.len()),
+        prepared.glyphs.as_ref().map_or(0, |g| g.instances.len()),
         s.patches,
         s.triangles_in,
         s.triangles_rasterized,
@@ -107,9 +107,9 @@ pub fn run_render(args: RenderArgs) -> Result<ExitCode, CliError> {
 }
 
 pub fn run_gpu(args: GpuArgs) -> Result<ExitCode, CliError> {
-    let (scene, glyphs) = load(&args.scene)?;
+    let (scene, prepared) = load(&args.scene)?;
     let ctx = crate::gpu::GlContext::new()?;
-    let fb = crate::gpu::scene::render(&ctx, &scene, glyphs.as_ref())?;
+    let fb = crate::gpu::scene::render(&ctx, &scene, prepared.layers())?;
     fb.write_png(&args.output)?;
     println!("wrote {} ({})", args.output.display(), ctx.renderer());
     if let Some(d) = &args.depth {

@@ -47,6 +47,7 @@ use crate::glyph::geometry::{is_cap, is_head};
 use crate::glyph::transform::to_world;
 use crate::glyph::{self, GlyphLayerError};
 use crate::glyph::{GlyphInstance, GlyphLayer, GlyphUniforms};
+use crate::layers::Layers;
 use crate::render;
 use crate::scene::Scene;
 
@@ -148,7 +149,7 @@ pub fn measure(scene: &Scene) -> Result<Vec<LodMeasurement>, GlyphLayerError> {
             let layer = glyph::prepare(&s)?;
             // The pipeline's own count, so that culled and discarded patches count as
             // the GPU would count them.
-            let frame = render::render(&s, layer.as_ref());
+            let frame = render::render(&s, Layers::glyphs(layer.as_ref()));
             Ok(LodMeasurement {
                 lod_factor: lod,
                 glyphs: layer.as_ref().map_or(0, |l| l.instances.len()),

@@ -18,10 +18,13 @@ pub const SPECULAR: f32 = 0.25;
 /// The Phong exponent, 16 = four squarings.
 pub const SHININESS: u32 = 16;
 
-/// `glyph.frag`'s `main`.
+/// The head-light Phong term shared by every program (`phong.glsl`'s `phong`): `eye` is
+/// the fragment's eye-space position, `normal` its interpolated eye-space normal (any
+/// length), `base` the diffuse colour. Returns RGB clamped to [0, 1].
 #[must_use]
-pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOut {
-    let [ex, ey, ez, nx, ny, nz, t, id, ..] = v.0;
+pub fn phong(eye: [f32; 3], normal: [f32; 3], base: [f32; 3]) -> [f32; 3] {
+    let [ex, ey, ez] = eye;
+    let [nx, ny, nz] = normal;
     let nn = libm::sqrtf((nx * nx + ny * ny) + nz * nz);
     let ll = libm::sqrtf((ex * ex + ey * ey) + ez * ez);
     let nl = if nn > 0.0 && ll > 0.0 {
@@ -36,10 +39,16 @@ pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOu
     let s4 = s2 * s2;
     let s8 = s4 * s4;
     let s16 = s8 * s8;
-    let base = u.color_map.sample(t);
     let light = AMBIENT + DIFFUSE * nl;
     let spec = SPECULAR * s16;
-    let c = base.map(|b| (b * light + spec).clamp(0.0, 1.0));
+    base.map(|b| (b * light + spec).clamp(0.0, 1.0))
+}
+
+/// `glyph.frag`'s `main`.
+#[must_use]
+pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOut {
+    let [ex, ey, ez, nx, ny, nz, t, id, ..] = v.0;
+    let c = phong([ex, ey, ez], [nx, ny, nz], u.color_map.sample(t));
     FragmentOut {
         color: [c[0], c[1], c[2], 1.0],
         // The id is constant over the glyph; interpolation may leave it an ulp off.

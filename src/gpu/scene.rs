@@ -4,7 +4,7 @@
 
 use super::glyph::{GpuImage, render_glyphs};
 use super::{GlContext, GpuError};
-use crate::glyph::GlyphLayer;
+use crate::layers::Layers;
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
 
@@ -15,14 +15,10 @@ pub fn framebuffer(img: GpuImage) -> Framebuffer {
         .expect("a read-back holds width * height pixels")
 }
 
-/// Draws the scene's prepared layers (`glyphs`: its glyph layer, if any) on `ctx`.
-pub fn render(
-    ctx: &GlContext,
-    scene: &Scene,
-    glyphs: Option<&GlyphLayer>,
-) -> Result<Framebuffer, GpuError> {
+/// Draws the scene's prepared layers on `ctx`.
+pub fn render(ctx: &GlContext, scene: &Scene, layers: Layers<'_>) -> Result<Framebuffer, GpuError> {
     let (w, h) = (scene.image.width, scene.image.height);
-    let img = match glyphs {
+    let img = match layers.glyphs {
         Some(layer) => render_glyphs(ctx, w, h, scene.image.background, layer)?,
         None => GpuImage {
             width: w,

@@ -5,10 +5,11 @@
 //! The GPU path ([`crate::gpu::scene`]) draws the same prepared layers; the two differ
 //! only in who runs the stages, and [`crate::check`] puts them side by side.
 
-use crate::glyph::GlyphLayer;
+use crate::layers::Layers;
 use crate::pipeline::{self, State, Stats};
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
+use crate::surface::edge_pass;
 
 /// The oracle's picture of a scene.
 pub struct CpuFrame {
@@ -18,12 +19,13 @@ pub struct CpuFrame {
     pub stats: Stats,
 }
 
-/// Draws the scene's prepared layers (`glyphs`: its glyph layer, if any).
+/// Draws the scene's prepared layers: the surface (its edge pass, then its patches),
+/// then the glyphs.
 ///
 /// # Panics
 /// If the scene's image size is outside `1..=`[`crate::raster::MAX_IMAGE_SIDE`], which
 /// [`Scene::parse`] refuses.
-pub fn render(scene: &Scene, glyphs: Option<&GlyphLayer>) -> CpuFrame {
+pub fn render(scene: &Scene, layers: Layers<'_>) -> CpuFrame {
     let mut framebuffer = Framebuffer::new(
         scene.image.width,
         scene.image.height,
@@ -31,7 +33,12 @@ pub fn render(scene: &Scene, glyphs: Option<&GlyphLayer>) -> CpuFrame {
     )
     .expect("Scene::parse keeps the image size within the framebuffer's limits");
     let mut stats = Stats::default();
-    if let Some(layer) = glyphs {
+    if let Some(layer) = layers.surface {
+        let levels = edge_pass::run(&layer.grid.edges, &layer.uniforms);
+        let program = layer.program(&levels);
+        stats += pipeline::draw(&mut framebuffer, &State::default(), &layer.draw(&program));
+    }
+    if let Some(layer) = layers.glyphs {
         let program = layer.program();
         stats += pipeline::draw(&mut framebuffer, &State::default(), &layer.draw(&program));
     }

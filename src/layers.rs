@@ -1,0 +1,75 @@
+//! A scene's layers prepared for its view by their programs, as both paths take them:
+//! the surface first, then the glyphs. Preparation is CPU-side and shared (glyph
+//! placement, the surface's buffers and patch grid), so the paths differ only in who
+//! runs the stages.
+
+use crate::glyph::{self, GlyphLayer, GlyphLayerError};
+use crate::scene::Scene;
+use crate::surface::{self, SurfaceLayer, SurfaceLayerError, SurfaceSettings};
+
+/// The prepared layers of one scene, borrowed: what [`crate::render::render`] and
+/// `gpu::scene::render` draw.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Layers<'a> {
+    /// The LR surface, drawn first.
+    pub surface: Option<&'a SurfaceLayer>,
+    /// The glyphs, drawn last.
+    pub glyphs: Option<&'a GlyphLayer>,
+}
+
+impl<'a> Layers<'a> {
+    /// Only a glyph layer.
+    #[must_use]
+    pub fn glyphs(glyphs: Option<&'a GlyphLayer>) -> Layers<'a> {
+        Layers {
+            glyphs,
+            ..Layers::default()
+        }
+    }
+}
+
+/// The prepared layers of one scene, owned.
+#[derive(Clone, Debug, Default)]
+pub struct Prepared {
+    /// The surface's settings (its file, the surface read, its buffers), if any.
+    pub surface_settings: Option<SurfaceSettings>,
+    /// The surface prepared for the view.
+    pub surface: Option<SurfaceLayer>,
+    /// The glyphs placed for the view.
+    pub glyphs: Option<GlyphLayer>,
+}
+
+impl Prepared {
+    /// Borrowed, for the paths.
+    #[must_use]
+    pub fn layers(&self) -> Layers<'_> {
+        Layers {
+            surface: self.surface.as_ref(),
+            glyphs: self.glyphs.as_ref(),
+        }
+    }
+}
+
+/// Why a scene's layers could not be prepared.
+#[derive(Debug, thiserror::Error)]
+pub enum PrepareError {
+    /// The `[surface]` table or its file.
+    #[error(transparent)]
+    Surface(#[from] SurfaceLayerError),
+    /// The `[glyphs]` table or its placement.
+    #[error(transparent)]
+    Glyphs(#[from] GlyphLayerError),
+}
+
+/// Every layer of `scene`, prepared for its view.
+pub fn prepare(scene: &Scene) -> Result<Prepared, PrepareError> {
+    let (surface_settings, surface) = match surface::prepare(scene)? {
+        Some((s, l)) => (Some(s), Some(l)),
+        None => (None, None),
+    };
+    Ok(Prepared {
+        surface_settings,
+        surface,
+        glyphs: glyph::prepare(scene)?,
+    })
+}

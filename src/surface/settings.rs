@@ -1,0 +1,342 @@
+//! The scene file's `[surface]` table, interpreted, and the layer prepared for the
+//! scene's view: the one place that reads the table, so both paths see the same settings
+//! and every error names the scene file.
+//!
+//! ```toml
+//! [surface]
+//! lr = "dunes.lr"          # the LR B-spline surface, relative to the scene file
+//! tolerance_px = 0.5       # every triangle within this many pixels of the surface
+//! color_by = "height"      # or "slope" (the height gradient's length)
+//! color_map = "viridis"
+//! range = "auto"           # or [min, max]: the control points' height range by default
+//! patches = [16, 12]       # the base patch grid; default: about 2 x 2 knot cells each
+//! overlay = []             # "patches" (draws the patch grid's outlines)
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::Deserialize;
+
+use super::buffers::{BufferError, SurfaceBuffers};
+use super::grid::{MAX_PATCHES_PER_SIDE, PatchGrid};
+use super::program::{SurfaceLayer, SurfaceUniforms};
+use crate::color::{ColorMap, Range};
+use crate::glyph::RangeSpec;
+use crate::lr::LrSurface;
+use crate::scene::{Projection, Scene};
+
+/// What the colour map shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorBy {
+    /// The height (z).
+    #[default]
+    Height,
+    /// The length of the height gradient (rise over run), for height fields.
+    Slope,
+}
+
+/// An overlay drawn over the shaded surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Overlay {
+    /// The render patches' outlines (paper Fig. 2, centre).
+    Patches,
+}
+
+impl Overlay {
+    /// Its bit in [`SurfaceUniforms::overlay`].
+    #[must_use]
+    pub fn bit(self) -> u32 {
+        match self {
+            Overlay::Patches => 1,
+        }
+    }
+}
+
+/// Every setting of `[surface]` but the file.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SurfaceParams {
+    /// The largest distance on screen, in pixels, between a drawn triangle and the
+    /// surface. Default 0.5 (a pixel-accurate picture).
+    pub tolerance_px: f32,
+    /// Default [`ColorBy::Height`].
+    pub color_by: ColorBy,
+    /// Default viridis.
+    pub color_map: ColorMap,
+    /// Default auto: the control points' height range (or the slopes' 0 to 1).
+    pub range: RangeSpec,
+    /// The base patch grid before the view's subdivision. Default: about two knot cells
+    /// per patch in each direction, at most 256.
+    pub patches: Option<[u32; 2]>,
+    /// Overlays, none by default.
+    pub overlay: Vec<Overlay>,
+}
+
+impl Default for SurfaceParams {
+    fn default() -> SurfaceParams {
+        SurfaceParams {
+            tolerance_px: 0.5,
+            color_by: ColorBy::Height,
+            color_map: ColorMap::Viridis,
+            range: RangeSpec::Auto,
+            patches: None,
+            overlay: Vec::new(),
+        }
+    }
+}
+
+/// A scene's surface: the file, the surface and its buffers, and the settings.
+#[derive(Clone, Debug)]
+pub struct SurfaceSettings {
+    /// The `.lr` file, resolved against the scene's directory.
+    pub file: PathBuf,
+    /// The surface as read.
+    pub surface: Arc<LrSurface>,
+    /// Its buffers.
+    pub buffers: Arc<SurfaceBuffers>,
+    /// The other keys.
+    pub params: SurfaceParams,
+}
+
+/// What is wrong with a scene's `[surface]` table or its file.
+#[derive(Debug, thiserror::Error)]
+pub enum SurfaceLayerError {
+    /// No `lr` key.
+    #[error("{path}: surface: missing 'lr' (the LR B-spline file, e.g. lr = \"dunes.lr\")")]
+    MissingFile {
+        /// The scene file.
+        path: PathBuf,
+    },
+    /// A setting is unknown or of the wrong type.
+    #[error("{path}: surface: {source}")]
+    Settings {
+        /// The scene file.
+        path: PathBuf,
+        /// What the parser said.
+        source: toml::de::Error,
+    },
+    /// A setting out of its domain.
+    #[error("{path}: surface: {field} = {value}: {expected}")]
+    Domain {
+        /// The scene file.
+        path: PathBuf,
+        /// The key.
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// The surface file could not be read.
+    #[error("{path}: surface: {file}: {source}")]
+    Io {
+        /// The scene file.
+        path: PathBuf,
+        /// The `.lr` file.
+        file: PathBuf,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// The surface file is not a valid `.lr` surface.
+    #[error("{path}: surface: {file}: {source}")]
+    Read {
+        /// The scene file.
+        path: PathBuf,
+        /// The `.lr` file.
+        file: PathBuf,
+        /// Where and what.
+        source: crate::lr::io::ReadError,
+    },
+    /// The surface cannot be drawn.
+    #[error("{path}: surface: {file}: {source}")]
+    Buffers {
+        /// The scene file.
+        path: PathBuf,
+        /// The `.lr` file.
+        file: PathBuf,
+        /// Why.
+        source: BufferError,
+    },
+}
+
+impl SurfaceSettings {
+    /// The scene's surface, or `None` where it has no `[surface]` table.
+    pub fn from_scene(scene: &Scene) -> Result<Option<SurfaceSettings>, SurfaceLayerError> {
+        scene
+            .surface
+            .as_ref()
+            .map(|t| SurfaceSettings::from_table(t.clone(), &scene.path))
+            .transpose()
+    }
+
+    /// Interprets a `[surface]` table; `path` names the scene file in errors and anchors
+    /// the relative path of the surface file.
+    pub fn from_table(
+        mut table: toml::Table,
+        path: &Path,
+    ) -> Result<SurfaceSettings, SurfaceLayerError> {
+        let path_buf = || path.to_path_buf();
+        let lr = match table.remove("lr") {
+            Some(toml::Value::String(s)) => s,
+            Some(other) => {
+                return Err(SurfaceLayerError::Domain {
+                    path: path_buf(),
+                    field: "lr",
+                    value: other.to_string(),
+                    expected: "a file name",
+                });
+            }
+            None => return Err(SurfaceLayerError::MissingFile { path: path_buf() }),
+        };
+        let params: SurfaceParams =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|source| SurfaceLayerError::Settings {
+                    path: path_buf(),
+                    source,
+                })?;
+        if !(params.tolerance_px.is_finite() && params.tolerance_px > 0.0) {
+            return Err(SurfaceLayerError::Domain {
+                path: path_buf(),
+                field: "tolerance_px",
+                value: params.tolerance_px.to_string(),
+                expected: "a finite number of pixels above 0",
+            });
+        }
+        if let Some(p) = params.patches
+            && p.iter().any(|&n| n == 0 || n > MAX_PATCHES_PER_SIDE)
+        {
+            return Err(SurfaceLayerError::Domain {
+                path: path_buf(),
+                field: "patches",
+                value: format!("{p:?}"),
+                expected: "two counts from 1 to 4096",
+            });
+        }
+        let file = path.parent().unwrap_or(Path::new(".")).join(&lr);
+        let text = std::fs::read_to_string(&file).map_err(|source| SurfaceLayerError::Io {
+            path: path_buf(),
+            file: file.clone(),
+            source,
+        })?;
+        let surface = crate::lr::io::read(&text).map_err(|source| SurfaceLayerError::Read {
+            path: path_buf(),
+            file: file.clone(),
+            source,
+        })?;
+        let buffers =
+            SurfaceBuffers::new(&surface).map_err(|source| SurfaceLayerError::Buffers {
+                path: path_buf(),
+                file: file.clone(),
+                source,
+            })?;
+        Ok(SurfaceSettings {
+            file,
+            surface: Arc::new(surface),
+            buffers: Arc::new(buffers),
+            params,
+        })
+    }
+
+    /// The layer prepared for `scene`'s camera and image size.
+    #[must_use]
+    pub fn prepare(&self, scene: &Scene) -> SurfaceLayer {
+        prepare_layer(&self.buffers, &self.params, scene)
+    }
+}
+
+/// The default base grid: about two knot cells per patch each way.
+#[must_use]
+pub fn default_patches(b: &SurfaceBuffers) -> [u32; 2] {
+    let f = |k: usize| (((k - 1) as u32).div_ceil(2)).clamp(1, 256);
+    [f(b.knots_u.len()), f(b.knots_v.len())]
+}
+
+/// The uniforms of `scene`'s view for a surface drawn with `params`, on a grid of `n`
+/// patches (before its subdivision for the view).
+#[must_use]
+pub fn uniforms(
+    b: &SurfaceBuffers,
+    params: &SurfaceParams,
+    scene: &Scene,
+    n: [u32; 2],
+) -> SurfaceUniforms {
+    let view = scene.camera.view();
+    let proj = scene.camera.projection(scene.aspect());
+    let view_proj = proj * view;
+    let row = |k: usize| -> [f64; 4] {
+        [
+            view_proj.x_axis[k] as f64,
+            view_proj.y_axis[k] as f64,
+            view_proj.z_axis[k] as f64,
+            view_proj.w_axis[k] as f64,
+        ]
+    };
+    let len3 = |r: [f64; 4]| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    let (rx, ry, rw) = (row(0), row(1), row(3));
+    let (w, h) = (scene.image.width as f64, scene.image.height as f64);
+    let kx = 0.5 * w * (len3(rx) + len3(rw));
+    let ky = 0.5 * h * (len3(ry) + len3(rw));
+    let k_px = (kx * kx + ky * ky).sqrt();
+    let w_near = match scene.camera.projection {
+        Projection::Perspective => scene.camera.near,
+        Projection::Orthographic => 1.0,
+    };
+    let range = match params.range {
+        RangeSpec::Fixed { min, max } => Range { min, max },
+        RangeSpec::Auto => match params.color_by {
+            ColorBy::Height => Range {
+                min: b.height_range[0],
+                max: b.height_range[1],
+            },
+            ColorBy::Slope => Range { min: 0.0, max: 1.0 },
+        },
+    };
+    SurfaceUniforms {
+        view,
+        proj,
+        view_proj,
+        viewport: [scene.image.width as f32, scene.image.height as f32],
+        w_row: glam::Vec4::new(rw[0] as f32, rw[1] as f32, rw[2] as f32, rw[3] as f32),
+        w_near,
+        tol_over_k: (params.tolerance_px as f64 / k_px) as f32,
+        grid: n,
+        color_by_slope: params.color_by == ColorBy::Slope,
+        range,
+        color_map: params.color_map,
+        overlay: params.overlay.iter().fold(0, |m, o| m | o.bit()),
+    }
+}
+
+/// The layer of `b` drawn with `params` for `scene`'s view: the uniforms and the patch
+/// grid subdivided for the view.
+#[must_use]
+pub fn prepare_layer(
+    b: &Arc<SurfaceBuffers>,
+    params: &SurfaceParams,
+    scene: &Scene,
+) -> SurfaceLayer {
+    let base = params.patches.unwrap_or_else(|| default_patches(b));
+    let mut u = uniforms(b, params, scene, base);
+    let grid = PatchGrid::for_view(b, base, &u);
+    u.grid = grid.n;
+    SurfaceLayer {
+        buffers: Arc::clone(b),
+        grid,
+        uniforms: u,
+    }
+}
+
+/// The scene's surface layer prepared for its view, with the settings it came from, or
+/// `None` where the scene has no surface.
+pub fn prepare(
+    scene: &Scene,
+) -> Result<Option<(SurfaceSettings, SurfaceLayer)>, SurfaceLayerError> {
+    Ok(SurfaceSettings::from_scene(scene)?.map(|s| {
+        let layer = s.prepare(scene);
+        (s, layer)
+    }))
+}
