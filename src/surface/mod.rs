@@ -20,6 +20,8 @@
 //! - [`program`]: uniforms, the prepared layer, the vertex and control twins and the
 //!   [`crate::pipeline::Program`] impl; [`evaluate`] and [`shading`] the other two.
 //! - [`settings`]: the scene's `[surface]` table and [`prepare`].
+//! - [`mesh`]: the emitted triangles kept, for tests and figures; [`raycast`]: the exact
+//!   picture of a height field, the reference they are measured against.
 //!
 //! Conventions: a surface of dimension 1 is a height field whose parameters are world x
 //! and y; dimension 3 is drawn as it is. The patch corner order is GL's
@@ -30,11 +32,13 @@ pub mod buffers;
 pub mod edge_pass;
 pub mod evaluate;
 pub mod grid;
+pub mod mesh;
 pub mod program;
+pub mod raycast;
 pub mod settings;
 pub mod shading;
 
 pub use buffers::{BufferError, SurfaceBuffers};
 pub use grid::PatchGrid;
 pub use program::{SURFACE_IDS, SurfaceLayer, SurfaceProgram, SurfaceUniforms};
-pub use settings::{ColorBy, Overlay, SurfaceLayerError, SurfaceParams, SurfaceSettings, prepare};
+pub use settings::{ColorBy, SurfaceLayerError, SurfaceParams, SurfaceSettings, prepare};

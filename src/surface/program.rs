@@ -56,8 +56,6 @@ pub struct SurfaceUniforms {
     pub range: Range,
     /// The colour map.
     pub color_map: ColorMap,
-    /// Overlay bits ([`super::settings::Overlay`]).
-    pub overlay: u32,
 }
 
 /// The buffers the stages read, borrowed: the view-independent surface buffers and this

@@ -10,7 +10,6 @@
 //! color_map = "viridis"
 //! range = "auto"           # or [min, max]: the control points' height range by default
 //! patches = [16, 12]       # the base patch grid; default: about 2 x 2 knot cells each
-//! overlay = []             # "patches" (draws the patch grid's outlines)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -37,24 +36,6 @@ pub enum ColorBy {
     Slope,
 }
 
-/// An overlay drawn over the shaded surface.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Overlay {
-    /// The render patches' outlines (paper Fig. 2, centre).
-    Patches,
-}
-
-impl Overlay {
-    /// Its bit in [`SurfaceUniforms::overlay`].
-    #[must_use]
-    pub fn bit(self) -> u32 {
-        match self {
-            Overlay::Patches => 1,
-        }
-    }
-}
-
 /// Every setting of `[surface]` but the file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -71,8 +52,6 @@ pub struct SurfaceParams {
     /// The base patch grid before the view's subdivision. Default: about two knot cells
     /// per patch in each direction, at most 256.
     pub patches: Option<[u32; 2]>,
-    /// Overlays, none by default.
-    pub overlay: Vec<Overlay>,
 }
 
 impl Default for SurfaceParams {
@@ -83,7 +62,6 @@ impl Default for SurfaceParams {
             color_map: ColorMap::Viridis,
             range: RangeSpec::Auto,
             patches: None,
-            overlay: Vec::new(),
         }
     }
 }
@@ -307,7 +285,6 @@ pub fn uniforms(
         color_by_slope: params.color_by == ColorBy::Slope,
         range,
         color_map: params.color_map,
-        overlay: params.overlay.iter().fold(0, |m, o| m | o.bit()),
     }
 }
 
