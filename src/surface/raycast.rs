@@ -1,0 +1,186 @@
+//! The exact picture of a height-field surface, by ray casting in f64: the reference
+//! the tessellated picture is measured against (watertightness, pixel accuracy). It
+//! shares nothing with the program but the surface itself: no patch, no level, no f32.
+//!
+//! Each pixel centre's ray is intersected with the box of the surface (its domain times
+//! its control points' height range) and the first root of `f(t) = z(t) - h(x(t), y(t))`
+//! inside it is found by sphere tracing on `|f|`: `f` changes by at most `L` per unit of
+//! `t`, with `L = |d_z| + |∇h|_max |d_xy|` and `|∇h|_max` bounded from the control net's
+//! first differences, so a step of `|f| / L` cannot pass a root. The root is then
+//! polished by bisection.
+
+use glam::{DMat4, DVec3, DVec4, Mat4};
+
+use crate::lr::{Evaluator, LrSurface};
+
+/// What one pixel's ray hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// World position.
+    pub world: [f64; 3],
+    /// Window depth in [0, 1] (GL's `z * 0.5 + 0.5` of NDC z).
+    pub depth: f64,
+}
+
+/// A ray caster for one surface and one view.
+pub struct RayCaster<'a> {
+    eval: &'a Evaluator,
+    domain: [f64; 4],
+    zrange: [f64; 2],
+    grad_max: f64,
+    inv_view_proj: DMat4,
+    view_proj: DMat4,
+    size: [u32; 2],
+}
+
+/// The largest `|∇h|` of a height field, bounded from the Bezier net of every element.
+#[must_use]
+pub fn gradient_bound(s: &LrSurface) -> f64 {
+    let [p, q] = s.order();
+    let mut best: f64 = 0.0;
+    for (e, el) in s.elements().iter().enumerate() {
+        let Ok(c) = s.bezier_coefficients(e) else {
+            continue;
+        };
+        let (hu, hv) = (el.rect[1] - el.rect[0], el.rect[3] - el.rect[2]);
+        let (mut gu, mut gv) = (0.0f64, 0.0f64);
+        for j in 0..q {
+            for i in 0..p {
+                if i + 1 < p {
+                    gu = gu.max(((c[i + 1 + p * j] - c[i + p * j]) * (p - 1) as f64 / hu).abs());
+                }
+                if j + 1 < q {
+                    gv = gv.max(((c[i + p * (j + 1)] - c[i + p * j]) * (q - 1) as f64 / hv).abs());
+                }
+            }
+        }
+        best = best.max((gu * gu + gv * gv).sqrt());
+    }
+    best
+}
+
+fn dmat(m: Mat4) -> DMat4 {
+    DMat4::from_cols_array(&m.to_cols_array().map(f64::from))
+}
+
+impl<'a> RayCaster<'a> {
+    /// A caster of the height field `s` (evaluated through `eval`) seen through
+    /// `view_proj` on an image of `size` pixels.
+    #[must_use]
+    pub fn new(s: &LrSurface, eval: &'a Evaluator, view_proj: Mat4, size: [u32; 2]) -> Self {
+        let mut zr = [f64::INFINITY, f64::NEG_INFINITY];
+        for e in 0..s.num_elements() {
+            if let Ok(c) = s.bezier_coefficients(e) {
+                for &z in &c {
+                    zr[0] = zr[0].min(z);
+                    zr[1] = zr[1].max(z);
+                }
+            }
+        }
+        let vp = dmat(view_proj);
+        RayCaster {
+            eval,
+            domain: s.domain(),
+            zrange: zr,
+            grad_max: gradient_bound(s),
+            inv_view_proj: vp.inverse(),
+            view_proj: vp,
+            size,
+        }
+    }
+
+    fn height(&self, x: f64, y: f64) -> Option<f64> {
+        let mut out = [0.0f64; 1];
+        self.eval.evaluate_into(x, y, 0, &mut out).then_some(out[0])
+    }
+
+    /// The ray through window position `(x, y)` (pixel units, y up): origin and
+    /// direction.
+    fn ray(&self, x: f64, y: f64) -> (DVec3, DVec3) {
+        let nx = 2.0 * x / self.size[0] as f64 - 1.0;
+        let ny = 2.0 * y / self.size[1] as f64 - 1.0;
+        let a = self.inv_view_proj * DVec4::new(nx, ny, -1.0, 1.0);
+        let b = self.inv_view_proj * DVec4::new(nx, ny, 1.0, 1.0);
+        let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
+        (a, b - a)
+    }
+
+    /// What the ray through window position `(x, y)` hits first, between the near and
+    /// far planes.
+    #[must_use]
+    pub fn cast(&self, x: f64, y: f64) -> Option<Hit> {
+        let (o, d) = self.ray(x, y);
+        let lo = DVec3::new(self.domain[0], self.domain[2], self.zrange[0]);
+        let hi = DVec3::new(self.domain[1], self.domain[3], self.zrange[1]);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for k in 0..3 {
+            if d[k].abs() < 1e-300 {
+                if o[k] < lo[k] || o[k] > hi[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (a, b) = ((lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        if t0 > t1 {
+            return None;
+        }
+        let lip = d.z.abs() + self.grad_max * (d.x * d.x + d.y * d.y).sqrt();
+        let f = |t: f64| -> Option<f64> {
+            let p = o + d * t;
+            let x = p.x.clamp(self.domain[0], self.domain[1]);
+            let y = p.y.clamp(self.domain[2], self.domain[3]);
+            self.height(x, y).map(|h| p.z - h)
+        };
+        let diag = (hi - lo).length().max(1e-12);
+        // Steps in t never shorter than a billionth of the box, roots closer to the
+        // surface than a ten-billionth of it.
+        let eps = 1e-9 * diag / d.length();
+        let close = 1e-10 * diag;
+        let mut t = t0;
+        let mut ft = f(t)?;
+        let sign0 = ft.signum();
+        let mut steps = 0;
+        while t <= t1 && steps < 100_000 {
+            if ft.abs() <= close {
+                break;
+            }
+            let step = (ft.abs() / lip).max(eps);
+            let tn = t + step;
+            let fnext = f(tn.min(t1))?;
+            if fnext.signum() != sign0 || fnext == 0.0 {
+                // A root in [t, tn]: bisect.
+                let (mut a, mut b) = (t, tn.min(t1));
+                for _ in 0..80 {
+                    let m = 0.5 * (a + b);
+                    let fm = f(m)?;
+                    if fm.signum() == sign0 && fm != 0.0 {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                t = 0.5 * (a + b);
+                ft = 0.0;
+                break;
+            }
+            if tn > t1 {
+                return None;
+            }
+            t = tn;
+            ft = fnext;
+            steps += 1;
+        }
+        if ft.abs() > close || t > t1 {
+            return None;
+        }
+        let p = o + d * t;
+        let c = self.view_proj * DVec4::new(p.x, p.y, p.z, 1.0);
+        Some(Hit {
+            world: [p.x, p.y, p.z],
+            depth: (c.z / c.w) * 0.5 + 0.5,
+        })
+    }
+}
