@@ -89,6 +89,40 @@ impl<'a> RayCaster<'a> {
         }
     }
 
+    /// The on-screen distance, in pixels, between window position `(x, y, depth)` (a
+    /// drawn point) and the point of the surface nearest to it in world space, or `None`
+    /// where the nearest point falls outside the domain. This is the error the level of
+    /// detail bounds: a drawn point off the surface along the view ray is not seen as
+    /// displaced, one off it across the ray is.
+    ///
+    /// The nearest point is found by projecting onto the tangent plane at the foot of the
+    /// point and moving the foot there, a few times (Newton's method for the distance).
+    #[must_use]
+    pub fn screen_error(&self, x: f64, y: f64, depth: f64) -> Option<f64> {
+        let nx = 2.0 * x / self.size[0] as f64 - 1.0;
+        let ny = 2.0 * y / self.size[1] as f64 - 1.0;
+        let a = self.inv_view_proj * DVec4::new(nx, ny, 2.0 * depth - 1.0, 1.0);
+        let p = a.truncate() / a.w;
+        let (mut qx, mut qy) = (p.x, p.y);
+        let mut out = [0.0f64; 3];
+        for _ in 0..6 {
+            if !self.eval.evaluate_into(qx, qy, 1, &mut out) {
+                return None;
+            }
+            let s = DVec3::new(qx, qy, out[0]);
+            let n = DVec3::new(-out[1], -out[2], 1.0);
+            let q = p - n * ((p - s).dot(n) / n.length_squared());
+            (qx, qy) = (q.x, q.y);
+        }
+        if !self.eval.evaluate_into(qx, qy, 0, &mut out) {
+            return None;
+        }
+        let c = self.view_proj * DVec4::new(qx, qy, out[0], 1.0);
+        let sx = (c.x / c.w * 0.5 + 0.5) * self.size[0] as f64;
+        let sy = (c.y / c.w * 0.5 + 0.5) * self.size[1] as f64;
+        Some(((sx - x).powi(2) + (sy - y).powi(2)).sqrt())
+    }
+
     fn height(&self, x: f64, y: f64) -> Option<f64> {
         let mut out = [0.0f64; 1];
         self.eval.evaluate_into(x, y, 0, &mut out).then_some(out[0])

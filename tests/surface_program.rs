@@ -1,0 +1,334 @@
+//! The surface program on the CPU path, against what the paper promises (section 3.2):
+//! watertight at every view, the same bits on both sides of every shared edge, and every
+//! pixel within the tolerance of the exact surface, measured by an independent ray cast.
+//!
+//! Views are random (seeded): perspective and orthographic, high and grazing, far and
+//! close, some with the eye inside the surface's box. The tables
+//! (`cargo test --release --test surface_program -- --nocapture`) are the ones
+//! docs/surface.md reports.
+
+use std::path::{Path, PathBuf};
+
+use dunetess::layers;
+use dunetess::lr::{Evaluator, LrSurface};
+use dunetess::render;
+use dunetess::scene::Scene;
+use dunetess::surface::edge_pass;
+use dunetess::surface::mesh::tessellate;
+use dunetess::surface::raycast::RayCaster;
+use dunetess::surface::{SURFACE_IDS, SurfaceLayer};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A locally refined biquadratic (or bicubic) height field over [0, 200] x [0, 150]
+/// approximating asymmetric dunes on a slope, by the Schoenberg quasi-interpolant.
+fn dunes(order: usize) -> LrSurface {
+    let h = |x: f64, y: f64| {
+        let phase = x / 40.0 + 0.15 * (y / 25.0).sin();
+        let t = phase - phase.floor();
+        // Gentle stoss rising to the crest at t = 0.8, steep lee after it.
+        let shape = if t < 0.8 { t / 0.8 } else { (1.0 - t) / 0.2 };
+        2.0 * shape * (1.0 + 0.3 * (y / 40.0).cos()) - 0.01 * x
+    };
+    let knots = |lo: f64, hi: f64, n: usize| {
+        let mut k = vec![lo; order];
+        k.extend((1..n).map(|i| lo + (hi - lo) * i as f64 / n as f64));
+        k.extend(vec![hi; order]);
+        k
+    };
+    let (ku, kv) = (knots(0.0, 200.0, 20), knots(0.0, 150.0, 12));
+    let greville = |k: &[f64], i: usize| k[i + 1..i + order].iter().sum::<f64>() / (order - 1) as f64;
+    let (nu, nv) = (ku.len() - order, kv.len() - order);
+    let mut coefs = Vec::with_capacity(nu * nv);
+    for j in 0..nv {
+        for i in 0..nu {
+            coefs.push(h(greville(&ku, i), greville(&kv, j)));
+        }
+    }
+    let mut s = LrSurface::from_tensor([order, order], &ku, &kv, &coefs, 1).expect("tensor");
+    // Local refinement: a block of elements, so the mesh has T-joints.
+    let picked: Vec<usize> = (0..s.num_elements()).filter(|e| e % 7 == 3 || e % 11 == 5).collect();
+    s.refine_elements(&picked, &Default::default()).expect("refine");
+    s
+}
+
+fn write_surface(dir: &Path, name: &str, s: &LrSurface) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, dunetess::lr::io::write(s)).expect("write .lr");
+    p
+}
+
+/// A random camera over the surface's box [0, 200] x [0, 150] x [-2, 3].
+fn random_camera(rng: &mut ChaCha8Rng) -> String {
+    let kind = rng.random_range(0..4);
+    let target = [
+        rng.random_range(20.0..180.0f32),
+        rng.random_range(15.0..135.0f32),
+        rng.random_range(-1.0..1.5f32),
+    ];
+    let azimuth: f32 = rng.random_range(0.0..std::f32::consts::TAU);
+    let (elevation, distance): (f32, f32) = match kind {
+        // High and far.
+        0 => (rng.random_range(30.0..85.0), rng.random_range(120.0..400.0)),
+        // Grazing.
+        1 => (rng.random_range(1.0..8.0), rng.random_range(60.0..250.0)),
+        // Close.
+        2 => (rng.random_range(5.0..60.0), rng.random_range(4.0..25.0)),
+        // Inside the box: the eye a little above the dunes.
+        _ => (rng.random_range(2.0..20.0), rng.random_range(10.0..60.0)),
+    };
+    let el = elevation.to_radians();
+    let mut eye = [
+        target[0] + distance * el.cos() * azimuth.cos(),
+        target[1] + distance * el.cos() * azimuth.sin(),
+        target[2] + distance * el.sin(),
+    ];
+    if kind == 3 {
+        eye[2] = eye[2].min(2.8);
+    }
+    let fmt = |v: [f32; 3]| format!("[{}, {}, {}]", v[0], v[1], v[2]);
+    let projection = if rng.random_bool(0.25) {
+        format!(
+            "projection = \"orthographic\"\nheight = {}\nnear = 0.5\nfar = 2000",
+            rng.random_range(5.0..220.0f32)
+        )
+    } else {
+        format!(
+            "fov_y = {}\nnear = 0.5\nfar = 2000",
+            rng.random_range(25.0..75.0f32)
+        )
+    };
+    format!(
+        "[camera]\neye = {}\ntarget = {}\n{projection}\n",
+        fmt(eye),
+        fmt(target)
+    )
+}
+
+fn scene(dir: &Path, lr: &str, camera: &str, size: [u32; 2], tolerance: f32) -> Scene {
+    let text = format!(
+        "[image]\nwidth = {}\nheight = {}\nbackground = [0, 0, 0, 0]\n\n{camera}\n[surface]\nlr = \"{lr}\"\ntolerance_px = {tolerance}\n",
+        size[0], size[1]
+    );
+    Scene::parse(&text, &dir.join("scene.toml")).expect("scene")
+}
+
+fn surface_layer(scene: &Scene) -> SurfaceLayer {
+    layers::prepare(scene)
+        .expect("prepare")
+        .surface
+        .expect("a surface layer")
+}
+
+/// Every vertex on a side shared by two drawn patches has the same parameter and clip
+/// position bits from both patches, and both see the same vertices there (a vertex only
+/// one of them has would be a T-junction).
+#[test]
+fn shared_edges_carry_the_same_bits_from_both_patches() {
+    let dir = tempdir();
+    for order in [3, 4] {
+        let s = dunes(order);
+        write_surface(dir.path(), "dunes.lr", &s);
+        let mut rng = ChaCha8Rng::seed_from_u64(9 + order as u64);
+        let mut checked = 0usize;
+        for _ in 0..24 {
+            let sc = scene(dir.path(), "dunes.lr", &random_camera(&mut rng), [320, 240], 0.5);
+            let layer = surface_layer(&sc);
+            let levels = edge_pass::run(&layer.grid.edges, &layer.uniforms);
+            let meshes = tessellate(&layer, &levels);
+            let n = layer.grid.n;
+            // Per drawn patch, its vertices on each side keyed by the side's global edge.
+            let mut sides: std::collections::HashMap<u32, Vec<Vec<(u32, u32, [u32; 4])>>> =
+                Default::default();
+            for m in &meshes {
+                let (i, j) = (m.patch % n[0], m.patch / n[0]);
+                let edges = dunetess::surface::PatchGrid::patch_edges(n, i, j);
+                for (side, &e) in edges.iter().enumerate() {
+                    let mut on: Vec<(u32, u32, [u32; 4])> = m
+                        .coords
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, c)| match side {
+                            0 => c[0] == 0.0,
+                            1 => c[1] == 0.0,
+                            2 => c[0] == 1.0,
+                            _ => c[1] == 1.0,
+                        })
+                        .map(|(k, _)| {
+                            let p = m.clip[k];
+                            (
+                                m.uv[k][0].to_bits(),
+                                m.uv[k][1].to_bits(),
+                                [p.x.to_bits(), p.y.to_bits(), p.z.to_bits(), p.w.to_bits()],
+                            )
+                        })
+                        .collect();
+                    on.sort_unstable();
+                    sides.entry(e).or_default().push(on);
+                }
+            }
+            for (e, v) in &sides {
+                if v.len() == 2 {
+                    assert_eq!(v[0], v[1], "edge {e}: the two patches differ on their shared side");
+                    checked += v[0].len();
+                }
+            }
+        }
+        assert!(checked > 1000, "only {checked} shared-edge vertices checked");
+        println!("order {order}: {checked} shared-edge vertices bit-identical from both patches");
+    }
+}
+
+struct TempDir(PathBuf);
+impl TempDir {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+fn tempdir() -> TempDir {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let p = std::env::temp_dir().join(format!(
+        "dunetess-surface-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&p).expect("temp dir");
+    TempDir(p)
+}
+
+/// Per view: the ray-cast reference's hits, and which of them are more than a pixel
+/// from the picture's silhouette and the surface's boundary (all 8 neighbours hit too).
+struct Reference {
+    hits: Vec<Option<dunetess::surface::raycast::Hit>>,
+    interior: Vec<bool>,
+}
+
+fn reference(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Reference {
+    use rayon::prelude::*;
+    let (w, h) = (sc.image.width, sc.image.height);
+    let vp = sc.camera.projection(sc.aspect()) * sc.camera.view();
+    let rc = RayCaster::new(s, eval, vp, [w, h]);
+    let hits: Vec<_> = (0..w * h)
+        .into_par_iter()
+        .map(|k| rc.cast((k % w) as f64 + 0.5, (k / w) as f64 + 0.5))
+        .collect();
+    let interior = (0..w * h)
+        .map(|k| {
+            let (x, y) = ((k % w) as i64, (k / w) as i64);
+            (-1..=1).all(|dy| {
+                (-1..=1).all(|dx| {
+                    let (a, b) = (x + dx, y + dy);
+                    a >= 0
+                        && b >= 0
+                        && a < w as i64
+                        && b < h as i64
+                        && hits[(b * w as i64 + a) as usize].is_some()
+                })
+            })
+        })
+        .collect();
+    Reference { hits, interior }
+}
+
+/// At least 200 random views: no pixel whose centre the exact surface covers, more than
+/// a pixel from its silhouette and boundary, shows the background. Zero, not a share.
+#[test]
+fn watertight_at_200_random_views() {
+    let dir = tempdir();
+    let s = dunes(3);
+    write_surface(dir.path(), "dunes.lr", &s);
+    let eval = Evaluator::new(&s).expect("evaluator");
+    let mut rng = ChaCha8Rng::seed_from_u64(200);
+    let mut interior_total = 0usize;
+    for view in 0..200 {
+        let sc = scene(dir.path(), "dunes.lr", &random_camera(&mut rng), [96, 72], 0.5);
+        let layer = surface_layer(&sc);
+        let frame = render::render(&sc, layers::Layers {
+            surface: Some(&layer),
+            ..Default::default()
+        });
+        let r = reference(&s, &eval, &sc);
+        let ids = frame.framebuffer.ids();
+        let holes: Vec<usize> = (0..ids.len())
+            .filter(|&k| r.interior[k] && ids[k] < SURFACE_IDS)
+            .collect();
+        interior_total += r.interior.iter().filter(|&&b| b).count();
+        assert!(
+            holes.is_empty(),
+            "view {view}: {} interior pixels show the background, first at {:?} ({:?})",
+            holes.len(),
+            holes.first().map(|&k| (k % 96, k / 96)),
+            sc.camera
+        );
+    }
+    assert!(interior_total > 200 * 500, "only {interior_total} interior pixels checked");
+    println!("200 views: {interior_total} interior pixels, 0 holes");
+}
+
+/// The screen-space error of every interior pixel: the point drawn there (from its
+/// rendered depth) against the nearest point of the exact surface, projected. At the default 0.5 px its maximum over the views stays within 0.5 px
+/// plus what rasterization allows (vertices snapped to 1/256 px and f32 depth: a few
+/// hundredths of a pixel); larger tolerances are measured and reported.
+#[test]
+fn pixel_accurate_at_the_default_tolerance() {
+    let dir = tempdir();
+    let s = dunes(3);
+    write_surface(dir.path(), "dunes.lr", &s);
+    let eval = Evaluator::new(&s).expect("evaluator");
+    for tolerance in [0.5f32, 2.0, 8.0] {
+        let mut rng = ChaCha8Rng::seed_from_u64(77);
+        let mut errors = Vec::new();
+        for _ in 0..24 {
+            let sc = scene(dir.path(), "dunes.lr", &random_camera(&mut rng), [160, 120], tolerance);
+            let errs = screen_errors(&s, &eval, &sc);
+            if std::env::var("SURFACE_DEBUG").is_ok() {
+                let m = errs.iter().cloned().fold(0.0, f64::max);
+                if m > tolerance as f64 { println!("view {:?}: max {m}", sc.camera); }
+            }
+            errors.extend(errs);
+        }
+        errors.sort_by(f64::total_cmp);
+        let max = *errors.last().expect("errors");
+        let p99 = errors[(errors.len() as f64 * 0.99) as usize];
+        println!(
+            "tolerance {tolerance} px: {} pixels, max {max:.3} px, 99th percentile {p99:.3} px",
+            errors.len()
+        );
+        if tolerance == 0.5 {
+            assert!(max <= 0.5 + 0.05, "max screen error {max} px at 0.5 px");
+        } else {
+            assert!(max <= tolerance as f64 + 0.05, "max screen error {max} px at {tolerance} px");
+        }
+    }
+}
+
+fn screen_errors(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Vec<f64> {
+    use rayon::prelude::*;
+    let (w, h) = (sc.image.width, sc.image.height);
+    let layer = surface_layer(sc);
+    let frame = render::render(sc, layers::Layers {
+        surface: Some(&layer),
+        ..Default::default()
+    });
+    let vp = sc.camera.projection(sc.aspect()) * sc.camera.view();
+    let rc = RayCaster::new(s, eval, vp, [w, h]);
+    let r = reference(s, eval, sc);
+    let depth = frame.framebuffer.depth();
+    let ids = frame.framebuffer.ids();
+    (0..(w * h) as usize)
+        .into_par_iter()
+        .filter_map(|k| {
+            if !r.interior[k] || ids[k] < SURFACE_IDS {
+                return None;
+            }
+            let (x, y) = ((k as u32 % w) as f64 + 0.5, (k as u32 / w) as f64 + 0.5);
+            rc.screen_error(x, y, depth[k] as f64)
+        })
+        .collect()
+}
