@@ -42,4 +42,4 @@ pub use element::Element;
 pub use independence::IndependenceReport;
 pub use knots::{Dir, MeshLine};
 pub use refine::{RefineError, RefineOptions, Strategy};
-pub use surface::{BuildError, EvalError, LrSurface};
+pub use surface::{BuildError, CoefError, EvalError, LrSurface};

@@ -67,6 +67,30 @@ pub enum EvalError {
     },
 }
 
+/// Why [`LrSurface::set_coefficients`] refused the coefficients it was given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CoefError {
+    /// Dimension 0.
+    #[error("dimension must be at least 1")]
+    Dimension,
+    /// Not `dim` values.
+    #[error("basis function {id}: expected {expected} coefficient values, got {got}")]
+    Count {
+        /// The function's id.
+        id: u32,
+        /// The surface's dimension.
+        expected: usize,
+        /// How many were given.
+        got: usize,
+    },
+    /// A NaN or infinite value.
+    #[error("basis function {id}: coefficient is not finite")]
+    NonFinite {
+        /// The function's id.
+        id: u32,
+    },
+}
+
 /// What is wrong with a knot vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KnotProblem {
@@ -346,6 +370,45 @@ impl LrSurface {
     #[must_use]
     pub fn basis_function(&self, id: u32) -> Option<&BasisFunction> {
         self.basis.get(id as usize).and_then(Option::as_ref)
+    }
+
+    /// Gives every basis function the coefficient `f(function)`, `dim` finite values, and
+    /// the surface the dimension `dim`, visiting the functions in id order. Knots and
+    /// weights are untouched, so the mesh, the basis and the support lists stay as they
+    /// are; only the map changes. This is how a surface is fitted to data after its mesh
+    /// is refined, and how a mesh refined carrying one map (say the identity, to know
+    /// its coefficients) is given another. When any coefficient is refused, nothing
+    /// changes.
+    pub fn set_coefficients(
+        &mut self,
+        dim: usize,
+        mut f: impl FnMut(&BasisFunction) -> Vec<f64>,
+    ) -> Result<(), CoefError> {
+        if dim == 0 {
+            return Err(CoefError::Dimension);
+        }
+        let mut new = Vec::with_capacity(self.n_basis);
+        for (id, b) in self.basis() {
+            let c = f(b);
+            if c.len() != dim {
+                return Err(CoefError::Count {
+                    id,
+                    expected: dim,
+                    got: c.len(),
+                });
+            }
+            if !c.iter().all(|x| x.is_finite()) {
+                return Err(CoefError::NonFinite { id });
+            }
+            new.push((id, c));
+        }
+        for (id, c) in new {
+            if let Some(b) = self.basis[id as usize].as_mut() {
+                b.coef = c;
+            }
+        }
+        self.dim = dim;
+        Ok(())
     }
 
     /// The elements, in LRSplines' order (a split element keeps its lower half, the upper
