@@ -1,0 +1,3 @@
+//! The LR B-spline surface program.
+
+pub mod samples;
