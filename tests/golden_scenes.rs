@@ -111,6 +111,13 @@ fn oracle_reproduces_every_golden_bit_for_bit() {
         let mut manifest = String::from(
             "# scene colour-sha256 depth-sha256 (raw RGBA8 bytes, bottom row first; f32 depth bits)\n",
         );
+        // The surfaces' lines are comments this test does not make: keep them.
+        if let Ok(old) = std::fs::read_to_string(root().join("manifest.txt")) {
+            for l in old.lines().filter(|l| l.starts_with("# surface")) {
+                manifest.push_str(l);
+                manifest.push('\n');
+            }
+        }
         for path in scenes() {
             let scene = Scene::load(&path).unwrap();
             let fb = render_cpu(&scene);

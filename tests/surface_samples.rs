@@ -2,15 +2,17 @@
 //! within a bound that falls as it is refined, the lidar surface its DEM; the
 //! quasi-interpolant reproduces linear functions on a refined mesh; the meshes are
 //! genuinely locally refined and independent; the same arguments give the same `.lr`
-//! bytes.
+//! bytes, and the committed goldens of `golden/surfaces/` are reproduced by the commands
+//! the manifest names.
 
 use std::path::PathBuf;
+use std::process::Command;
 
 use dunetess::field::Dem;
 use dunetess::lr::{LrSurface, RefineOptions, io};
 use dunetess::surface::samples::{
-    DUNE_DOMAIN, QuasiInterpolant, SampleError, dem_surface, dune_height, dune_mesh, dune_surface,
-    greville,
+    self, DUNE_DOMAIN, QuasiInterpolant, SampleError, dem_surface, dune_height, dune_mesh,
+    dune_surface, greville,
 };
 
 fn repo() -> PathBuf {
@@ -273,4 +275,78 @@ fn the_same_arguments_give_the_same_lr_bytes() {
         .expect("pool");
     let c = pool.install(|| io::write(&dem_surface(&dem, 16, 2, 3).expect("lidar")));
     assert_eq!(a, c);
+}
+
+/// The golden surfaces and the arguments of the `dunetess` command that made each, as
+/// `golden/manifest.txt` records them.
+const GOLDEN: [(&str, &[&str]); 2] = [
+    (
+        "dunes.lr",
+        &["lr", "dunes", "--elements", "500", "--order", "3"],
+    ),
+    (
+        "lidar.lr",
+        &[
+            "lr",
+            "from-dem",
+            "tests/data/lidar-dem-minnesota-1m.tif",
+            "--knot-spacing",
+            "16",
+            "--refine",
+            "3",
+            "--order",
+            "3",
+        ],
+    ),
+];
+
+fn bless() -> bool {
+    std::env::var("DUNETESS_BLESS").is_ok_and(|v| v == "1")
+}
+
+#[test]
+fn the_golden_surfaces_are_reproduced_byte_for_byte_by_their_commands() {
+    let manifest = std::fs::read_to_string(repo().join("golden/manifest.txt")).expect("manifest");
+    let out = std::env::temp_dir().join(format!("dunetess-surfaces-{}", std::process::id()));
+    std::fs::create_dir_all(&out).expect("temp dir");
+    for (name, args) in GOLDEN {
+        let line = format!(
+            "# surface {name}: dunetess {} -o golden/surfaces/{name}",
+            args.join(" ")
+        );
+        assert!(
+            manifest.lines().any(|l| l == line),
+            "golden/manifest.txt lacks the line `{line}`"
+        );
+        let path = out.join(name);
+        let status = Command::new(env!("CARGO_BIN_EXE_dunetess"))
+            .current_dir(repo())
+            .args(args)
+            .arg("-o")
+            .arg(&path)
+            .status()
+            .expect("dunetess runs");
+        assert!(status.success(), "dunetess {}", args.join(" "));
+        let made = std::fs::read_to_string(&path).expect("written");
+        let golden_path = repo().join("golden/surfaces").join(name);
+        if bless() {
+            std::fs::write(&golden_path, &made).expect("blessed");
+        }
+        let golden = std::fs::read_to_string(&golden_path)
+            .unwrap_or_else(|e| panic!("{}: {e}", golden_path.display()));
+        assert!(made == golden, "{name} differs from its golden");
+        assert!(golden.len() < 1_500_000, "{name}: {} bytes", golden.len());
+        let s = io::read(&golden).expect("golden reads");
+        eprintln!(
+            "{name}: {} elements, {} functions, {} bytes",
+            s.num_elements(),
+            s.num_basis(),
+            golden.len()
+        );
+    }
+    std::fs::remove_dir_all(&out).ok();
+    // The same text comes from the library directly.
+    let direct = io::write(&samples::dune_surface(500, 3).expect("dunes"));
+    let golden = std::fs::read_to_string(repo().join("golden/surfaces/dunes.lr")).expect("golden");
+    assert!(direct == golden, "the library and the command differ");
 }

@@ -1,15 +1,19 @@
-//! `dunetess lr info|eval|refine|bezier`: the LR B-spline tools on the command line.
+//! `dunetess lr info|eval|refine|bezier|dunes|from-dem`: the LR B-spline tools on the
+//! command line, and the built-in surfaces of [`crate::surface::samples`] as `.lr` files.
 //! The binary's CLI module wires [`LrArgs`] in as the `lr` subcommand and calls [`run`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use crate::field::{Dem, DemError};
 use crate::lr::{BezierError, Evaluator, LrSurface, RefineOptions, Strategy, io};
+use crate::surface::samples::{self, SampleError};
 
 /// `dunetess lr ...`
 #[derive(Debug, clap::Args)]
 #[command(
-    about = "LR B-spline surfaces: inspect, evaluate, refine, Bezier-extract .lr files",
+    about = "LR B-spline surfaces: inspect, evaluate, refine, Bezier-extract .lr files; \
+             make the built-in dune and DEM surfaces",
     after_help = "Example: dunetess lr eval seabed.lr --uv 0.5,0.5 --derivs 1 --format json"
 )]
 pub struct LrArgs {
@@ -51,6 +55,40 @@ enum LrCmd {
         element: usize,
         #[arg(long, default_value = "text")]
         format: String,
+    },
+    /// The built-in field of sand dunes over [0, 200] x [0, 150] m, locally refined.
+    #[command(after_help = "Example: dunetess lr dunes --elements 500 --order 3 -o dunes.lr")]
+    Dunes {
+        /// Refine until the surface has at least this many elements.
+        #[arg(long)]
+        elements: usize,
+        /// Order (degree + 1) in both directions.
+        #[arg(long, default_value_t = 3)]
+        order: usize,
+        /// The `.lr` file to write.
+        #[arg(short = 'o', long)]
+        output: PathBuf,
+    },
+    /// A single-band GeoTIFF DEM, quasi-interpolated in local coordinates (metres from
+    /// its lower-left corner) and locally refined where it is furthest from the DEM.
+    #[command(
+        after_help = "Example: dunetess lr from-dem tests/data/lidar-dem-minnesota-1m.tif --knot-spacing 16 --refine 3 -o lidar.lr"
+    )]
+    FromDem {
+        /// The DEM: a single-band GeoTIFF.
+        dem: PathBuf,
+        /// Cells between the knots of the initial tensor mesh.
+        #[arg(long, default_value_t = 8)]
+        knot_spacing: usize,
+        /// Refinement steps, each growing the basis by 30% where the error is largest.
+        #[arg(long, default_value_t = 2)]
+        refine: usize,
+        /// Order (degree + 1) in both directions.
+        #[arg(long, default_value_t = 3)]
+        order: usize,
+        /// The `.lr` file to write.
+        #[arg(short = 'o', long)]
+        output: PathBuf,
     },
 }
 
@@ -128,6 +166,20 @@ pub enum LrCliError {
     /// Refinement refused.
     #[error(transparent)]
     Refine(#[from] crate::lr::RefineError),
+    /// The DEM could not be read (the error names the file).
+    #[error(transparent)]
+    Dem(#[from] DemError),
+    /// The dune surface could not be made with the options given.
+    #[error("dunes: {0}")]
+    Dunes(SampleError),
+    /// The DEM's surface could not be made with the options given.
+    #[error("{path}: {source}")]
+    FromDem {
+        /// The DEM.
+        path: PathBuf,
+        /// Why.
+        source: SampleError,
+    },
 }
 
 impl From<BezierError> for LrCliError {
@@ -146,6 +198,20 @@ fn load(path: &PathBuf) -> Result<LrSurface, LrCliError> {
     })?;
     io::read(&text).map_err(|source| LrCliError::Parse {
         path: path.clone(),
+        source,
+    })
+}
+
+/// Writes `s` to `output` through a temporary file beside it, so that a failed write
+/// never leaves a partial `.lr` file under the name asked for.
+fn write_surface(s: &LrSurface, output: &Path) -> Result<(), LrCliError> {
+    let tmp = output.with_extension("lr.tmp");
+    std::fs::write(&tmp, io::write(s)).map_err(|source| LrCliError::Io {
+        path: tmp.clone(),
+        source,
+    })?;
+    std::fs::rename(&tmp, output).map_err(|source| LrCliError::Io {
+        path: output.into(),
         source,
     })
 }
@@ -246,15 +312,27 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
                     ..Default::default()
                 },
             )?;
-            let tmp = output.with_extension("lr.tmp");
-            std::fs::write(&tmp, io::write(&s)).map_err(|source| LrCliError::Io {
-                path: tmp.clone(),
-                source,
-            })?;
-            std::fs::rename(&tmp, &output).map_err(|source| LrCliError::Io {
-                path: output.clone(),
-                source,
-            })?;
+            write_surface(&s, &output)?;
+        }
+        LrCmd::Dunes {
+            elements,
+            order,
+            output,
+        } => {
+            let s = samples::dune_surface(elements, order).map_err(LrCliError::Dunes)?;
+            write_surface(&s, &output)?;
+        }
+        LrCmd::FromDem {
+            dem,
+            knot_spacing,
+            refine,
+            order,
+            output,
+        } => {
+            let grid = Dem::read_geotiff(&dem)?;
+            let s = samples::dem_surface(&grid, knot_spacing, refine, order)
+                .map_err(|source| LrCliError::FromDem { path: dem, source })?;
+            write_surface(&s, &output)?;
         }
         LrCmd::Bezier {
             file,

@@ -45,9 +45,10 @@ enum Command {
     /// Render a scene on both paths and compare them against the scene's tolerances.
     #[command(after_help = "Example:\n  dunetess check golden/scenes/vortex.toml --out out/check")]
     Check(check::CheckArgs),
-    /// LR B-spline surfaces: inspect, evaluate, refine and Bezier-extract .lr files.
+    /// LR B-spline surfaces: inspect, evaluate, refine and Bezier-extract .lr files;
+    /// make the built-in dune and DEM surfaces.
     #[command(
-        after_help = "Examples:\n  dunetess lr info surface.lr\n  dunetess lr eval surface.lr --uv 0.5,0.5 --derivs 1 --format json"
+        after_help = "Examples:\n  dunetess lr info surface.lr\n  dunetess lr eval surface.lr --uv 0.5,0.5 --derivs 1 --format json\n  dunetess lr dunes --elements 500 -o dunes.lr\n  dunetess lr from-dem dem.tif --knot-spacing 16 --refine 3 -o dem.lr"
     )]
     Lr(lr::LrArgs),
     /// Time the oracle and the GPU path on the same scene, in one run.
