@@ -22,6 +22,8 @@
 //! - [`settings`]: the scene's `[surface]` table and [`prepare`].
 //! - [`mesh`]: the emitted triangles kept, for tests and figures; [`raycast`]: the exact
 //!   picture of a height field, the reference they are measured against.
+//! - [`samples`]: built-in surfaces (analytic dunes, a lidar DEM) made by
+//!   quasi-interpolation, for tests, benchmarks and figures.
 //!
 //! Conventions: a surface of dimension 1 is a height field whose parameters are world x
 //! and y; dimension 3 is drawn as it is. The patch corner order is GL's
@@ -35,6 +37,7 @@ pub mod grid;
 pub mod mesh;
 pub mod program;
 pub mod raycast;
+pub mod samples;
 pub mod settings;
 pub mod shading;
 
