@@ -20,36 +20,44 @@ use dunetess::surface::{SURFACE_IDS, SurfaceLayer};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// A locally refined biquadratic (or bicubic) height field over [0, 200] x [0, 150]
-/// approximating asymmetric dunes on a slope, by the Schoenberg quasi-interpolant.
-fn dunes(order: usize) -> LrSurface {
-    let h = |x: f64, y: f64| {
-        let phase = x / 40.0 + 0.15 * (y / 25.0).sin();
-        let t = phase - phase.floor();
-        // Gentle stoss rising to the crest at t = 0.8, steep lee after it.
-        let shape = if t < 0.8 { t / 0.8 } else { (1.0 - t) / 0.2 };
-        2.0 * shape * (1.0 + 0.3 * (y / 40.0).cos()) - 0.01 * x
-    };
-    let knots = |lo: f64, hi: f64, n: usize| {
-        let mut k = vec![lo; order];
-        k.extend((1..n).map(|i| lo + (hi - lo) * i as f64 / n as f64));
-        k.extend(vec![hi; order]);
-        k
-    };
-    let (ku, kv) = (knots(0.0, 200.0, 20), knots(0.0, 150.0, 12));
-    let greville = |k: &[f64], i: usize| k[i + 1..i + order].iter().sum::<f64>() / (order - 1) as f64;
-    let (nu, nv) = (ku.len() - order, kv.len() - order);
-    let mut coefs = Vec::with_capacity(nu * nv);
-    for j in 0..nv {
-        for i in 0..nu {
-            coefs.push(h(greville(&ku, i), greville(&kv, j)));
-        }
+/// The project's test surfaces: the golden dunes and lidar surfaces, and a bicubic dune
+/// surface built here, each with its box (x0, x1, y0, y1, z0, z1).
+struct Case {
+    name: &'static str,
+    surface: LrSurface,
+    bbox: [f32; 6],
+}
+
+fn golden(name: &'static str) -> Case {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("golden/surfaces")
+        .join(name);
+    let text = std::fs::read_to_string(&path).expect("golden surface");
+    case(name, dunetess::lr::io::read(&text).expect("valid .lr"))
+}
+
+fn case(name: &'static str, surface: LrSurface) -> Case {
+    let b = dunetess::surface::SurfaceBuffers::new(&surface).expect("drawable");
+    let d = b.domain;
+    Case {
+        name,
+        bbox: [
+            d[0] as f32,
+            d[1] as f32,
+            d[2] as f32,
+            d[3] as f32,
+            b.height_range[0],
+            b.height_range[1],
+        ],
+        surface,
     }
-    let mut s = LrSurface::from_tensor([order, order], &ku, &kv, &coefs, 1).expect("tensor");
-    // Local refinement: a block of elements, so the mesh has T-joints.
-    let picked: Vec<usize> = (0..s.num_elements()).filter(|e| e % 7 == 3 || e % 11 == 5).collect();
-    s.refine_elements(&picked, &Default::default()).expect("refine");
-    s
+}
+
+fn bicubic_dunes() -> Case {
+    case(
+        "dunes-bicubic.lr",
+        dunetess::surface::samples::dune_surface(300, 4).expect("dunes"),
+    )
 }
 
 fn write_surface(dir: &Path, name: &str, s: &LrSurface) -> PathBuf {
@@ -58,24 +66,35 @@ fn write_surface(dir: &Path, name: &str, s: &LrSurface) -> PathBuf {
     p
 }
 
-/// A random camera over the surface's box [0, 200] x [0, 150] x [-2, 3].
-fn random_camera(rng: &mut ChaCha8Rng) -> String {
+/// A random camera for a surface whose box is `b` (x0, x1, y0, y1, z0, z1): high and
+/// far, grazing, close, or with the eye inside the box; perspective or orthographic.
+fn random_camera(rng: &mut ChaCha8Rng, b: [f32; 6]) -> String {
     let kind = rng.random_range(0..4);
+    let (w, d, zh) = (b[1] - b[0], b[3] - b[2], b[5] - b[4]);
+    let size = w.max(d);
     let target = [
-        rng.random_range(20.0..180.0f32),
-        rng.random_range(15.0..135.0f32),
-        rng.random_range(-1.0..1.5f32),
+        b[0] + w * rng.random_range(0.1..0.9f32),
+        b[2] + d * rng.random_range(0.1..0.9f32),
+        b[4] + zh * rng.random_range(0.2..0.8f32),
     ];
     let azimuth: f32 = rng.random_range(0.0..std::f32::consts::TAU);
     let (elevation, distance): (f32, f32) = match kind {
-        // High and far.
-        0 => (rng.random_range(30.0..85.0), rng.random_range(120.0..400.0)),
-        // Grazing.
-        1 => (rng.random_range(1.0..8.0), rng.random_range(60.0..250.0)),
-        // Close.
-        2 => (rng.random_range(5.0..60.0), rng.random_range(4.0..25.0)),
-        // Inside the box: the eye a little above the dunes.
-        _ => (rng.random_range(2.0..20.0), rng.random_range(10.0..60.0)),
+        0 => (
+            rng.random_range(30.0..85.0),
+            size * rng.random_range(0.6..2.0),
+        ),
+        1 => (
+            rng.random_range(1.0..8.0),
+            size * rng.random_range(0.3..1.2),
+        ),
+        2 => (
+            rng.random_range(5.0..60.0),
+            size * rng.random_range(0.02..0.12),
+        ),
+        _ => (
+            rng.random_range(2.0..20.0),
+            size * rng.random_range(0.05..0.3),
+        ),
     };
     let el = elevation.to_radians();
     let mut eye = [
@@ -84,19 +103,18 @@ fn random_camera(rng: &mut ChaCha8Rng) -> String {
         target[2] + distance * el.sin(),
     ];
     if kind == 3 {
-        eye[2] = eye[2].min(2.8);
+        // Inside the box, a little below its top.
+        eye[2] = eye[2].min(b[5] - 0.05 * zh);
     }
     let fmt = |v: [f32; 3]| format!("[{}, {}, {}]", v[0], v[1], v[2]);
+    let clip = format!("near = {}\nfar = {}", size * 0.0025, size * 10.0);
     let projection = if rng.random_bool(0.25) {
         format!(
-            "projection = \"orthographic\"\nheight = {}\nnear = 0.5\nfar = 2000",
-            rng.random_range(5.0..220.0f32)
+            "projection = \"orthographic\"\nheight = {}\n{clip}",
+            size * rng.random_range(0.03..1.1f32)
         )
     } else {
-        format!(
-            "fov_y = {}\nnear = 0.5\nfar = 2000",
-            rng.random_range(25.0..75.0f32)
-        )
+        format!("fov_y = {}\n{clip}", rng.random_range(25.0..75.0f32))
     };
     format!(
         "[camera]\neye = {}\ntarget = {}\n{projection}\n",
@@ -126,13 +144,21 @@ fn surface_layer(scene: &Scene) -> SurfaceLayer {
 #[test]
 fn shared_edges_carry_the_same_bits_from_both_patches() {
     let dir = tempdir();
-    for order in [3, 4] {
-        let s = dunes(order);
-        write_surface(dir.path(), "dunes.lr", &s);
-        let mut rng = ChaCha8Rng::seed_from_u64(9 + order as u64);
+    for (k, c) in [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()]
+        .into_iter()
+        .enumerate()
+    {
+        write_surface(dir.path(), c.name, &c.surface);
+        let mut rng = ChaCha8Rng::seed_from_u64(9 + k as u64);
         let mut checked = 0usize;
         for _ in 0..24 {
-            let sc = scene(dir.path(), "dunes.lr", &random_camera(&mut rng), [320, 240], 0.5);
+            let sc = scene(
+                dir.path(),
+                c.name,
+                &random_camera(&mut rng, c.bbox),
+                [320, 240],
+                0.5,
+            );
             let layer = surface_layer(&sc);
             let levels = edge_pass::run(&layer.grid.edges, &layer.uniforms);
             let meshes = tessellate(&layer, &levels);
@@ -169,13 +195,22 @@ fn shared_edges_carry_the_same_bits_from_both_patches() {
             }
             for (e, v) in &sides {
                 if v.len() == 2 {
-                    assert_eq!(v[0], v[1], "edge {e}: the two patches differ on their shared side");
+                    assert_eq!(
+                        v[0], v[1],
+                        "edge {e}: the two patches differ on their shared side"
+                    );
                     checked += v[0].len();
                 }
             }
         }
-        assert!(checked > 1000, "only {checked} shared-edge vertices checked");
-        println!("order {order}: {checked} shared-edge vertices bit-identical from both patches");
+        assert!(
+            checked > 1000,
+            "only {checked} shared-edge vertices checked"
+        );
+        println!(
+            "{}: {checked} shared-edge vertices bit-identical from both patches",
+            c.name
+        );
     }
 }
 
@@ -205,7 +240,6 @@ fn tempdir() -> TempDir {
 /// Per view: the ray-cast reference's hits, and which of them are more than a pixel
 /// from the picture's silhouette and the surface's boundary (all 8 neighbours hit too).
 struct Reference {
-    hits: Vec<Option<dunetess::surface::raycast::Hit>>,
     interior: Vec<bool>,
 }
 
@@ -233,27 +267,43 @@ fn reference(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Reference {
             })
         })
         .collect();
-    Reference { hits, interior }
+    Reference { interior }
 }
 
 /// At least 200 random views: no pixel whose centre the exact surface covers, more than
 /// a pixel from its silhouette and boundary, shows the background. Zero, not a share.
 #[test]
-fn watertight_at_200_random_views() {
+fn watertight_at_210_random_views() {
     let dir = tempdir();
-    let s = dunes(3);
-    write_surface(dir.path(), "dunes.lr", &s);
-    let eval = Evaluator::new(&s).expect("evaluator");
+    let cases = [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()];
+    let evals: Vec<Evaluator> = cases
+        .iter()
+        .map(|c| {
+            write_surface(dir.path(), c.name, &c.surface);
+            Evaluator::new(&c.surface).expect("evaluator")
+        })
+        .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(200);
     let mut interior_total = 0usize;
-    for view in 0..200 {
-        let sc = scene(dir.path(), "dunes.lr", &random_camera(&mut rng), [96, 72], 0.5);
+    for view in 0..210 {
+        let (c, eval) = (&cases[view % 3], &evals[view % 3]);
+        let s = &c.surface;
+        let sc = scene(
+            dir.path(),
+            c.name,
+            &random_camera(&mut rng, c.bbox),
+            [96, 72],
+            0.5,
+        );
         let layer = surface_layer(&sc);
-        let frame = render::render(&sc, layers::Layers {
-            surface: Some(&layer),
-            ..Default::default()
-        });
-        let r = reference(&s, &eval, &sc);
+        let frame = render::render(
+            &sc,
+            layers::Layers {
+                surface: Some(&layer),
+                ..Default::default()
+            },
+        );
+        let r = reference(s, eval, &sc);
         let ids = frame.framebuffer.ids();
         let holes: Vec<usize> = (0..ids.len())
             .filter(|&k| r.interior[k] && ids[k] < SURFACE_IDS)
@@ -261,14 +311,18 @@ fn watertight_at_200_random_views() {
         interior_total += r.interior.iter().filter(|&&b| b).count();
         assert!(
             holes.is_empty(),
-            "view {view}: {} interior pixels show the background, first at {:?} ({:?})",
+            "view {view} of {}: {} interior pixels show the background, first at {:?} ({:?})",
+            c.name,
             holes.len(),
             holes.first().map(|&k| (k % 96, k / 96)),
             sc.camera
         );
     }
-    assert!(interior_total > 200 * 500, "only {interior_total} interior pixels checked");
-    println!("200 views: {interior_total} interior pixels, 0 holes");
+    assert!(
+        interior_total > 200 * 500,
+        "only {interior_total} interior pixels checked"
+    );
+    println!("210 views: {interior_total} interior pixels, 0 holes");
 }
 
 /// The screen-space error of every interior pixel: the point drawn there (from its
@@ -278,18 +332,32 @@ fn watertight_at_200_random_views() {
 #[test]
 fn pixel_accurate_at_the_default_tolerance() {
     let dir = tempdir();
-    let s = dunes(3);
-    write_surface(dir.path(), "dunes.lr", &s);
-    let eval = Evaluator::new(&s).expect("evaluator");
+    let cases = [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()];
+    let evals: Vec<Evaluator> = cases
+        .iter()
+        .map(|c| {
+            write_surface(dir.path(), c.name, &c.surface);
+            Evaluator::new(&c.surface).expect("evaluator")
+        })
+        .collect();
     for tolerance in [0.5f32, 2.0, 8.0] {
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         let mut errors = Vec::new();
-        for _ in 0..24 {
-            let sc = scene(dir.path(), "dunes.lr", &random_camera(&mut rng), [160, 120], tolerance);
-            let errs = screen_errors(&s, &eval, &sc);
+        for view in 0..36 {
+            let (c, eval) = (&cases[view % 3], &evals[view % 3]);
+            let sc = scene(
+                dir.path(),
+                c.name,
+                &random_camera(&mut rng, c.bbox),
+                [160, 120],
+                tolerance,
+            );
+            let errs = screen_errors(&c.surface, eval, &sc);
             if std::env::var("SURFACE_DEBUG").is_ok() {
                 let m = errs.iter().cloned().fold(0.0, f64::max);
-                if m > tolerance as f64 { println!("view {:?}: max {m}", sc.camera); }
+                if m > tolerance as f64 {
+                    println!("view {:?}: max {m}", sc.camera);
+                }
             }
             errors.extend(errs);
         }
@@ -303,7 +371,10 @@ fn pixel_accurate_at_the_default_tolerance() {
         if tolerance == 0.5 {
             assert!(max <= 0.5 + 0.05, "max screen error {max} px at 0.5 px");
         } else {
-            assert!(max <= tolerance as f64 + 0.05, "max screen error {max} px at {tolerance} px");
+            assert!(
+                max <= tolerance as f64 + 0.05,
+                "max screen error {max} px at {tolerance} px"
+            );
         }
     }
 }
@@ -312,10 +383,13 @@ fn screen_errors(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Vec<f64> {
     use rayon::prelude::*;
     let (w, h) = (sc.image.width, sc.image.height);
     let layer = surface_layer(sc);
-    let frame = render::render(sc, layers::Layers {
-        surface: Some(&layer),
-        ..Default::default()
-    });
+    let frame = render::render(
+        sc,
+        layers::Layers {
+            surface: Some(&layer),
+            ..Default::default()
+        },
+    );
     let vp = sc.camera.projection(sc.aspect()) * sc.camera.view();
     let rc = RayCaster::new(s, eval, vp, [w, h]);
     let r = reference(s, eval, sc);

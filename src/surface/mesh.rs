@@ -8,9 +8,9 @@
 use glam::Vec4;
 use rayon::prelude::*;
 
-use super::program::{SurfaceLayer, control, vertex};
 use super::evaluate::{evaluate, parameter};
 use super::program::SurfaceBuffersRef;
+use super::program::{SurfaceLayer, control, vertex};
 use crate::tess::{self, Mode, TessParams};
 
 /// One patch's tessellation.
@@ -38,7 +38,9 @@ pub fn tessellate(layer: &SurfaceLayer, edge_levels: &[f32]) -> Vec<PatchMesh> {
     (0..layer.num_patches() as u32)
         .into_par_iter()
         .filter_map(|k| {
-            let corners: Vec<_> = (0..4).map(|c| vertex(4 * k + c, &layer.grid, u.grid)).collect();
+            let corners: Vec<_> = (0..4)
+                .map(|c| vertex(4 * k + c, &layer.grid, u.grid))
+                .collect();
             let pc = control(&corners, k, &layer.grid, edge_levels, u);
             let params = TessParams {
                 domain: super::program::LAYOUT.domain,
