@@ -18,6 +18,8 @@
 //! A surface of dimension 1 is a height field: world `(u, v, h(u, v))`. A surface of
 //! dimension 3 is drawn as it is: world `(x, y, z)(u, v)`.
 
+use rayon::prelude::*;
+
 use crate::lr::{BezierError, LrSurface};
 
 /// The highest order per direction the GLSL evaluation stage unrolls (bicubic).
@@ -182,15 +184,38 @@ impl SurfaceBuffers {
         let (p, q) = (order[0], order[1]);
         let n = p * q * dim;
         let ne = s.num_elements();
+        // Extraction is per element and independent: in parallel, collected in element
+        // order, so the buffers do not depend on the thread count.
+        let per_element: Vec<(Vec<f32>, [f32; 4], ElementBound)> = s
+            .elements()
+            .par_iter()
+            .enumerate()
+            .map(|(e, el)| -> Result<_, BufferError> {
+                let [u0, u1, v0, v1] = el.rect;
+                let c = s.bezier_coefficients(e)?;
+                let coefs = c
+                    .iter()
+                    .map(|&x| to_f32(x, "coefficient"))
+                    .collect::<Result<Vec<f32>, _>>()?;
+                let frame = [
+                    to_f32(u0, "knot")?,
+                    to_f32(v0, "knot")?,
+                    (1.0 / (u1 - u0)) as f32,
+                    (1.0 / (v1 - v0)) as f32,
+                ];
+                let points = control_points(&c, el.rect, order, dim);
+                Ok((coefs, frame, element_bound(&points, el.rect, order)))
+            })
+            .collect::<Result<_, _>>()?;
         let mut coefs = Vec::with_capacity(n * ne);
         let mut frames = Vec::with_capacity(ne);
         let mut bounds = Vec::with_capacity(ne);
         let mut rects = Vec::with_capacity(ne);
         let (mut hmin, mut hmax) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (e, el) in s.elements().iter().enumerate() {
+        for (e, (el, (c, frame, bound))) in s.elements().iter().zip(per_element).enumerate() {
             let [u0, u1, v0, v1] = el.rect;
-            let (fu0, fu1) = (to_f32(u0, "knot")?, to_f32(u1, "knot")?);
-            let (fv0, fv1) = (to_f32(v0, "knot")?, to_f32(v1, "knot")?);
+            let (fu0, fu1) = (u0 as f32, u1 as f32);
+            let (fv0, fv1) = (v0 as f32, v1 as f32);
             let i0 = knots_u.partition_point(|&x| x < fu0);
             let i1 = knots_u.partition_point(|&x| x < fu1);
             let j0 = knots_v.partition_point(|&x| x < fv0);
@@ -200,17 +225,11 @@ impl SurfaceBuffers {
                     cells[i + nu * j] = e as u32;
                 }
             }
-            let c = s.bezier_coefficients(e)?;
-            for &x in &c {
-                coefs.push(to_f32(x, "coefficient")?);
-            }
-            frames.push([fu0, fv0, (1.0 / (u1 - u0)) as f32, (1.0 / (v1 - v0)) as f32]);
-            let points = control_points(&c, el.rect, order, dim);
-            for pt in &points {
-                hmin = hmin.min(pt[2]);
-                hmax = hmax.max(pt[2]);
-            }
-            bounds.push(element_bound(&points, el.rect, order));
+            coefs.extend_from_slice(&c);
+            frames.push(frame);
+            hmin = hmin.min(bound.lo[2]);
+            hmax = hmax.max(bound.hi[2]);
+            bounds.push(bound);
             rects.push(el.rect);
         }
         Ok(SurfaceBuffers {
