@@ -15,14 +15,14 @@ fn color_every_table_has_256_entries_in_unit_range() {
             }
         }
     }
-    assert_eq!(ColorMap::all().len(), 7);
+    assert_eq!(ColorMap::all().len(), 8);
     assert_eq!(ColorMap::default(), ColorMap::Viridis);
 }
 
 #[test]
 fn color_tables_match_matplotlib_spot_values() {
     // matplotlib.colormaps[name](i)[:3], matplotlib 3.11.2.
-    let spots: [(ColorMap, usize, [f32; 3]); 8] = [
+    let spots: [(ColorMap, usize, [f32; 3]); 11] = [
         (ColorMap::Viridis, 0, [0.267004, 0.004874, 0.329415]),
         (ColorMap::Viridis, 128, [0.127568, 0.566949, 0.550556]),
         (ColorMap::Viridis, 255, [0.993248, 0.906157, 0.143936]),
@@ -31,6 +31,10 @@ fn color_tables_match_matplotlib_spot_values() {
         (ColorMap::Plasma, 100, [0.683758, 0.156278, 0.57166]),
         (ColorMap::Cividis, 32, [0.103401, 0.220406, 0.43579]),
         (ColorMap::Turbo, 200, [0.95801, 0.39958, 0.08831]),
+        // coolwarm: matplotlib's lookup-table entry (cmap._lut) rounded to f32.
+        (ColorMap::Coolwarm, 0, [0.2298057, 0.29871798, 0.75368315]),
+        (ColorMap::Coolwarm, 128, [0.86742765, 0.8643766, 0.8626025]),
+        (ColorMap::Coolwarm, 255, [0.70567316, 0.01555616, 0.1502328]),
     ];
     for (m, i, c) in spots {
         assert_eq!(m.table()[i], c, "{m} entry {i}");

@@ -17,6 +17,13 @@ MAPS = [
     ("TURBO", "_turbo_data"),
 ]
 
+# Maps matplotlib defines by segments rather than by a published list: their 256-entry
+# lookup table as matplotlib builds it (LinearSegmentedColormap, float64), each entry
+# rounded once to f32.
+SEGMENTED = [
+    ("COOLWARM", "coolwarm"),
+]
+
 
 def lit(v):
     # repr of the published decimal: Rust rounds it once, to the nearest f32.
@@ -33,7 +40,9 @@ out.append("//! Sources and licences: viridis, magma, inferno and plasma by Sté
 out.append("//! Nathaniel Smith and Eric Firing, CC0; cividis by Jamie R. Nuñez, Christopher R.")
 out.append("//! Anderton and Ryan S. Renslow (PLOS ONE 13(7), 2018), distributed with matplotlib under")
 out.append("//! its BSD-style licence; turbo by Anton Mikhailov (Google, 2019), Apache-2.0, as")
-out.append("//! distributed with matplotlib. The grey ramp is i / 255 rounded to f32.")
+out.append("//! distributed with matplotlib; coolwarm by Kenneth Moreland (\"Diverging Color Maps for")
+out.append("//! Scientific Visualization\", 2009), as matplotlib's 256-entry lookup table of its segment")
+out.append("//! data, under matplotlib's licence. The grey ramp is i / 255 rounded to f32.")
 out.append("")
 for name, attr in MAPS:
     data = getattr(listed, attr)
@@ -41,6 +50,19 @@ for name, attr in MAPS:
     out.append(f"pub(super) static {name}: [[f32; 3]; 256] = [")
     for r, g, b in data:
         out.append(f"    [{lit(r)}, {lit(g)}, {lit(b)}],")
+    out.append("];")
+    out.append("")
+for name, key in SEGMENTED:
+    cmap = matplotlib.colormaps[key]
+    cmap._init()
+    lut = cmap._lut[:256, :3]
+    assert cmap.N == 256, (name, cmap.N)
+    out.append(f"pub(super) static {name}: [[f32; 3]; 256] = [")
+    for rgb in lut:
+        # The f32 nearest matplotlib's float64, as the shortest decimal that reads back
+        # as it (numpy prints that), so the literal is exact in Rust.
+        r, g, b = (lit(str(np.float32(v))) for v in rgb)
+        out.append(f"    [{r}, {g}, {b}],")
     out.append("];")
     out.append("")
 out.append("pub(super) static GREY: [[f32; 3]; 256] = [")

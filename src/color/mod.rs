@@ -45,9 +45,12 @@ pub enum ColorMap {
     Turbo,
     /// Black to white, equal steps in the encoded value.
     Grey,
+    /// Diverging, blue through a light grey to red (Moreland's cool-warm): for signed
+    /// values around 0, such as the points layer's errors, with 0 at the map's middle.
+    Coolwarm,
 }
 
-const ALL: [ColorMap; 7] = [
+const ALL: [ColorMap; 8] = [
     ColorMap::Viridis,
     ColorMap::Magma,
     ColorMap::Inferno,
@@ -55,6 +58,7 @@ const ALL: [ColorMap; 7] = [
     ColorMap::Cividis,
     ColorMap::Turbo,
     ColorMap::Grey,
+    ColorMap::Coolwarm,
 ];
 
 impl ColorMap {
@@ -69,6 +73,7 @@ impl ColorMap {
             ColorMap::Cividis => &tables::CIVIDIS,
             ColorMap::Turbo => &tables::TURBO,
             ColorMap::Grey => &tables::GREY,
+            ColorMap::Coolwarm => &tables::COOLWARM,
         }
     }
 
@@ -108,6 +113,7 @@ impl ColorMap {
             ColorMap::Cividis => "cividis",
             ColorMap::Turbo => "turbo",
             ColorMap::Grey => "grey",
+            ColorMap::Coolwarm => "coolwarm",
         }
     }
 
@@ -129,6 +135,7 @@ impl ColorMap {
             ColorMap::Cividis => 4,
             ColorMap::Turbo => 5,
             ColorMap::Grey => 6,
+            ColorMap::Coolwarm => 7,
         }
     }
 }
