@@ -1,0 +1,287 @@
+//! ASPRS LAS and LAZ point files, the airborne and multibeam surveys' exchange format,
+//! read through the `las` crate (its `laz` feature decompresses LAZ).
+//!
+//! - Coordinates are the header's scale and offset applied to the stored integers, in
+//!   f64, then put in the cloud's local frame ([`super::cloud`]).
+//! - Classification: the ASPRS class byte of every point (the low 5 bits for formats
+//!   0-5, the whole byte for 6-10), so a filter can keep ground (2) and water (9).
+//! - CRS: the WKT VLR (`LASF_Projection` 2112) where there is one, as its text; else the
+//!   GeoTIFF keys (`LASF_Projection` 34735): ProjectedCSTypeGeoKey (3072), or failing
+//!   that GeographicTypeGeoKey (2048), as `EPSG:N` when the code is an EPSG code
+//!   (1024-32766); else none. A GeoKey directory that does not parse is an error: a
+//!   file that claims a CRS and garbles it should not pass as one without.
+//! - Points are read in chunks, never all at once by the header's count, so a header
+//!   that claims more points than the file holds is an error and not an allocation.
+//! - Before the `las` reader sees the bytes, the sizes it would allocate or multiply
+//!   blindly are checked against the file's length ([`preflight`]): the point count
+//!   times the record length, the first EVLR's length and the LAZ chunk count. A file
+//!   that fails is [`CloudError::Corrupt`]; without the check a few flipped bits would
+//!   abort the process on an allocation of tens of gigabytes. Damage the checks do not
+//!   foresee and that makes the decoder panic is caught and reported as `Corrupt` too.
+
+use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
+use std::path::Path;
+
+use las::{PointDataBuilder, Reader};
+
+use super::cloud::{CloudError, PointCloud};
+
+/// Points decoded per read.
+const CHUNK: u64 = 1 << 16;
+
+/// EPSG codes as the GeoTIFF keys hold them.
+const EPSG_CODES: std::ops::RangeInclusive<u16> = 1024..=32766;
+
+/// Reads the LAS or LAZ file at `path`, keeping only the points of `classes` where
+/// given.
+pub fn read_las(path: &Path, classes: Option<&[u8]>) -> Result<PointCloud, CloudError> {
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    read_from(BufReader::new(file), path, classes)
+}
+
+/// Parses LAS or LAZ bytes held in memory; `path` names them in errors.
+pub fn parse_las(
+    bytes: &[u8],
+    path: &Path,
+    classes: Option<&[u8]>,
+) -> Result<PointCloud, CloudError> {
+    read_from(Cursor::new(bytes.to_vec()), path, classes)
+}
+
+fn read_from<R: Read + Seek + Send + Sync + 'static>(
+    read: R,
+    path: &Path,
+    classes: Option<&[u8]>,
+) -> Result<PointCloud, CloudError> {
+    // The last line of defence against a decoder panic that the preflight does not
+    // foresee: the file is reported as undecodable instead of taking the caller down.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode(read, path, classes)))
+        .unwrap_or_else(|panic| {
+            let message = panic
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "the decoder panicked".into());
+            Err(CloudError::Corrupt {
+                path: path.to_path_buf(),
+                what: format!("the LAS/LAZ decoder failed: {message}"),
+            })
+        })
+}
+
+fn decode<R: Read + Seek + Send + Sync + 'static>(
+    read: R,
+    path: &Path,
+    classes: Option<&[u8]>,
+) -> Result<PointCloud, CloudError> {
+    let las_err = |source| CloudError::Las {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut read = read;
+    preflight(&mut read).map_err(|what| CloudError::Corrupt {
+        path: path.to_path_buf(),
+        what,
+    })?;
+    let mut reader = Reader::new(read).map_err(las_err)?;
+    let crs = crs(reader.header()).map_err(las_err)?;
+    let mut points = Vec::new();
+    let mut kinds = Vec::new();
+    let mut data = PointDataBuilder::new().for_header(reader.header()).build();
+    loop {
+        let n = reader.fill_points(CHUNK, &mut data).map_err(las_err)?;
+        if n == 0 {
+            break;
+        }
+        points.extend(
+            data.x()
+                .zip(data.y())
+                .zip(data.z())
+                .map(|((x, y), z)| [x, y, z]),
+        );
+        kinds.extend(data.classification());
+    }
+    let all = PointCloud::from_absolute(&points, Some(kinds), crs);
+    let points_err = |source| CloudError::Points {
+        path: path.to_path_buf(),
+        source,
+    };
+    let all = all.map_err(points_err)?;
+    match classes {
+        None => Ok(all),
+        Some(c) => all.select_classes(c).map_err(points_err),
+    }
+}
+
+/// The header's CRS as the module docs say.
+fn crs(header: &las::Header) -> Result<Option<String>, las::Error> {
+    if let Some(wkt) = header.get_wkt_crs_bytes() {
+        let text = String::from_utf8_lossy(wkt);
+        let text = text.trim_matches(|c: char| c == '\0' || c.is_whitespace());
+        if !text.is_empty() {
+            return Ok(Some(text.to_string()));
+        }
+    }
+    let Some(keys) = header.get_geotiff_crs()? else {
+        return Ok(None);
+    };
+    let code = keys
+        .get_projected_crs_geo_key_value()
+        .filter(|c| EPSG_CODES.contains(c))
+        .or_else(|| {
+            keys.get_geodetic_crs_geo_key_value()
+                .filter(|c| EPSG_CODES.contains(c))
+        });
+    Ok(code.map(|c| format!("EPSG:{c}")))
+}
+
+/// Bytes of an EVLR's header: reserved (2), user id (16), record id (2), length (8),
+/// description (32).
+const EVLR_HEADER: u64 = 60;
+
+/// Checks the sizes the `las` and `laz` readers trust (see the module docs) and leaves
+/// `read` at its start. `Err` says what is impossible; a file this cannot read at all is
+/// left for the reader to report.
+pub fn preflight<R: Read + Seek>(read: &mut R) -> Result<(), String> {
+    let checked = check_sizes(read);
+    // Where the reader starts whatever was found; a failed seek shows up there too.
+    let _ = read.seek(SeekFrom::Start(0));
+    match checked {
+        Ok(r) => r,
+        Err(_) => Ok(()),
+    }
+}
+
+/// [`preflight`]'s checks; the outer `Err` is an I/O failure, left to the reader.
+fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), String>> {
+    let len = read.seek(SeekFrom::End(0))?;
+    read.seek(SeekFrom::Start(0))?;
+    let Ok(raw) = las::raw::Header::read_from(&mut *read) else {
+        return Ok(Ok(()));
+    };
+    let record = u64::from(raw.point_data_record_length);
+    let counts = [
+        Some(u64::from(raw.number_of_point_records)),
+        raw.large_file.map(|l| l.number_of_point_records),
+    ];
+    for n in counts.into_iter().flatten() {
+        let end = n
+            .checked_mul(record)
+            .and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data)));
+        if end.is_none() {
+            return Ok(Err(format!(
+                "{n} points of {record} bytes do not fit in a 64-bit file size"
+            )));
+        }
+    }
+    if let Some(evlr) = raw.evlr
+        && let Some(body) = evlr.start_of_first_evlr.checked_add(EVLR_HEADER)
+        && body <= len
+    {
+        read.seek(SeekFrom::Start(evlr.start_of_first_evlr + 20))?;
+        let size = read_u64(read)?;
+        if size > len - body {
+            return Ok(Err(format!(
+                "the first EVLR claims {size} bytes, the file has {} after its header",
+                len - body
+            )));
+        }
+    }
+    let compressed = las::point::Format::new(raw.point_data_record_format)
+        .map(|f| f.is_compressed)
+        .unwrap_or(false);
+    if compressed {
+        if let Some(e) = check_laszip_vlr(read, &raw, len)? {
+            return Ok(Err(e));
+        }
+        // Where laz looks for the chunk table: the offset at the start of the point
+        // data, or at the file's end when the writer could not go back to fill it in.
+        let data = u64::from(raw.offset_to_point_data);
+        read.seek(SeekFrom::Start(data))?;
+        let mut table = read_u64(read)? as i64;
+        if table <= data as i64 {
+            read.seek(SeekFrom::End(-8))?;
+            table = read_u64(read)? as i64;
+        }
+        if table > data as i64 && (table as u64).saturating_add(8) <= len {
+            read.seek(SeekFrom::Start(table as u64 + 4))?;
+            let mut b = [0u8; 4];
+            read.read_exact(&mut b)?;
+            let chunks = u64::from(u32::from_le_bytes(b));
+            // Each chunk holds at least one byte of compressed points.
+            if chunks > len {
+                return Ok(Err(format!(
+                    "the LAZ chunk table claims {chunks} chunks in {len} bytes"
+                )));
+            }
+        }
+    }
+    Ok(Ok(()))
+}
+
+/// Bytes of a VLR's header: reserved (2), user id (16), record id (2), length (2),
+/// description (32).
+const VLR_HEADER: u64 = 54;
+
+/// The LASzip VLR's items: at least one (laz panics on none), their sizes adding up to
+/// the header's record length (laz slices records by them). `num_items` sits 32 bytes
+/// into the VLR's data, 6 bytes per item after it.
+fn check_laszip_vlr<R: Read + Seek>(
+    read: &mut R,
+    raw: &las::raw::Header,
+    len: u64,
+) -> std::io::Result<Option<String>> {
+    let mut at = u64::from(raw.header_size);
+    for _ in 0..raw.number_of_variable_length_records {
+        if at + VLR_HEADER > len {
+            return Ok(None);
+        }
+        read.seek(SeekFrom::Start(at))?;
+        let mut head = [0u8; VLR_HEADER as usize];
+        read.read_exact(&mut head)?;
+        let user = &head[2..18];
+        let record = u16::from_le_bytes([head[18], head[19]]);
+        let size = u64::from(u16::from_le_bytes([head[20], head[21]]));
+        if user.starts_with(b"laszip encoded") && record == 22204 {
+            if size < 34 {
+                return Ok(Some(format!(
+                    "the LASzip VLR has {size} bytes, fewer than 34"
+                )));
+            }
+            read.seek(SeekFrom::Start(at + VLR_HEADER + 32))?;
+            let mut n = [0u8; 2];
+            read.read_exact(&mut n)?;
+            let items = u64::from(u16::from_le_bytes(n));
+            if items == 0 || 34 + 6 * items > size {
+                return Ok(Some(format!(
+                    "the LASzip VLR lists {items} items in {size} bytes"
+                )));
+            }
+            // Each item: type, size, version (u16 each); the sizes add up to the record.
+            let mut bytes = 0u64;
+            for _ in 0..items {
+                let mut item = [0u8; 6];
+                read.read_exact(&mut item)?;
+                bytes += u64::from(u16::from_le_bytes([item[2], item[3]]));
+            }
+            let record = u64::from(raw.point_data_record_length);
+            if bytes != record {
+                return Ok(Some(format!(
+                    "the LASzip items hold {bytes} bytes per point, the header says {record}"
+                )));
+            }
+            return Ok(None);
+        }
+        at += VLR_HEADER + size;
+    }
+    Ok(None)
+}
+
+fn read_u64<R: Read>(read: &mut R) -> std::io::Result<u64> {
+    let mut b = [0u8; 8];
+    read.read_exact(&mut b)?;
+    Ok(u64::from_le_bytes(b))
+}

@@ -1,0 +1,17 @@
+//! The terrain workflow's inputs and steps: point clouds now; fitting, trimming and DEM
+//! sampling build on them (DESIGN.md's data flow).
+//!
+//! It is layer 2: it reads files and does arithmetic, and imports only layer-1 modules,
+//! so the programs above it (the surface's points layer) and the command line share one
+//! reader and one set of errors.
+//!
+//! - [`cloud`]: [`PointCloud`], an f64 local origin with f64 coordinates relative to it,
+//!   optional classification and the CRS; [`read_points`] dispatches on the extension.
+//! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
+//! - [`las`]: LAS and LAZ through the `las` crate, with the CRS from the header's VLRs.
+
+pub mod cloud;
+pub mod las;
+pub mod xyz;
+
+pub use cloud::{CloudError, PointCloud, PointCloudError, read_points};
