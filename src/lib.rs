@@ -17,5 +17,6 @@ pub mod pipeline;
 pub mod raster;
 pub mod render;
 pub mod scene;
+pub mod surface;
 pub mod terrain;
 pub mod tess;
