@@ -63,7 +63,8 @@ pub struct GpuImage {
     pub color: Vec<[u8; 4]>,
     /// Window depth in [0, 1] per pixel (1 where nothing was drawn).
     pub depth: Vec<f32>,
-    /// The instance index + 1 of the glyph drawn at each pixel, 0 where none was.
+    /// The id drawn at each pixel, 0 where none was: a glyph's instance index + 1, a
+    /// point's `POINT_ID_BASE` + index + 1 (`crate::surface::points`).
     pub ids: Vec<u32>,
 }
 
@@ -124,6 +125,10 @@ impl<'a> Objects<'a> {
 
     pub(super) fn set_framebuffer(&mut self, fbo: glow::Framebuffer) {
         self.fbo = Some(fbo);
+    }
+
+    pub(super) fn set_vertex_array(&mut self, vao: glow::VertexArray) {
+        self.vao = Some(vao);
     }
 
     /// A new renderbuffer, deleted with the others.
@@ -334,13 +339,54 @@ pub fn render_glyphs(
     let mut objects = Objects::new(gl);
     let program = build_glyph_program(ctx, false)?;
     objects.program = Some(program);
-    let n = width as usize * height as usize;
-    let mut color = vec![0u8; n * 4];
-    let mut depth_bytes = vec![0u8; n * 4];
-    let mut id_bytes = vec![0u8; n * 4];
 
     // SAFETY: the context is current; every object made here is held by `objects`,
     // which deletes it on every path out; buffers passed to GL outlive the calls.
+    unsafe {
+        bind_offscreen_target(gl, &mut objects, width, height)?;
+
+        bind_layer(ctx, &mut objects, program, layer)?;
+
+        gl.viewport(0, 0, width as i32, height as i32);
+        gl.disable(glow::BLEND);
+        gl.disable(glow::CULL_FACE);
+        gl.disable(glow::SCISSOR_TEST);
+        gl.disable(glow::RASTERIZER_DISCARD);
+        gl.enable(glow::DEPTH_TEST);
+        gl.depth_func(glow::LESS);
+        gl.depth_mask(true);
+        gl.color_mask(true, true, true, true);
+        clear_target(gl, background);
+
+        for range in batches(layer) {
+            gl.draw_arrays_instanced_base_instance(
+                glow::PATCHES,
+                0,
+                VERTICES_PER_GLYPH as i32,
+                range.len() as i32,
+                range.start as u32,
+            );
+        }
+        ctx.check_error(&format!("drawing {} glyphs", layer.instances.len()))?;
+        gl.use_program(None);
+        gl.bind_vertex_array(None);
+        read_back(ctx, width, height, "glyph")
+    }
+}
+
+/// Makes a `width x height` framebuffer (RGBA8 colour at attachment 0, R32UI ids at 1,
+/// 32-bit float depth), held by `objects`, binds it and draws to both colour
+/// attachments.
+///
+/// # Safety
+/// The context must be current.
+pub(super) unsafe fn bind_offscreen_target(
+    gl: &glow::Context,
+    objects: &mut Objects<'_>,
+    width: u32,
+    height: u32,
+) -> Result<(), GpuError> {
+    // SAFETY: as the caller promises; every object made here is held by `objects`.
     unsafe {
         let fbo = created("framebuffer", gl.create_framebuffer())?;
         objects.fbo = Some(fbo);
@@ -350,8 +396,7 @@ pub fn render_glyphs(
             (glow::R32UI, glow::COLOR_ATTACHMENT1),
             (glow::DEPTH_COMPONENT32F, glow::DEPTH_ATTACHMENT),
         ] {
-            let rb = created("renderbuffer", gl.create_renderbuffer())?;
-            objects.renderbuffers.push(rb);
+            let rb = objects.renderbuffer()?;
             gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rb));
             gl.renderbuffer_storage(glow::RENDERBUFFER, format, width as i32, height as i32);
             gl.framebuffer_renderbuffer(
@@ -366,34 +411,43 @@ pub fn render_glyphs(
         if status != glow::FRAMEBUFFER_COMPLETE {
             return Err(GpuError::Framebuffer(status));
         }
+    }
+    Ok(())
+}
 
-        bind_layer(ctx, &mut objects, program, layer)?;
-
-        gl.viewport(0, 0, width as i32, height as i32);
-        gl.disable(glow::BLEND);
-        gl.disable(glow::CULL_FACE);
-        gl.disable(glow::SCISSOR_TEST);
-        gl.disable(glow::RASTERIZER_DISCARD);
-        gl.enable(glow::DEPTH_TEST);
-        gl.depth_func(glow::LESS);
-        gl.depth_mask(true);
-        gl.color_mask(true, true, true, true);
-        let bg = background.map(|c| f32::from(c) / 255.0);
+/// Clears the bound target of [`bind_offscreen_target`]: colour to `background`, ids to
+/// 0, depth to 1.
+///
+/// # Safety
+/// The context must be current, with such a target bound.
+pub(super) unsafe fn clear_target(gl: &glow::Context, background: [u8; 4]) {
+    let bg = background.map(|c| f32::from(c) / 255.0);
+    // SAFETY: as the caller promises.
+    unsafe {
         gl.clear_buffer_f32_slice(glow::COLOR, 0, &bg);
         gl.clear_buffer_u32_slice(glow::COLOR, 1, &[0; 4]);
         gl.clear_buffer_f32_slice(glow::DEPTH, 0, &[1.0]);
+    }
+}
 
-        for range in batches(layer) {
-            gl.draw_arrays_instanced_base_instance(
-                glow::PATCHES,
-                0,
-                VERTICES_PER_GLYPH as i32,
-                range.len() as i32,
-                range.start as u32,
-            );
-        }
-        ctx.check_error(&format!("drawing {} glyphs", layer.instances.len()))?;
-
+/// Reads colour, ids and depth of the bound target of [`bind_offscreen_target`];
+/// `what` names the draw in errors.
+///
+/// # Safety
+/// The context must be current, with such a target of this size bound.
+pub(super) unsafe fn read_back(
+    ctx: &GlContext,
+    width: u32,
+    height: u32,
+    what: &str,
+) -> Result<GpuImage, GpuError> {
+    let gl = ctx.gl();
+    let n = width as usize * height as usize;
+    let mut color = vec![0u8; n * 4];
+    let mut depth_bytes = vec![0u8; n * 4];
+    let mut id_bytes = vec![0u8; n * 4];
+    // SAFETY: as the caller promises; the slices hold width * height pixels.
+    unsafe {
         gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
         gl.read_buffer(glow::COLOR_ATTACHMENT0);
         gl.read_pixels(
@@ -424,10 +478,8 @@ pub fn render_glyphs(
             glow::FLOAT,
             glow::PixelPackData::Slice(Some(&mut depth_bytes)),
         );
-        ctx.check_error("reading back the glyph framebuffer")?;
-        gl.use_program(None);
-        gl.bind_vertex_array(None);
     }
+    ctx.check_error(&format!("reading back the {what} framebuffer"))?;
     let words = |b: &[u8]| -> [u8; 4] { [b[0], b[1], b[2], b[3]] };
     Ok(GpuImage {
         width,

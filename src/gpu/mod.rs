@@ -4,6 +4,8 @@
 //! - [`context`]: an OpenGL 4.5 core context with no window system ([`GlContext`]).
 //! - [`capture`]: the tessellation primitive generator's output, recorded by transform
 //!   feedback ([`TessCapture`]), for bit-exact comparison with [`crate::tess`].
+//! - [`points`]: the points layer's program; `draw_points` draws it into the bound
+//!   framebuffer so that a scene composes its layers in one.
 //!
 //! Machines without EGL or GL 4.5 still build and run the CPU tests: GPU tests call
 //! [`context_or_skip`], which skips loudly, unless [`REQUIRE_GL_ENV`] is set to `1`
@@ -13,6 +15,7 @@ pub mod capture;
 pub mod context;
 pub mod glyph;
 pub mod glyph_stages;
+pub mod points;
 pub mod program;
 pub mod scene;
 
