@@ -79,8 +79,8 @@ pub fn vertex(a: &PointAttributes, index: u32, u: &PointsUniforms) -> PointVerte
     }
 }
 
-/// `points.tesc`'s `main`: the levels of one point's patch (isolines: outer[0] is the
-/// line density, outer[1] the detail; the rest are not read).
+/// `points.tesc`'s `main`: the levels of one point's patch (isolines: `outer[0]` is the
+/// line density, `outer[1]` the detail; the rest are not read).
 #[must_use]
 pub fn control(v: &[PointVertex], u: &PointsUniforms) -> PatchControl<()> {
     let level = if v[0].error.abs() >= u.threshold {
