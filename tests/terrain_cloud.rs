@@ -241,8 +241,17 @@ fn norway_bytes() -> &'static [u8] {
     BYTES.get_or_init(|| std::fs::read(data(NORWAY)).unwrap())
 }
 
+/// Cases of the LAZ fuzz test: 256 by default, `FUZZ_CASES=20000` for a longer hunt
+/// (60,000 cases found nothing once the preflight checks were in).
+fn laz_fuzz_cases() -> u32 {
+    std::env::var("FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(256)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(std::env::var("FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)))]
+    #![proptest_config(ProptestConfig::with_cases(laz_fuzz_cases()))]
 
     /// Bytes changed anywhere, most of them in the header and VLRs where the counts,
     /// offsets and sizes are, and files cut short: an error or a cloud, never a panic.

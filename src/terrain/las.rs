@@ -14,7 +14,8 @@
 //!   that claims more points than the file holds is an error and not an allocation.
 //! - Before the `las` reader sees the bytes, the sizes it would allocate or multiply
 //!   blindly are checked against the file's length ([`preflight`]): the point count
-//!   times the record length, the first EVLR's length and the LAZ chunk count. A file
+//!   times the record length, the first EVLR's length, the LAZ chunk count and the
+//!   LASzip VLR's items (at least one, their sizes adding up to the record). A file
 //!   that fails is [`CloudError::Corrupt`]; without the check a few flipped bits would
 //!   abort the process on an allocation of tens of gigabytes. Damage the checks do not
 //!   foresee and that makes the decoder panic is caught and reported as `Corrupt` too.
