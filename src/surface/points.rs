@@ -154,7 +154,7 @@ pub struct PointsSettings {
     pub origin: [f64; 3],
     /// Keep only these ASPRS classes; default all points.
     pub classes: Option<Vec<u8>>,
-    /// Point size in pixels (`glPointSize`), 1 to [`MAX_SIZE_PX`]. Default 3.
+    /// Point size in pixels (`gl_PointSize`), 1 to [`MAX_SIZE_PX`]. Default 3.
     pub size_px: f32,
     /// Draw only the points with |error| >= threshold (finite, >= 0). Default 0: all.
     pub threshold: f32,
@@ -323,7 +323,7 @@ pub struct PointsUniforms {
     pub proj: Mat4,
     /// Viewport width and height in pixels.
     pub viewport: [f32; 2],
-    /// Point size in pixels: `State::point_size` on the CPU, `glPointSize` on GL.
+    /// Point size in pixels: `State::point_size` on the CPU, `gl_PointSize` on GL.
     pub size_px: f32,
     /// The colour map the normalised error samples.
     pub color_map: ColorMap,
