@@ -1,10 +1,11 @@
 //! A scene's layers prepared for its view by their programs, as both paths take them:
-//! the surface first, then the glyphs. Preparation is CPU-side and shared (glyph
+//! the surface first, then the survey's points, then the glyphs. Preparation is CPU-side and shared (glyph
 //! placement, the surface's buffers and patch grid), so the paths differ only in who
 //! runs the stages.
 
 use crate::glyph::{self, GlyphLayer, GlyphLayerError};
 use crate::scene::Scene;
+use crate::surface::points::{self, PointsError, PointsLayer};
 use crate::surface::{self, SurfaceLayer, SurfaceLayerError, SurfaceSettings};
 
 /// The prepared layers of one scene, borrowed: what [`crate::render::render`] and
@@ -13,6 +14,8 @@ use crate::surface::{self, SurfaceLayer, SurfaceLayerError, SurfaceSettings};
 pub struct Layers<'a> {
     /// The LR surface, drawn first.
     pub surface: Option<&'a SurfaceLayer>,
+    /// The survey's points, drawn after the surface.
+    pub points: Option<&'a PointsLayer>,
     /// The glyphs, drawn last.
     pub glyphs: Option<&'a GlyphLayer>,
 }
@@ -35,6 +38,8 @@ pub struct Prepared {
     pub surface_settings: Option<SurfaceSettings>,
     /// The surface prepared for the view.
     pub surface: Option<SurfaceLayer>,
+    /// The points against the surface.
+    pub points: Option<PointsLayer>,
     /// The glyphs placed for the view.
     pub glyphs: Option<GlyphLayer>,
 }
@@ -45,6 +50,7 @@ impl Prepared {
     pub fn layers(&self) -> Layers<'_> {
         Layers {
             surface: self.surface.as_ref(),
+            points: self.points.as_ref(),
             glyphs: self.glyphs.as_ref(),
         }
     }
@@ -56,6 +62,17 @@ pub enum PrepareError {
     /// The `[surface]` table or its file.
     #[error(transparent)]
     Surface(#[from] SurfaceLayerError),
+    /// The `[points]` table or its file.
+    #[error(transparent)]
+    Points(#[from] PointsError),
+    /// A `[points]` table without a `[surface]` to measure the points against.
+    #[error(
+        "{path}: points: a [points] layer needs a [surface]: each point's error is its height minus the surface's"
+    )]
+    PointsWithoutSurface {
+        /// The scene file.
+        path: std::path::PathBuf,
+    },
     /// The `[glyphs]` table or its placement.
     #[error(transparent)]
     Glyphs(#[from] GlyphLayerError),
@@ -67,9 +84,19 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, PrepareError> {
         Some((s, l)) => (Some(s), Some(l)),
         None => (None, None),
     };
+    let points = match (&surface_settings, &scene.points) {
+        (Some(s), Some(_)) => points::prepare_scene(scene, &s.surface)?,
+        (None, Some(_)) => {
+            return Err(PrepareError::PointsWithoutSurface {
+                path: scene.path.clone(),
+            });
+        }
+        (_, None) => None,
+    };
     Ok(Prepared {
         surface_settings,
         surface,
+        points,
         glyphs: glyph::prepare(scene)?,
     })
 }

@@ -19,4 +19,5 @@ pub mod raster;
 pub mod render;
 pub mod scene;
 pub mod surface;
+pub mod terrain;
 pub mod tess;

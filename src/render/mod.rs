@@ -1,5 +1,6 @@
 //! The CPU path, the oracle: a scene's layers, already prepared by their programs
-//! (glyph placement for the scene's view, [`crate::glyph::prepare`]), drawn through
+//! ([`crate::layers::prepare`]: the surface's patch grid and glyph placement for the
+//! scene's view), drawn through
 //! [`crate::pipeline::draw`] into a framebuffer.
 //!
 //! The GPU path ([`crate::gpu::scene`]) draws the same prepared layers; the two differ
@@ -20,7 +21,7 @@ pub struct CpuFrame {
 }
 
 /// Draws the scene's prepared layers: the surface (its edge pass, then its patches),
-/// then the glyphs.
+/// the points, then the glyphs.
 ///
 /// # Panics
 /// If the scene's image size is outside `1..=`[`crate::raster::MAX_IMAGE_SIDE`], which
@@ -37,6 +38,10 @@ pub fn render(scene: &Scene, layers: Layers<'_>) -> CpuFrame {
         let levels = edge_pass::run(&layer.grid.edges, &layer.uniforms);
         let program = layer.program(&levels);
         stats += pipeline::draw(&mut framebuffer, &State::default(), &layer.draw(&program));
+    }
+    if let Some(layer) = layers.points {
+        let program = layer.program();
+        stats += pipeline::draw(&mut framebuffer, &layer.state(), &layer.draw(&program));
     }
     if let Some(layer) = layers.glyphs {
         let program = layer.program();

@@ -22,6 +22,8 @@
 //! - [`settings`]: the scene's `[surface]` table and [`prepare`].
 //! - [`mesh`]: the emitted triangles kept, for tests and figures; [`raycast`]: the exact
 //!   picture of a height field, the reference they are measured against.
+//! - [`points`]: the survey's points drawn against the surface, coloured by their
+//!   error (a program of its own, drawn after the surface).
 //! - [`samples`]: built-in surfaces (analytic dunes, a lidar DEM) made by
 //!   quasi-interpolation, for tests, benchmarks and figures.
 //!
@@ -35,6 +37,7 @@ pub mod edge_pass;
 pub mod evaluate;
 pub mod grid;
 pub mod mesh;
+pub mod points;
 pub mod program;
 pub mod raycast;
 pub mod samples;
