@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use criterion::{Criterion, criterion_group};
 use dunetess::figures::lod::{LOD_FACTORS, LodRow, at_lod, lod_scene, measure, to_csv};
+use dunetess::layers::Layers;
 use dunetess::{glyph, render};
 
 // Frames are timed as the `dunetess` binary runs them: with its allocator (see
@@ -38,7 +39,7 @@ fn frames(c: &mut Criterion) {
         let scene = at_lod(&base, lod);
         let prepared = glyph::prepare(&scene).expect("the LOD scene places");
         c.bench_function(&format!("glyph_lod_frame_{lod}px"), |b| {
-            b.iter(|| black_box(render::render(&scene, prepared.as_ref())))
+            b.iter(|| black_box(render::render(&scene, Layers::glyphs(prepared.as_ref()))))
         });
     }
 }
@@ -46,12 +47,12 @@ fn frames(c: &mut Criterion) {
 fn median_ms(scene: &dunetess::scene::Scene) -> f64 {
     let prepared = glyph::prepare(scene).expect("the LOD scene places");
     for _ in 0..WARM_UP {
-        black_box(render::render(scene, prepared.as_ref()));
+        black_box(render::render(scene, Layers::glyphs(prepared.as_ref())));
     }
     let mut ms: Vec<f64> = (0..FRAMES)
         .map(|_| {
             let t = Instant::now();
-            black_box(render::render(scene, prepared.as_ref()));
+            black_box(render::render(scene, Layers::glyphs(prepared.as_ref())));
             t.elapsed().as_secs_f64() * 1e3
         })
         .collect();

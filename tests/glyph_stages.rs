@@ -11,6 +11,7 @@ use dunetess::glyph::{self, GlyphLayer};
 use dunetess::gpu::context_or_skip;
 use dunetess::gpu::glyph::batches;
 use dunetess::gpu::glyph_stages::capture_glyph_stages;
+use dunetess::layers::Layers;
 use dunetess::render;
 use dunetess::scene::Scene;
 use rand::{RngExt, SeedableRng};
@@ -155,8 +156,8 @@ fn ids_and_levels_hold_across_batched_draws() {
         b.len(),
         layer.instances.len()
     );
-    let cpu = render::render(&scene, Some(&layer));
-    let gpu = dunetess::gpu::scene::render(&ctx, &scene, Some(&layer)).unwrap();
+    let cpu = render::render(&scene, Layers::glyphs(Some(&layer)));
+    let gpu = dunetess::gpu::scene::render(&ctx, &scene, Layers::glyphs(Some(&layer))).unwrap();
     // Every glyph's id, not just the first batch's: the instance index comes from an
     // attribute that honours the base instance.
     let ids = IdAgreement::of(cpu.framebuffer.ids(), gpu.ids());

@@ -13,6 +13,7 @@ use dunetess::compare::read_png;
 use dunetess::field::{Field, exr as exr_field};
 use dunetess::glyph;
 use dunetess::gpu::context_or_skip;
+use dunetess::layers::Layers;
 use dunetess::raster::Framebuffer;
 use dunetess::render;
 use dunetess::scene::Scene;
@@ -83,7 +84,7 @@ fn bless_field() {
 
 fn render_cpu(scene: &Scene) -> Framebuffer {
     let glyphs = glyph::prepare(scene).unwrap();
-    render::render(scene, glyphs.as_ref()).framebuffer
+    render::render(scene, Layers::glyphs(glyphs.as_ref())).framebuffer
 }
 
 fn read_manifest() -> Vec<(String, String, String)> {

@@ -21,6 +21,9 @@ const LAYERS: &[(&str, u8)] = &[
     ("correlate", 2),
     ("glyph", 3),
     ("surface", 3),
+    // src/layers.rs: the programs' preparation of a scene's layers, gathered for both
+    // paths; it imports the programs and nothing above them.
+    ("layers", 3),
     ("render", 4),
     ("gpu", 4),
     ("check", 5),
