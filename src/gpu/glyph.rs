@@ -1,6 +1,6 @@
 //! The GPU path of a glyph layer: the GLSL twins of [`crate::glyph`]'s stages
-//! (`shaders/glyph.{vert,tesc,tese,frag}`) drawn instanced into an offscreen framebuffer,
-//! read back for comparison with the oracle.
+//! (`shaders/glyph.{vert,tesc,tese,frag}`) drawn instanced into an offscreen framebuffer
+//! ([`super::target`]), read back for comparison with the oracle.
 //!
 //! It draws exactly the [`GlyphLayer`] the CPU path draws (placement is shared CPU-side
 //! preparation), with the same fixed-function state: RGBA8 colour, a 32-bit unsigned id
@@ -18,7 +18,9 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::program::created;
+use super::objects::Objects;
+pub use super::target::GpuImage;
+use super::target::Target;
 use crate::glyph::control::control;
 use crate::glyph::geometry::{CUBE, PATCH_VERTICES, PATCHES_PER_GLYPH, VERTICES_PER_GLYPH};
 use crate::glyph::vertex::vertex;
@@ -30,16 +32,19 @@ pub const VERTEX_SHADER: &str = include_str!("shaders/glyph.vert");
 pub const CONTROL_SHADER: &str = include_str!("shaders/glyph.tesc");
 /// Tessellation evaluation stage source without the shared arithmetic.
 pub const EVALUATION_SHADER: &str = include_str!("shaders/glyph.tese");
-/// Fragment stage source without the colour map.
+/// Fragment stage source without the colour map and the shading.
 pub const FRAGMENT_SHADER: &str = include_str!("shaders/glyph.frag");
-/// The colour-map snippet spliced into the fragment stage.
+/// The colour-map snippet spliced into the fragment stages.
 pub const COLORMAP_GLSL: &str = include_str!("shaders/colormap.glsl");
+/// The head-light Phong term (the twin of [`crate::glyph::shading::phong`]), spliced
+/// into the fragment stages.
+pub const PHONG_GLSL: &str = include_str!("shaders/phong.glsl");
 /// The arithmetic the control and evaluation stages share (the twin of
 /// [`crate::glyph::transform`]), spliced into both.
 pub const TRANSFORM_GLSL: &str = include_str!("shaders/glyph_transform.glsl");
 
 /// Tessellated vertices one draw may emit before llvmpipe slows down.
-const VERTICES_PER_DRAW: usize = 65_000;
+pub(super) const VERTICES_PER_DRAW: usize = 65_000;
 
 /// Bytes of one instance's attributes: centre (3), dir_and_scale (2), colour value (1).
 const INSTANCE_BYTES: i32 = 24;
@@ -52,97 +57,6 @@ pub fn spliced(stage: &str, snippet: &str) -> String {
     format!("{version}\n{snippet}\n{body}")
 }
 
-/// A read-back picture: row 0 is the bottom row, as GL stores it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GpuImage {
-    /// Pixels per row.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-    /// RGBA8 per pixel, row-major from the bottom.
-    pub color: Vec<[u8; 4]>,
-    /// Window depth in [0, 1] per pixel (1 where nothing was drawn).
-    pub depth: Vec<f32>,
-    /// The instance index + 1 of the glyph drawn at each pixel, 0 where none was.
-    pub ids: Vec<u32>,
-}
-
-/// GL objects of one render, deleted on every path out.
-pub(super) struct Objects<'a> {
-    gl: &'a glow::Context,
-    program: Option<glow::Program>,
-    vao: Option<glow::VertexArray>,
-    buffers: Vec<glow::Buffer>,
-    renderbuffers: Vec<glow::Renderbuffer>,
-    fbo: Option<glow::Framebuffer>,
-    pub(super) queries: Vec<glow::Query>,
-}
-
-impl Drop for Objects<'_> {
-    fn drop(&mut self) {
-        // SAFETY: every object was created on this context, which is current.
-        unsafe {
-            if let Some(p) = self.program {
-                self.gl.delete_program(p);
-            }
-            if let Some(v) = self.vao {
-                self.gl.delete_vertex_array(v);
-            }
-            for &b in &self.buffers {
-                self.gl.delete_buffer(b);
-            }
-            if let Some(f) = self.fbo {
-                self.gl.bind_framebuffer(glow::FRAMEBUFFER, None);
-                self.gl.delete_framebuffer(f);
-            }
-            for &r in &self.renderbuffers {
-                self.gl.delete_renderbuffer(r);
-            }
-            for &q in &self.queries {
-                self.gl.delete_query(q);
-            }
-        }
-    }
-}
-
-impl<'a> Objects<'a> {
-    pub(super) fn new(gl: &'a glow::Context) -> Objects<'a> {
-        Objects {
-            gl,
-            program: None,
-            vao: None,
-            buffers: Vec::new(),
-            renderbuffers: Vec::new(),
-            fbo: None,
-            queries: Vec::new(),
-        }
-    }
-
-    pub(super) fn set_program(&mut self, program: glow::Program) {
-        self.program = Some(program);
-    }
-
-    pub(super) fn set_framebuffer(&mut self, fbo: glow::Framebuffer) {
-        self.fbo = Some(fbo);
-    }
-
-    /// A new renderbuffer, deleted with the others.
-    pub(super) fn renderbuffer(&mut self) -> Result<glow::Renderbuffer, GpuError> {
-        // SAFETY: the context is current (every caller made it so).
-        let r = created("renderbuffer", unsafe { self.gl.create_renderbuffer() })?;
-        self.renderbuffers.push(r);
-        Ok(r)
-    }
-
-    /// A new buffer, deleted with the others.
-    pub(super) fn buffer(&mut self) -> Result<glow::Buffer, GpuError> {
-        // SAFETY: the context is current (every caller made it so).
-        let b = created("buffer", unsafe { self.gl.create_buffer() })?;
-        self.buffers.push(b);
-        Ok(b)
-    }
-}
-
 /// Compiles and links the glyph program. `capture`: the stage check's variant, which
 /// also records the control stage's levels in a storage buffer and the evaluation
 /// stage's outputs by transform feedback ([`FEEDBACK_VARYINGS`]); its arithmetic is the
@@ -153,7 +67,7 @@ pub fn build_glyph_program(ctx: &GlContext, capture: bool) -> Result<glow::Progr
     } else {
         ""
     };
-    let fragment = spliced(FRAGMENT_SHADER, COLORMAP_GLSL);
+    let fragment = spliced(FRAGMENT_SHADER, &format!("{COLORMAP_GLSL}{PHONG_GLSL}"));
     let control = spliced(CONTROL_SHADER, &format!("{define}{TRANSFORM_GLSL}"));
     let evaluation = spliced(EVALUATION_SHADER, &format!("{define}{TRANSFORM_GLSL}"));
     let stages: [(u32, &'static str, &str); 4] = [
@@ -248,8 +162,7 @@ pub(super) unsafe fn bind_layer(
     // SAFETY: the caller made the context current; every object made here is held by
     // `objects`, which deletes it; buffers passed to GL outlive the calls.
     unsafe {
-        let vao = created("vertex array", gl.create_vertex_array())?;
-        objects.vao = Some(vao);
+        let vao = objects.vertex_array()?;
         gl.bind_vertex_array(Some(vao));
         let cube = objects.buffer()?;
         let cube_bytes: Vec<u8> = CUBE
@@ -319,70 +232,21 @@ pub(super) unsafe fn bind_layer(
     ctx.check_error("binding the glyph layer and its uniforms")
 }
 
-/// Draws `layer` on a `width x height` framebuffer cleared to `background` and reads
-/// back colour, depth and ids.
-pub fn render_glyphs(
-    ctx: &GlContext,
-    width: u32,
-    height: u32,
-    background: [u8; 4],
-    layer: &GlyphLayer,
-) -> Result<GpuImage, GpuError> {
+/// Draws `layer` into the bound framebuffer, with the draw state [`Target::bind`] sets
+/// (a scene's layers go one after the other into one [`Target`]).
+///
+/// # Errors
+/// A shader that does not build, or a GL failure.
+pub fn draw_glyphs(ctx: &GlContext, layer: &GlyphLayer) -> Result<(), GpuError> {
     ctx.make_current()?;
-    ctx.check_error("before rendering glyphs (left by earlier GL work)")?;
+    ctx.check_error("before drawing glyphs (left by earlier GL work)")?;
     let gl = ctx.gl();
     let mut objects = Objects::new(gl);
-    let program = build_glyph_program(ctx, false)?;
-    objects.program = Some(program);
-    let n = width as usize * height as usize;
-    let mut color = vec![0u8; n * 4];
-    let mut depth_bytes = vec![0u8; n * 4];
-    let mut id_bytes = vec![0u8; n * 4];
-
+    let program = objects.adopt_program(build_glyph_program(ctx, false)?);
     // SAFETY: the context is current; every object made here is held by `objects`,
-    // which deletes it on every path out; buffers passed to GL outlive the calls.
+    // which deletes it on every path out.
     unsafe {
-        let fbo = created("framebuffer", gl.create_framebuffer())?;
-        objects.fbo = Some(fbo);
-        gl.bind_framebuffer(glow::FRAMEBUFFER, Some(fbo));
-        for (format, attachment) in [
-            (glow::RGBA8, glow::COLOR_ATTACHMENT0),
-            (glow::R32UI, glow::COLOR_ATTACHMENT1),
-            (glow::DEPTH_COMPONENT32F, glow::DEPTH_ATTACHMENT),
-        ] {
-            let rb = created("renderbuffer", gl.create_renderbuffer())?;
-            objects.renderbuffers.push(rb);
-            gl.bind_renderbuffer(glow::RENDERBUFFER, Some(rb));
-            gl.renderbuffer_storage(glow::RENDERBUFFER, format, width as i32, height as i32);
-            gl.framebuffer_renderbuffer(
-                glow::FRAMEBUFFER,
-                attachment,
-                glow::RENDERBUFFER,
-                Some(rb),
-            );
-        }
-        gl.draw_buffers(&[glow::COLOR_ATTACHMENT0, glow::COLOR_ATTACHMENT1]);
-        let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
-        if status != glow::FRAMEBUFFER_COMPLETE {
-            return Err(GpuError::Framebuffer(status));
-        }
-
         bind_layer(ctx, &mut objects, program, layer)?;
-
-        gl.viewport(0, 0, width as i32, height as i32);
-        gl.disable(glow::BLEND);
-        gl.disable(glow::CULL_FACE);
-        gl.disable(glow::SCISSOR_TEST);
-        gl.disable(glow::RASTERIZER_DISCARD);
-        gl.enable(glow::DEPTH_TEST);
-        gl.depth_func(glow::LESS);
-        gl.depth_mask(true);
-        gl.color_mask(true, true, true, true);
-        let bg = background.map(|c| f32::from(c) / 255.0);
-        gl.clear_buffer_f32_slice(glow::COLOR, 0, &bg);
-        gl.clear_buffer_u32_slice(glow::COLOR, 1, &[0; 4]);
-        gl.clear_buffer_f32_slice(glow::DEPTH, 0, &[1.0]);
-
         for range in batches(layer) {
             gl.draw_arrays_instanced_base_instance(
                 glow::PATCHES,
@@ -393,53 +257,25 @@ pub fn render_glyphs(
             );
         }
         ctx.check_error(&format!("drawing {} glyphs", layer.instances.len()))?;
-
-        gl.pixel_store_i32(glow::PACK_ALIGNMENT, 1);
-        gl.read_buffer(glow::COLOR_ATTACHMENT0);
-        gl.read_pixels(
-            0,
-            0,
-            width as i32,
-            height as i32,
-            glow::RGBA,
-            glow::UNSIGNED_BYTE,
-            glow::PixelPackData::Slice(Some(&mut color)),
-        );
-        gl.read_buffer(glow::COLOR_ATTACHMENT1);
-        gl.read_pixels(
-            0,
-            0,
-            width as i32,
-            height as i32,
-            glow::RED_INTEGER,
-            glow::UNSIGNED_INT,
-            glow::PixelPackData::Slice(Some(&mut id_bytes)),
-        );
-        gl.read_pixels(
-            0,
-            0,
-            width as i32,
-            height as i32,
-            glow::DEPTH_COMPONENT,
-            glow::FLOAT,
-            glow::PixelPackData::Slice(Some(&mut depth_bytes)),
-        );
-        ctx.check_error("reading back the glyph framebuffer")?;
         gl.use_program(None);
         gl.bind_vertex_array(None);
     }
-    let words = |b: &[u8]| -> [u8; 4] { [b[0], b[1], b[2], b[3]] };
-    Ok(GpuImage {
-        width,
-        height,
-        color: color.chunks_exact(4).map(words).collect(),
-        depth: depth_bytes
-            .chunks_exact(4)
-            .map(|b| f32::from_ne_bytes(words(b)))
-            .collect(),
-        ids: id_bytes
-            .chunks_exact(4)
-            .map(|b| u32::from_ne_bytes(words(b)))
-            .collect(),
-    })
+    Ok(())
+}
+
+/// Draws `layer` on a `width x height` framebuffer cleared to `background` and reads
+/// back colour, depth and ids.
+///
+/// # Errors
+/// A shader that does not build, or a GL failure.
+pub fn render_glyphs(
+    ctx: &GlContext,
+    width: u32,
+    height: u32,
+    background: [u8; 4],
+    layer: &GlyphLayer,
+) -> Result<GpuImage, GpuError> {
+    let target = Target::new(ctx, width, height, background)?;
+    draw_glyphs(ctx, layer)?;
+    target.read_back()
 }

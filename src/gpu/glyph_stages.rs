@@ -18,8 +18,9 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::glyph::{Objects, batches, bind_layer, build_glyph_program};
-use super::program::{bind_one_pixel_target, created};
+use super::glyph::{batches, bind_layer, build_glyph_program};
+use super::objects::Objects;
+use super::program::bind_one_pixel_target;
 use crate::glyph::GlyphLayer;
 use crate::glyph::geometry::{PATCHES_PER_GLYPH, VERTICES_PER_GLYPH};
 
@@ -105,8 +106,7 @@ pub fn capture_glyph_stages(
     ctx.check_error("before capturing glyph stages (left by earlier GL work)")?;
     let gl = ctx.gl();
     let mut objects = Objects::new(gl);
-    let program = build_glyph_program(ctx, true)?;
-    objects.set_program(program);
+    let program = objects.adopt_program(build_glyph_program(ctx, true)?);
     let patches = layer.instances.len() * PATCHES_PER_GLYPH as usize;
     let mut level_bytes = vec![0u8; patches.max(1) * LEVELS_PER_PATCH * 4];
     let stride = VERTEX_WORDS * 4;
@@ -115,8 +115,7 @@ pub fn capture_glyph_stages(
     // SAFETY: the context is current; every object made here is held by `objects`,
     // which deletes it on every path out; slices passed to GL outlive the calls.
     unsafe {
-        let fbo = created("framebuffer", gl.create_framebuffer())?;
-        objects.set_framebuffer(fbo);
+        let fbo = objects.framebuffer()?;
         let rb = objects.renderbuffer()?;
         bind_one_pixel_target(gl, fbo, rb)?;
         bind_layer(ctx, &mut objects, program, layer)?;
@@ -130,9 +129,8 @@ pub fn capture_glyph_stages(
         gl.bind_buffer_base(glow::SHADER_STORAGE_BUFFER, 0, Some(levels));
 
         let feedback = objects.buffer()?;
-        let generated = created("query", gl.create_query())?;
-        let written = created("query", gl.create_query())?;
-        objects.queries.extend([generated, written]);
+        let generated = objects.query()?;
+        let written = objects.query()?;
         let mut capacity = 0usize;
         gl.enable(glow::RASTERIZER_DISCARD);
         gl.bind_transform_feedback(glow::TRANSFORM_FEEDBACK, None);

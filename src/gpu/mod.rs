@@ -4,6 +4,10 @@
 //! - [`context`]: an OpenGL 4.5 core context with no window system ([`GlContext`]).
 //! - [`capture`]: the tessellation primitive generator's output, recorded by transform
 //!   feedback ([`TessCapture`]), for bit-exact comparison with [`crate::tess`].
+//! - [`target`]: the offscreen framebuffer every program draws into, and its read-back.
+//! - [`glyph`]: the glyph program's GLSL twins drawn into the bound target;
+//!   [`glyph_stages`]: its stage outputs captured for the check.
+//! - [`scene`]: a scene's layers, composed in one target.
 //!
 //! Machines without EGL or GL 4.5 still build and run the CPU tests: GPU tests call
 //! [`context_or_skip`], which skips loudly, unless [`REQUIRE_GL_ENV`] is set to `1`
@@ -13,8 +17,10 @@ pub mod capture;
 pub mod context;
 pub mod glyph;
 pub mod glyph_stages;
+mod objects;
 pub mod program;
 pub mod scene;
+pub mod target;
 
 use std::io::Write;
 

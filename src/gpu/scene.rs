@@ -1,8 +1,11 @@
-//! The GPU path of a whole scene: each prepared layer through its GLSL program, read
-//! back into a [`Framebuffer`] so that both paths' pictures are written and compared the
-//! same way.
+//! The GPU path of a whole scene: each prepared layer through its GLSL program, in the
+//! CPU path's order, into one offscreen framebuffer ([`Target`]), so that the layers
+//! compose through one depth buffer as they do in [`crate::render::render`]; read back
+//! into a [`Framebuffer`] so that both paths' pictures are written and compared the same
+//! way.
 
-use super::glyph::{GpuImage, render_glyphs};
+use super::glyph::draw_glyphs;
+use super::target::{GpuImage, Target};
 use super::{GlContext, GpuError};
 use crate::layers::Layers;
 use crate::raster::Framebuffer;
@@ -10,23 +13,27 @@ use crate::scene::Scene;
 
 /// A read-back (rows bottom-up, as GL and [`Framebuffer`] both store them) as a
 /// framebuffer.
+///
+/// # Panics
+/// If `img` does not hold `width * height` pixels, which no read-back does.
+#[must_use]
 pub fn framebuffer(img: GpuImage) -> Framebuffer {
     Framebuffer::from_parts(img.width, img.height, img.color, img.depth, img.ids)
         .expect("a read-back holds width * height pixels")
 }
 
 /// Draws the scene's prepared layers on `ctx`.
+///
+/// # Errors
+/// A shader that does not build, a GL that lacks what a program needs, or a GL failure.
 pub fn render(ctx: &GlContext, scene: &Scene, layers: Layers<'_>) -> Result<Framebuffer, GpuError> {
     let (w, h) = (scene.image.width, scene.image.height);
-    let img = match layers.glyphs {
-        Some(layer) => render_glyphs(ctx, w, h, scene.image.background, layer)?,
-        None => GpuImage {
-            width: w,
-            height: h,
-            color: vec![scene.image.background; (w * h) as usize],
-            depth: vec![1.0; (w * h) as usize],
-            ids: vec![0; (w * h) as usize],
-        },
-    };
-    Ok(framebuffer(img))
+    let target = Target::new(ctx, w, h, scene.image.background)?;
+    // The surface goes first, once its GPU program exists.
+    // The points layer (drawn against the surface, under the glyphs) goes here, once
+    // `Layers` holds it.
+    if let Some(layer) = layers.glyphs {
+        draw_glyphs(ctx, layer)?;
+    }
+    Ok(framebuffer(target.read_back()?))
 }
