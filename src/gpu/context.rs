@@ -177,6 +177,36 @@ pub enum GpuError {
         /// `GL_RENDERER`.
         renderer: String,
     },
+    /// A stage sees fewer shader storage blocks than a program binds to it.
+    #[error(
+        "OpenGL implementation unsuitable: the {stage} stage of the {program} program reads {needed} shader storage blocks, {renderer} offers {available}"
+    )]
+    StorageBlocks {
+        /// The program.
+        program: &'static str,
+        /// The stage.
+        stage: &'static str,
+        /// Blocks the stage declares.
+        needed: i32,
+        /// `GL_MAX_*_SHADER_STORAGE_BLOCKS` for the stage.
+        available: i32,
+        /// `GL_RENDERER`.
+        renderer: String,
+    },
+    /// A buffer larger than one shader storage block may be.
+    #[error(
+        "{what} takes {bytes} bytes, above the {max} bytes of GL_MAX_SHADER_STORAGE_BLOCK_SIZE on {renderer}"
+    )]
+    StorageBlockSize {
+        /// The buffer.
+        what: &'static str,
+        /// Its size.
+        bytes: usize,
+        /// `GL_MAX_SHADER_STORAGE_BLOCK_SIZE`.
+        max: i64,
+        /// `GL_RENDERER`.
+        renderer: String,
+    },
     /// A `glCreate*` call failed; `error` is glow's report of it.
     #[error("could not create GL object ({what}): {error}")]
     ObjectCreation {

@@ -5,8 +5,8 @@
 //! - [`capture`]: the tessellation primitive generator's output, recorded by transform
 //!   feedback ([`TessCapture`]), for bit-exact comparison with [`crate::tess`].
 //! - [`target`]: the offscreen framebuffer every program draws into, and its read-back.
-//! - [`glyph`]: the glyph program's GLSL twins drawn into the bound target;
-//!   [`glyph_stages`]: its stage outputs captured for the check.
+//! - [`glyph`], [`surface`]: the programs' GLSL twins drawn into the bound target;
+//!   [`glyph_stages`], [`surface_stages`]: their stage outputs captured for the check.
 //! - [`scene`]: a scene's layers, composed in one target.
 //!
 //! Machines without EGL or GL 4.5 still build and run the CPU tests: GPU tests call
@@ -20,6 +20,8 @@ pub mod glyph_stages;
 mod objects;
 pub mod program;
 pub mod scene;
+pub mod surface;
+pub mod surface_stages;
 pub mod target;
 
 use std::io::Write;

@@ -5,6 +5,7 @@
 //! way.
 
 use super::glyph::draw_glyphs;
+use super::surface::draw_surface;
 use super::target::{GpuImage, Target};
 use super::{GlContext, GpuError};
 use crate::layers::Layers;
@@ -22,14 +23,16 @@ pub fn framebuffer(img: GpuImage) -> Framebuffer {
         .expect("a read-back holds width * height pixels")
 }
 
-/// Draws the scene's prepared layers on `ctx`.
+/// Draws the scene's prepared layers on `ctx`: the surface, then the glyphs.
 ///
 /// # Errors
 /// A shader that does not build, a GL that lacks what a program needs, or a GL failure.
 pub fn render(ctx: &GlContext, scene: &Scene, layers: Layers<'_>) -> Result<Framebuffer, GpuError> {
     let (w, h) = (scene.image.width, scene.image.height);
     let target = Target::new(ctx, w, h, scene.image.background)?;
-    // The surface goes first, once its GPU program exists.
+    if let Some(layer) = layers.surface {
+        draw_surface(ctx, layer)?;
+    }
     // The points layer (drawn against the surface, under the glyphs) goes here, once
     // `Layers` holds it.
     if let Some(layer) = layers.glyphs {
