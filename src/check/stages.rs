@@ -46,6 +46,16 @@ pub fn ulps(a: f32, b: f32) -> u32 {
     u32::try_from((line(a) - line(b)).unsigned_abs()).unwrap_or(u32::MAX)
 }
 
+/// The largest [`ulps`] distance between corresponding components.
+#[must_use]
+pub fn worst_ulps(cpu: &[f32], gpu: &[f32]) -> u32 {
+    cpu.iter()
+        .zip(gpu)
+        .map(|(&c, &g)| ulps(c, g))
+        .max()
+        .unwrap_or(0)
+}
+
 /// Whether GL discards a quad patch with these outer levels: any of them not above 0
 /// (NaN included).
 #[must_use]
@@ -80,12 +90,15 @@ pub struct UlpStats {
 }
 
 impl UlpStats {
-    fn add(&mut self, d: u32) {
+    /// Counts one vertex whose largest component difference is `d` ULPs.
+    pub fn add(&mut self, d: u32) {
         self.max = self.max.max(d);
         self.exact += usize::from(d == 0);
     }
 
-    fn merge(self, o: UlpStats) -> UlpStats {
+    /// The statistics of both sets of vertices.
+    #[must_use]
+    pub fn merge(self, o: UlpStats) -> UlpStats {
         UlpStats {
             max: self.max.max(o.max),
             exact: self.exact + o.exact,
@@ -218,18 +231,11 @@ fn compare_vertices(layer: &GlyphLayer, captured: &[CapturedVertex]) -> VertexAg
                 let [u, w] = v.tess_coord;
                 let (position, varyings) = evaluate(&vs, &patch, [u, w, 0.0], &layer.uniforms);
                 let o = varyings.0;
-                let worst = |cpu: &[f32], gpu: &[f32]| {
-                    cpu.iter()
-                        .zip(gpu)
-                        .map(|(&c, &g)| ulps(c, g))
-                        .max()
-                        .unwrap_or(0)
-                };
                 let d = [
-                    worst(&position.to_array(), &v.position),
-                    worst(&o[0..3], &v.eye),
-                    worst(&o[3..6], &v.normal),
-                    worst(&o[6..7], &[v.color_t]),
+                    worst_ulps(&position.to_array(), &v.position),
+                    worst_ulps(&o[0..3], &v.eye),
+                    worst_ulps(&o[3..6], &v.normal),
+                    worst_ulps(&o[6..7], &[v.color_t]),
                 ];
                 a.position.add(d[0]);
                 a.eye.add(d[1]);
@@ -251,7 +257,8 @@ pub fn compare_stages(layer: &GlyphLayer, capture: &StageCapture) -> StageReport
     }
 }
 
-fn share(n: usize, of: usize) -> f64 {
+/// `n / of`, 1 where there is nothing to count.
+pub(crate) fn share(n: usize, of: usize) -> f64 {
     if of == 0 { 1.0 } else { n as f64 / of as f64 }
 }
 

@@ -49,6 +49,9 @@ pub fn run(args: CheckArgs) -> Result<ExitCode, CliError> {
         args.scene.display(),
         ctx.renderer()
     );
+    if let Some(stages) = &outcome.surface_stages {
+        print!("{stages}");
+    }
     if let Some(stages) = &outcome.stages {
         print!("{stages}");
     }
