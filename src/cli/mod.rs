@@ -8,6 +8,7 @@ mod demo;
 mod figures;
 mod levels;
 mod lr;
+mod pick;
 mod render;
 mod tess;
 
@@ -51,6 +52,12 @@ enum Command {
         after_help = "Examples:\n  dunetess lr info surface.lr\n  dunetess lr eval surface.lr --uv 0.5,0.5 --derivs 1 --format json\n  dunetess lr dunes --elements 500 -o dunes.lr\n  dunetess lr from-dem dem.tif --knot-spacing 16 --refine 3 -o dem.lr"
     )]
     Lr(lr::LrArgs),
+    /// What the oracle drew at one pixel: a survey point with its error, the surface's
+    /// parameter, element and height, a glyph, or nothing.
+    #[command(
+        after_help = "Example:\n  dunetess pick golden/scenes/surface-lidar.toml --px 320,240 --format json"
+    )]
+    Pick(pick::PickArgs),
     /// Time the oracle and the GPU path on the same scene, in one run.
     #[command(after_help = "Example:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5")]
     Bench(bench::BenchArgs),
@@ -116,6 +123,9 @@ pub enum CliError {
     /// An `lr` subcommand failed.
     #[error("{0}")]
     Lr(#[from] lr::LrCliError),
+    /// A `pick` could not be answered.
+    #[error("{0}")]
+    Pick(#[from] pick::PickError),
     /// The `compare` subcommand failed.
     #[error("{0}")]
     Compare(#[from] compare::CompareCliError),
@@ -132,6 +142,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Check(args) => check::run(args),
         Command::Lr(args) => Ok(lr::run(args)?),
         Command::Bench(args) => bench::run(args),
+        Command::Pick(args) => pick::run(args),
         Command::Compare(args) => Ok(compare::run(args)?),
     }
 }

@@ -4,8 +4,11 @@
 //! - [`context`]: an OpenGL 4.5 core context with no window system ([`GlContext`]).
 //! - [`capture`]: the tessellation primitive generator's output, recorded by transform
 //!   feedback ([`TessCapture`]), for bit-exact comparison with [`crate::tess`].
-//! - [`points`]: the points layer's program; `draw_points` draws it into the bound
-//!   framebuffer so that a scene composes its layers in one.
+//! - [`target`]: the offscreen framebuffer every program draws into, and its read-back.
+//! - [`glyph`], [`surface`], [`points`]: the programs' GLSL twins drawn into the bound
+//!   target; [`glyph_stages`], [`surface_stages`]: their stage outputs captured for the
+//!   check.
+//! - [`scene`]: a scene's layers, composed in one target.
 //!
 //! Machines without EGL or GL 4.5 still build and run the CPU tests: GPU tests call
 //! [`context_or_skip`], which skips loudly, unless [`REQUIRE_GL_ENV`] is set to `1`
@@ -15,9 +18,13 @@ pub mod capture;
 pub mod context;
 pub mod glyph;
 pub mod glyph_stages;
+mod objects;
 pub mod points;
 pub mod program;
 pub mod scene;
+pub mod surface;
+pub mod surface_stages;
+pub mod target;
 
 use std::io::Write;
 

@@ -24,10 +24,9 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::glyph::{
-    COLORMAP_GLSL, GpuImage, Objects, bind_offscreen_target, clear_target, read_back, spliced,
-};
-use super::program::created;
+use super::glyph::{COLORMAP_GLSL, spliced};
+use super::objects::Objects;
+use super::target::{GpuImage, Target};
 use crate::surface::points::PointsLayer;
 use crate::surface::points::stages::PATCH_VERTICES;
 
@@ -84,8 +83,7 @@ unsafe fn bind_points(
     // SAFETY: the caller made the context current; every object made here is held by
     // `objects`, which deletes it; buffers passed to GL outlive the calls.
     unsafe {
-        let vao = created("vertex array", gl.create_vertex_array())?;
-        objects.set_vertex_array(vao);
+        let vao = objects.vertex_array()?;
         gl.bind_vertex_array(Some(vao));
         let buffer = objects.buffer()?;
         let mut bytes = Vec::with_capacity(layer.points.len() * POINT_BYTES as usize);
@@ -133,8 +131,7 @@ pub fn draw_points(ctx: &GlContext, layer: &PointsLayer) -> Result<(), GpuError>
     ctx.check_error("before drawing points (left by earlier GL work)")?;
     let gl = ctx.gl();
     let mut objects = Objects::new(gl);
-    let program = build_points_program(ctx)?;
-    objects.set_program(program);
+    let program = objects.adopt_program(build_points_program(ctx)?);
     let state = layer.state();
     let [w, h] = layer.uniforms.viewport;
     // SAFETY: the context is current; every object made here is held by `objects`,
@@ -180,21 +177,8 @@ pub fn render_points(
     background: [u8; 4],
     layer: &PointsLayer,
 ) -> Result<GpuImage, GpuError> {
-    ctx.make_current()?;
-    ctx.check_error("before rendering points (left by earlier GL work)")?;
-    let gl = ctx.gl();
     let [w, h] = layer.uniforms.viewport.map(|v| v as u32);
-    let mut target = Objects::new(gl);
-    // SAFETY: the context is current; the framebuffer is held by `target`, which
-    // deletes it on every path out, after the read-back.
-    unsafe {
-        bind_offscreen_target(gl, &mut target, w, h)?;
-        gl.disable(glow::SCISSOR_TEST);
-        gl.color_mask(true, true, true, true);
-        gl.depth_mask(true);
-        clear_target(gl, background);
-    }
+    let target = Target::new(ctx, w, h, background)?;
     draw_points(ctx, layer)?;
-    // SAFETY: the context is current and the target of that size still bound.
-    unsafe { read_back(ctx, w, h, "points") }
+    target.read_back()
 }
