@@ -11,9 +11,8 @@ use std::path::{Path, PathBuf};
 use dunetess::check;
 use dunetess::compare::read_png;
 use dunetess::field::{Field, exr as exr_field};
-use dunetess::glyph;
 use dunetess::gpu::context_or_skip;
-use dunetess::layers::Layers;
+use dunetess::layers;
 use dunetess::raster::Framebuffer;
 use dunetess::render;
 use dunetess::scene::Scene;
@@ -83,8 +82,8 @@ fn bless_field() {
 }
 
 fn render_cpu(scene: &Scene) -> Framebuffer {
-    let glyphs = glyph::prepare(scene).unwrap();
-    render::render(scene, Layers::glyphs(glyphs.as_ref())).framebuffer
+    let prepared = layers::prepare(scene).unwrap();
+    render::render(scene, prepared.layers()).framebuffer
 }
 
 fn read_manifest() -> Vec<(String, String, String)> {
@@ -218,11 +217,18 @@ fn gpu_path_agrees_with_the_oracle_within_each_scenes_tolerances() {
             Some(0),
             "{name}: level_mismatch_max"
         );
-        let stages = outcome
-            .stages
-            .as_ref()
-            .expect("every golden has a glyph layer");
-        eprint!("{name}:\n{stages}{}\n", outcome.ids);
+        assert!(
+            outcome.stages.is_some() || outcome.surface_stages.is_some(),
+            "{name}: every golden has a glyph or a surface layer"
+        );
+        eprint!("{name}:\n");
+        if let Some(stages) = &outcome.stages {
+            eprint!("{stages}");
+        }
+        if let Some(stages) = &outcome.surface_stages {
+            eprint!("{stages}");
+        }
+        eprint!("{}\n", outcome.ids);
         // Every comparison leaves the actual image and its differences to look at.
         outcome
             .comparison

@@ -90,6 +90,22 @@ enum LrCmd {
         #[arg(short = 'o', long)]
         output: PathBuf,
     },
+    /// A DEM's cell centres as an XYZ survey in the local frame of `from-dem`'s surface
+    /// (metres from the DEM's lower-left corner), every `--every`-th cell each way: the
+    /// data a `[points]` layer shows against that surface.
+    #[command(
+        after_help = "Example: dunetess lr dem-points tests/data/lidar-dem-minnesota-1m.tif --every 8 -o lidar-points.xyz"
+    )]
+    DemPoints {
+        /// The DEM: a single-band GeoTIFF.
+        dem: PathBuf,
+        /// Take every n-th column and row, starting from the first.
+        #[arg(long, default_value_t = 1)]
+        every: usize,
+        /// The XYZ file to write.
+        #[arg(short = 'o', long)]
+        output: PathBuf,
+    },
 }
 
 /// Why an `lr` command failed.
@@ -333,6 +349,27 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             let s = samples::dem_surface(&grid, knot_spacing, refine, order)
                 .map_err(|source| LrCliError::FromDem { path: dem, source })?;
             write_surface(&s, &output)?;
+        }
+        LrCmd::DemPoints { dem, every, output } => {
+            let grid = Dem::read_geotiff(&dem)?;
+            let every = every.max(1);
+            let mut text = String::from("# x y z: cell centres in metres from the DEM's lower-left corner\n");
+            for row in (0..grid.height()).step_by(every) {
+                for col in (0..grid.width()).step_by(every) {
+                    let Some(z) = grid.value(col, row).filter(|z| z.is_finite()) else {
+                        continue;
+                    };
+                    let [x, y] = grid.local_cell_centre(col, row);
+                    text.push_str(&format!("{x} {y} {z}\n"));
+                }
+            }
+            let tmp = output.with_extension("xyz.tmp");
+            std::fs::write(&tmp, text)
+                .and_then(|()| std::fs::rename(&tmp, &output))
+                .map_err(|source| LrCliError::Io {
+                    path: output.clone(),
+                    source,
+                })?;
         }
         LrCmd::Bezier {
             file,

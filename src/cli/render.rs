@@ -69,13 +69,16 @@ pub fn cpu_frame(
     }
 }
 
-/// The id buffer as a PNG (top row first), ids spread over r, g and b.
+/// The id buffer as a PNG (top row first): the low three bytes in r, g and b, the top
+/// byte as 255 minus alpha.
 fn write_ids(fb: &Framebuffer, path: &Path) -> Result<(), CliError> {
     let mut ids = Framebuffer::new(fb.width(), fb.height(), [0, 0, 0, 255])
         .expect("the same size as an existing framebuffer");
     for (dst, &id) in ids.color_mut().iter_mut().zip(fb.ids()) {
-        let [r, g, b, _] = id.to_le_bytes();
-        *dst = [r, g, b, 255];
+        // The top byte is stored as 255 - it in alpha, so that glyph ids (top byte 0)
+        // stay opaque in a viewer while point and surface ids remain distinct.
+        let [r, g, b, top] = id.to_le_bytes();
+        *dst = [r, g, b, 255 - top];
     }
     ids.write_png(path)?;
     Ok(())
