@@ -90,18 +90,33 @@ pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureErr
             format!("{title} ({unit})")
         };
         c.text(x, top - 2.0 * TEXT_LINE + 4.0, TEXT, &t, INK);
-        plot(&mut c, area, &xs, ys, *log_y, *color);
+        plot(
+            &mut c,
+            area,
+            &xs,
+            &[Series { ys, color: *color }],
+            *log_y,
+            "lod factor (px, log scale)",
+            false,
+        );
     }
     write_png(&c.pixmap, dir, CHART_NAME)
 }
 
 /// A plot's data area, in canvas pixels.
 #[derive(Clone, Copy)]
-struct Area {
-    x: f32,
-    y: f32,
-    w: f32,
-    h: f32,
+pub(super) struct Area {
+    pub(super) x: f32,
+    pub(super) y: f32,
+    pub(super) w: f32,
+    pub(super) h: f32,
+}
+
+/// One polyline of a plot. Points whose value is not finite (not measured) are left
+/// out, and so are the segments to them.
+pub(super) struct Series<'a> {
+    pub(super) ys: &'a [f64],
+    pub(super) color: Rgba,
 }
 
 /// A step of 1, 2 or 5 times a power of ten giving at most `ticks` steps up to `max`.
@@ -116,7 +131,10 @@ fn nice_step(max: f64, ticks: u32) -> f64 {
 }
 
 fn tick_label(v: f64) -> String {
-    if v == 0.0 || v.abs() >= 10.0 {
+    if v.abs() >= 1e5 {
+        // Powers of ten on a log axis: "1e6" fits where "1000000" would not.
+        format!("{v:e}")
+    } else if v == 0.0 || v.abs() >= 10.0 {
         format!("{v:.0}")
     } else if v.abs() >= 1.0 {
         format!("{v:.1}")
@@ -125,8 +143,17 @@ fn tick_label(v: f64) -> String {
     }
 }
 
-/// Axes, ticks, labels and the polyline of `ys` against `xs` (log2 axis).
-fn plot(c: &mut Canvas, a: Area, xs: &[f32], ys: &[f64], log_y: bool, color: Rgba) {
+/// Axes, ticks, labels and the polylines of `series` against `xs` (log2 axis, labelled
+/// `x_label`); with `diagonal`, the line y = x as well (and the y range holds it).
+pub(super) fn plot(
+    c: &mut Canvas,
+    a: Area,
+    xs: &[f32],
+    series: &[Series<'_>],
+    log_y: bool,
+    x_label: &str,
+    diagonal: bool,
+) {
     let (Some(&x_lo), Some(&x_hi)) = (xs.first(), xs.last()) else {
         return;
     };
@@ -139,13 +166,21 @@ fn plot(c: &mut Canvas, a: Area, xs: &[f32], ys: &[f64], log_y: bool, color: Rgb
         };
         a.x + 8.0 + t as f32 * (a.w - 16.0)
     };
-    let y_max = ys.iter().copied().fold(0.0f64, f64::max);
-    let (ylo, yhi, ticks): (f64, f64, Vec<f64>) = if log_y {
-        let lo = ys
+    let diagonal_ys: Vec<f64> = if diagonal {
+        xs.iter().map(|&x| f64::from(x)).collect()
+    } else {
+        Vec::new()
+    };
+    let all = || {
+        series
             .iter()
-            .copied()
-            .filter(|v| *v > 0.0)
-            .fold(f64::INFINITY, f64::min);
+            .flat_map(|s| s.ys.iter().copied())
+            .chain(diagonal_ys.iter().copied())
+            .filter(|v| v.is_finite())
+    };
+    let y_max = all().fold(0.0f64, f64::max);
+    let (ylo, yhi, ticks): (f64, f64, Vec<f64>) = if log_y {
+        let lo = all().filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
         let lo = if lo.is_finite() {
             lo.log10().floor()
         } else {
@@ -202,18 +237,30 @@ fn plot(c: &mut Canvas, a: Area, xs: &[f32], ys: &[f64], log_y: bool, color: Rgb
         GREY,
         1.0,
     );
-    let xl = "lod factor (px, log scale)";
     c.text(
-        a.x + (a.w - text_width(xl, TEXT)) * 0.5,
+        a.x + (a.w - text_width(x_label, TEXT)) * 0.5,
         a.y + a.h + 10.0 + TEXT_LINE,
         TEXT,
-        xl,
+        x_label,
         INK,
     );
-    let pts: Vec<(f32, f32)> = xs.iter().zip(ys).map(|(&x, &y)| (px(x), py(y))).collect();
-    let segs: Vec<_> = pts.windows(2).map(|w| (w[0], w[1])).collect();
-    c.segments(&segs, color, 2.5);
-    for &p in &pts {
-        c.dot(p, 4.0, color);
+    if diagonal {
+        let (d0, d1) = (f64::from(x_lo), f64::from(x_hi));
+        c.line((px(x_lo), py(d0)), (px(x_hi), py(d1)), GREY, 1.5);
+    }
+    for s in series {
+        let pts: Vec<Option<(f32, f32)>> = xs
+            .iter()
+            .zip(s.ys)
+            .map(|(&x, &y)| y.is_finite().then(|| (px(x), py(y))))
+            .collect();
+        let segs: Vec<_> = pts
+            .windows(2)
+            .filter_map(|w| Some((w[0]?, w[1]?)))
+            .collect();
+        c.segments(&segs, s.color, 2.5);
+        for p in pts.iter().flatten() {
+            c.dot(*p, 4.0, s.color);
+        }
     }
 }
