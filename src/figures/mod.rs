@@ -15,6 +15,10 @@
 //! - [`chart::write_lod_tradeoff`]: the glyphs' speed against accuracy
 //!   (`glyphs-lod-tradeoff.png`), from `glyph-lod-tradeoff.csv` ([`lod`]).
 //! - [`lr::write_lr_figures`]: the LR B-spline mesh and refinement cost (`lr-*.png`).
+//! - [`surface::write_surface_figures`]: the surface program's Fig. 2 on the lidar
+//!   surface (`surface-fig2-*.png`), and [`surface::tradeoff_chart`]: its speed against
+//!   accuracy (`surface-tradeoff*.png`) from the CSV files of `dunetess bench
+//!   --tolerance-sweep`.
 //! - [`write_all`]: all of them.
 
 pub mod chart;
@@ -22,6 +26,7 @@ mod draw;
 pub mod glyphs;
 pub mod lod;
 pub mod lr;
+pub mod surface;
 mod tess;
 
 use std::fs;
@@ -33,7 +38,7 @@ pub use tess::write_tessellation_figures;
 
 /// The CSV files in the data folder that charts are drawn from, each with its chart and
 /// the command that writes it.
-pub const CHART_SOURCES: [ChartSource; 2] = [
+pub const CHART_SOURCES: [ChartSource; 4] = [
     ChartSource {
         csv: lod::CSV_NAME,
         chart: chart::CHART_NAME,
@@ -43,6 +48,16 @@ pub const CHART_SOURCES: [ChartSource; 2] = [
         csv: lr::SWEEP_CSV,
         chart: lr::COST_CHART,
         command: "LRS_TOOL=lrs_tool python3 benches/lr_compare.py",
+    },
+    ChartSource {
+        csv: surface::tradeoff_chart::DUNES_CSV,
+        chart: surface::tradeoff_chart::DUNES_CHART,
+        command: "dunetess lr dunes --elements 10000 --order 3 -o benches/scenes/surface-dunes-10k.lr && dunetess bench benches/scenes/surface-dunes.toml --tolerance-sweep docs/surface-tradeoff.csv",
+    },
+    ChartSource {
+        csv: surface::tradeoff_chart::LIDAR_CSV,
+        chart: surface::tradeoff_chart::LIDAR_CHART,
+        command: "dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep docs/surface-tradeoff-lidar.csv",
     },
 ];
 
@@ -58,7 +73,8 @@ pub struct ChartSource {
 }
 
 /// Writes every figure into `dir`: the tessellation figures, the glyph figures, the LOD
-/// chart and the LR figures, and returns the written paths in that order. The charts
+/// chart, the LR figures, the surface figures and the surface's charts, and returns the
+/// written paths in that order. The charts
 /// are drawn from the CSV files of [`CHART_SOURCES`] in `data` (`docs/` in a checkout);
 /// a chart whose file is missing is left out.
 pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
@@ -66,6 +82,8 @@ pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     written.extend(write_glyph_figures(dir)?);
     written.extend(chart::write_lod_tradeoff(dir, data)?);
     written.extend(lr::write_lr_figures(dir, data)?);
+    written.extend(surface::write_surface_figures(dir)?);
+    written.extend(surface::tradeoff_chart::write_surface_tradeoff(dir, data)?);
     Ok(written)
 }
 
@@ -141,6 +159,14 @@ pub enum FigureError {
         path: PathBuf,
         /// What is wrong, and where.
         source: lod::CsvError,
+    },
+    /// A surface sweep's CSV does not parse.
+    #[error("{}: {source}", .path.display())]
+    SurfaceCsv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        source: surface::tradeoff::SweepCsvError,
     },
 }
 

@@ -95,7 +95,7 @@ pub(super) fn canvas(width: u32, height: u32) -> Result<Canvas, CanvasSize> {
 
 /// Pastes a framebuffer with its top-left corner at (x, y), rows flipped to the canvas's
 /// y-down order. Framebuffers here are opaque, so straight and premultiplied alpha agree.
-fn paste(c: &mut Canvas, fb: &Framebuffer, x: f32, y: f32) {
+pub(super) fn paste(c: &mut Canvas, fb: &Framebuffer, x: f32, y: f32) {
     paste_rgba(c, fb.to_rgba8_top_down(), fb.width(), fb.height(), x, y);
 }
 
