@@ -2,15 +2,30 @@
 //! frame times and ratio. Frame times are medians of repeated renders, the two paths'
 //! frames interleaved; the GPU frame includes the draw and the read-back (what a check
 //! pays), after one warm-up frame that compiles the shaders.
+//!
+//! With `--tolerance-sweep FILE`, the scene's surface is timed at every tolerance of
+//! [`TOLERANCES_PX`] instead, and each row also gets the triangles generated and the
+//! screen error measured on the oracle's picture, untimed
+//! ([`crate::figures::surface::accuracy`]); the rows go to `FILE` as the CSV the
+//! charts of `docs/surface.md` are drawn from ([`crate::figures::surface::tradeoff`]).
+//! Where no GL implementation can be opened the sweep still runs, with the GPU column
+//! empty: the CPU numbers do not depend on it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::Args;
 
 use super::CliError;
+use crate::figures::surface::accuracy;
+use crate::figures::surface::tradeoff::{
+    SweepRow, TOLERANCES_PX, at_tolerance, table_markdown, to_csv,
+};
+use crate::layers::PrepareError;
+use crate::lr::BezierError;
 use crate::scene::Scene;
+use crate::surface::SurfaceLayerError;
 use crate::{gpu, render};
 
 #[derive(Debug, Args)]
@@ -23,6 +38,26 @@ pub struct BenchArgs {
     /// Time only the CPU oracle.
     #[arg(long)]
     pub cpu_only: bool,
+    /// Time the scene's surface at every tolerance from 0.25 to 16 px, measure each
+    /// picture's screen error, and write the rows to this CSV file.
+    #[arg(long, value_name = "CSV")]
+    pub tolerance_sweep: Option<PathBuf>,
+}
+
+/// Why a tolerance sweep could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The scene has nothing the tolerance applies to.
+    #[error("{}: --tolerance-sweep needs a [surface] table", .0.display())]
+    NoSurface(PathBuf),
+    /// The surface's f64 evaluator, which measures the error, could not be built.
+    #[error("{}: the surface's evaluator: {source}", .path.display())]
+    Evaluator {
+        /// The scene file.
+        path: PathBuf,
+        /// Why.
+        source: BezierError,
+    },
 }
 
 fn median(mut v: Vec<Duration>) -> Duration {
@@ -34,11 +69,31 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
+/// Prepares `scene`, with a note where its surface file is missing: a bench scene may
+/// name a surface too big to commit, whose command its comments give.
+fn prepare(scene: &Scene) -> Result<crate::layers::Prepared, CliError> {
+    crate::layers::prepare(scene).map_err(|e| {
+        if let PrepareError::Surface(SurfaceLayerError::Io { source, .. }) = &e
+            && source.kind() == std::io::ErrorKind::NotFound
+        {
+            eprintln!(
+                "note: {} names a surface file that is not there; a bench scene whose \
+                 surface is generated gives the command in its comments",
+                scene.path.display()
+            );
+        }
+        CliError::from(e)
+    })
+}
+
 pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     let frames = args.frames.max(1);
     let scene = Scene::load(&args.scene)?;
+    if let Some(out) = &args.tolerance_sweep {
+        return sweep(&args, &scene, out);
+    }
     let t = Instant::now();
-    let prepared = crate::layers::prepare(&scene)?;
+    let prepared = prepare(&scene)?;
     let layer = prepared.glyphs.as_ref();
     let placement = t.elapsed();
     let glyphs = layer.map_or(0, |g| g.instances.len());
@@ -96,4 +151,108 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The tolerance sweep (see the module docs).
+fn sweep(args: &BenchArgs, scene: &Scene, out: &Path) -> Result<ExitCode, CliError> {
+    if scene.surface.is_none() {
+        return Err(SweepError::NoSurface(scene.path.clone()).into());
+    }
+    let frames = args.frames.max(1);
+    let gl = if args.cpu_only {
+        None
+    } else {
+        match crate::gpu::GlContext::new() {
+            Ok(ctx) => Some(ctx),
+            Err(e) => {
+                eprintln!("note: OpenGL is not available ({e}); the GPU column stays empty");
+                None
+            }
+        }
+    };
+    let gpu_name = gl
+        .as_ref()
+        .map_or(String::new(), |c| c.renderer().to_string());
+    let threads = rayon::current_num_threads();
+    let mut rows = Vec::with_capacity(TOLERANCES_PX.len());
+    for tol in TOLERANCES_PX {
+        let s = at_tolerance(scene, tol);
+        let prepared = prepare(&s)?;
+        let (Some(settings), Some(layer)) = (&prepared.surface_settings, &prepared.surface) else {
+            return Err(SweepError::NoSurface(scene.path.clone()).into());
+        };
+        if let Some(ctx) = &gl {
+            gpu::scene::render(ctx, &s, prepared.layers())?; // warm-up
+        }
+        let (mut cpu, mut gpu) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
+        let mut last = None;
+        for _ in 0..frames {
+            let t = Instant::now();
+            let frame = render::render(&s, prepared.layers());
+            cpu.push(t.elapsed());
+            last = Some(frame);
+            if let Some(ctx) = &gl {
+                let t = Instant::now();
+                gpu::scene::render(ctx, &s, prepared.layers())?;
+                gpu.push(t.elapsed());
+            }
+        }
+        let frame = last.expect("at least one frame");
+        let error =
+            accuracy::measure(&settings.surface, &s, &frame.framebuffer).map_err(|source| {
+                SweepError::Evaluator {
+                    path: scene.path.clone(),
+                    source,
+                }
+            })?;
+        let row = SweepRow {
+            tolerance_px: tol,
+            patches: layer.num_patches() as u64,
+            triangles: frame.stats.triangles_in,
+            oracle_ms: ms(median(cpu)),
+            gpu_ms: (!gpu.is_empty()).then(|| ms(median(gpu))),
+            max_error_px: error.map(|e| e.max_px),
+            p99_error_px: error.map(|e| e.p99_px),
+            pixels: error.map_or(0, |e| e.pixels),
+            frames,
+            threads,
+            width: s.image.width,
+            height: s.image.height,
+            elements: settings.buffers.num_elements(),
+            gpu: gpu_name.clone(),
+        };
+        eprintln!(
+            "tolerance {:>5} px: {} patches, {} triangles, oracle {:.1} ms, max error {}",
+            tol,
+            row.patches,
+            row.triangles,
+            row.oracle_ms,
+            row.max_error_px
+                .map_or("-".into(), |e| format!("{e:.3} px"))
+        );
+        rows.push(row);
+    }
+    write_atomically(out, &to_csv(&rows))?;
+    print!("{}", table_markdown(&rows));
+    println!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `text` to `path` through a temporary file beside it and a rename, so that a
+/// failed run leaves no partial file.
+fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
+    let name = path
+        .file_name()
+        .map_or("sweep.csv".into(), |n| n.to_string_lossy());
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|source| {
+            // Best effort: the error that matters is the one reported.
+            let _ = std::fs::remove_file(&tmp);
+            CliError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        })
 }

@@ -52,7 +52,9 @@ enum Command {
     )]
     Lr(lr::LrArgs),
     /// Time the oracle and the GPU path on the same scene, in one run.
-    #[command(after_help = "Example:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5")]
+    #[command(
+        after_help = "Examples:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5\n  dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep docs/surface-tradeoff-lidar.csv"
+    )]
     Bench(bench::BenchArgs),
     /// Compare two PNG images: exact, per-channel, position-tolerant and FLIP metrics.
     #[command(after_help = compare::EXAMPLES)]
@@ -116,6 +118,9 @@ pub enum CliError {
     /// An `lr` subcommand failed.
     #[error("{0}")]
     Lr(#[from] lr::LrCliError),
+    /// A `bench --tolerance-sweep` could not run.
+    #[error("{0}")]
+    Sweep(#[from] bench::SweepError),
     /// The `compare` subcommand failed.
     #[error("{0}")]
     Compare(#[from] compare::CompareCliError),
