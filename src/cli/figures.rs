@@ -14,8 +14,8 @@ pub struct FiguresArgs {
     #[arg(long, default_value = "docs/figures")]
     out: PathBuf,
     /// Folder with the benchmarks' CSV files that the charts of timings are drawn from
-    /// (glyph-lod-tradeoff.csv, lr-refine-sweep.csv); a chart whose file is missing is
-    /// left out.
+    /// (glyph-lod-tradeoff.csv, lr-refine-sweep.csv, surface-tradeoff.csv,
+    /// surface-tradeoff-lidar.csv); a chart whose file is missing is left out.
     #[arg(long, default_value = "docs")]
     data: PathBuf,
 }
