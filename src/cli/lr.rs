@@ -353,7 +353,8 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
         LrCmd::DemPoints { dem, every, output } => {
             let grid = Dem::read_geotiff(&dem)?;
             let every = every.max(1);
-            let mut text = String::from("# x y z: cell centres in metres from the DEM's lower-left corner\n");
+            let mut text =
+                String::from("# x y z: cell centres in metres from the DEM's lower-left corner\n");
             for row in (0..grid.height()).step_by(every) {
                 for col in (0..grid.width()).step_by(every) {
                     let Some(z) = grid.value(col, row).filter(|z| z.is_finite()) else {

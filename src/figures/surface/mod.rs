@@ -23,7 +23,9 @@
 //!
 //! One file per figure, and the pieces they share:
 //!
-//! - `fig2_elements`, `fig2_patches`, `fig2_triangles`: the three pictures;
+//! - `fig2_elements`, `fig2_patches`, `fig2_triangles`: the three pictures of Fig. 2;
+//!   `fig3_points`: the three of Fig. 3 (the surface, with every survey point, with only
+//!   the points beyond a threshold);
 //! - [`accuracy`]: the screen error of a drawn picture against the exact surface, which
 //!   the speed-against-accuracy benchmark and the tests measure;
 //! - [`tradeoff`]: that benchmark's tolerances, its CSV file and its table;
@@ -34,6 +36,7 @@ pub mod accuracy;
 mod fig2_elements;
 mod fig2_patches;
 mod fig2_triangles;
+mod fig3_points;
 pub mod tradeoff;
 pub mod tradeoff_chart;
 
@@ -82,17 +85,20 @@ near = 50.0
 far = 2000.0
 "#;
 
-/// Writes Fig. 2's three pictures into `dir` (created if missing) and returns the
+/// Writes Fig. 2's and Fig. 3's three pictures each into `dir` (created if missing) and returns the
 /// written paths in a fixed order. The bytes are the same on every run.
 ///
 /// # Panics
 /// Only if the embedded surface or scene is invalid, which the tests exercise.
 pub fn write_surface_figures(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
     create_dir(dir)?;
-    let figures: [(&str, Render); 3] = [
+    let figures: [(&str, Render); 6] = [
         ("surface-fig2-elements.png", fig2_elements::render),
         ("surface-fig2-patches.png", fig2_patches::render),
         ("surface-fig2-triangles.png", fig2_triangles::render),
+        ("surface-fig3-surface.png", fig3_points::surface),
+        ("surface-fig3-points.png", fig3_points::all_points),
+        ("surface-fig3-beyond.png", fig3_points::beyond),
     ];
     super::write_each(dir, &figures)
 }
