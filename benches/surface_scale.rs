@@ -67,11 +67,12 @@ fn main() {
         Path::new("<bench>/surface_scale.toml"),
     )
     .expect("scene");
-    println!("elements,build_s,extract_s,grid_s,patches,triangles,frame_ms,peak_mb");
+    println!("elements,build_s,extract_s,grid_s,patches,triangles,frame_ms,peak_after_build_mb,peak_mb");
     for n in sizes {
         let t = Instant::now();
         let s = tensor_dunes(n);
         let build = t.elapsed().as_secs_f64();
+        let built_kb = peak_kb();
         let t = Instant::now();
         let b = Arc::new(SurfaceBuffers::new(&s).expect("buffers"));
         let extract = t.elapsed().as_secs_f64();
@@ -94,10 +95,11 @@ fn main() {
         }
         times.sort_by(f64::total_cmp);
         println!(
-            "{},{build:.3},{extract:.3},{grid:.3},{},{tris},{:.1},{:.0}",
+            "{},{build:.3},{extract:.3},{grid:.3},{},{tris},{:.1},{:.0},{:.0}",
             b.num_elements(),
             layer.num_patches(),
             times[1],
+            built_kb as f64 / 1024.0,
             peak_kb() as f64 / 1024.0
         );
     }
