@@ -67,7 +67,9 @@ fn main() {
         Path::new("<bench>/surface_scale.toml"),
     )
     .expect("scene");
-    println!("elements,build_s,extract_s,grid_s,patches,triangles,frame_ms,peak_after_build_mb,peak_mb");
+    println!(
+        "elements,build_s,extract_s,grid_s,patches,triangles,frame_ms,peak_after_build_mb,peak_mb"
+    );
     for n in sizes {
         let t = Instant::now();
         let s = tensor_dunes(n);

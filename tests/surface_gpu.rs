@@ -477,3 +477,41 @@ fn surface_and_glyphs_compose_in_one_framebuffer() {
         "{surface} surface and {glyphs} glyph pixels"
     );
 }
+
+/// A surface of dimension 3 (x, y, z as coefficients, here a tilted sheet that folds
+/// over in x) through both paths: every stage bit for bit, as for height fields.
+#[test]
+fn a_space_surface_agrees_stage_by_stage() {
+    let Some(ctx) = context_or_skip("surface_gpu::a_space_surface_agrees_stage_by_stage") else {
+        return;
+    };
+    let p = 4;
+    let k = knots(p, 6, 0.0, 1.0);
+    let n = k.len() - p;
+    let g = |i: usize| k[i + 1..i + p].iter().sum::<f64>() / (p - 1) as f64;
+    let mut c = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (g(i), g(j));
+            let a = std::f64::consts::PI * u;
+            c.extend([10.0 * a.cos(), 20.0 * v, 10.0 * a.sin() + 3.0 * v * u]);
+        }
+    }
+    let mut s = LrSurface::from_tensor([p, p], &k, &k, &c, 3).unwrap();
+    s.refine_elements(&[3, 8, 20], &Default::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("dunetess-space-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("sheet.lr"), dunetess::lr::io::write(&s)).unwrap();
+    let text = "[image]\nwidth = 200\nheight = 150\n[camera]\neye = [25, -30, 25]\ntarget = [0, 10, 4]\nnear = 0.5\nfar = 200\n[surface]\nlr = \"sheet.lr\"\n";
+    let scene = Scene::parse(text, &dir.join("scene.toml")).unwrap();
+    let prepared = layers::prepare(&scene).unwrap();
+    let layer = prepared.surface.as_ref().unwrap();
+    let capture = capture_surface_stages(&ctx, layer).expect("the capture runs");
+    let r = compare_surface_stages(layer, &capture);
+    println!("{r}");
+    assert_eq!(r.edges.mismatched, 0, "{r}");
+    assert_eq!(r.levels.mismatched, 0, "{r}");
+    assert!(r.vertices.vertices > 1000, "{r}");
+    assert_eq!(r.vertices.exact, r.vertices.vertices, "{r}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -406,3 +406,73 @@ fn screen_errors(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Vec<f64> {
         })
         .collect()
 }
+
+/// A surface of dimension 3 is drawn as it is: the same dunes written as a map
+/// (u, v) -> (x, y, z) whose x and y are the identity (the Greville abscissae reproduce
+/// linear functions exactly) cover the same pixels as the height field, with the same
+/// shading up to the different f32 arithmetic of the two forms.
+#[test]
+fn a_space_surface_draws_as_its_height_field() {
+    let dir = tempdir();
+    let p = 3;
+    let knots = |n: usize, hi: f64| {
+        let mut k = vec![0.0; p];
+        k.extend((1..n).map(|i| hi * i as f64 / n as f64));
+        k.extend(vec![hi; p]);
+        k
+    };
+    let (ku, kv) = (knots(16, 200.0), knots(12, 150.0));
+    let g = |k: &[f64], i: usize| (k[i + 1] + k[i + 2]) / 2.0;
+    let (nu, nv) = (ku.len() - p, kv.len() - p);
+    let (mut heights, mut points) = (Vec::new(), Vec::new());
+    for j in 0..nv {
+        for i in 0..nu {
+            let (x, y) = (g(&ku, i), g(&kv, j));
+            let z = dunetess::surface::samples::dune_height(x, y);
+            heights.push(z);
+            points.extend([x, y, z]);
+        }
+    }
+    let h = LrSurface::from_tensor([p, p], &ku, &kv, &heights, 1).expect("height field");
+    let s = LrSurface::from_tensor([p, p], &ku, &kv, &points, 3).expect("space surface");
+    write_surface(dir.path(), "h.lr", &h);
+    write_surface(dir.path(), "s.lr", &s);
+    let camera = "[camera]\neye = [100, -90, 60]\ntarget = [100, 75, -20]\nnear = 1\nfar = 1000\n";
+    let draw = |lr: &str| {
+        let sc = scene(dir.path(), lr, camera, [320, 240], 0.5);
+        let layer = surface_layer(&sc);
+        render::render(
+            &sc,
+            layers::Layers {
+                surface: Some(&layer),
+                ..Default::default()
+            },
+        )
+        .framebuffer
+    };
+    let (a, b) = (draw("h.lr"), draw("s.lr"));
+    let covered = |fb: &dunetess::raster::Framebuffer| -> Vec<bool> {
+        fb.ids().iter().map(|&id| id >= SURFACE_IDS).collect()
+    };
+    let (ca, cb) = (covered(&a), covered(&b));
+    let n = ca.iter().filter(|&&c| c).count();
+    let coverage_differs = ca.iter().zip(&cb).filter(|(x, y)| x != y).count();
+    let far = a
+        .color()
+        .iter()
+        .zip(b.color())
+        .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 2))
+        .count();
+    println!(
+        "dimension 3 against 1: {n} pixels, coverage differs on {coverage_differs}, colour by more than 2 on {far}"
+    );
+    assert!(n > 30_000, "{n} pixels covered");
+    assert!(
+        coverage_differs <= n / 500,
+        "coverage differs on {coverage_differs} pixels"
+    );
+    assert!(
+        far <= n / 200,
+        "colour differs by more than 2 on {far} pixels"
+    );
+}
