@@ -221,14 +221,14 @@ fn gpu_path_agrees_with_the_oracle_within_each_scenes_tolerances() {
             outcome.stages.is_some() || outcome.surface_stages.is_some(),
             "{name}: every golden has a glyph or a surface layer"
         );
-        eprint!("{name}:\n");
+        eprintln!("{name}:");
         if let Some(stages) = &outcome.stages {
             eprint!("{stages}");
         }
         if let Some(stages) = &outcome.surface_stages {
             eprint!("{stages}");
         }
-        eprint!("{}\n", outcome.ids);
+        eprintln!("{}", outcome.ids);
         // Every comparison leaves the actual image and its differences to look at.
         outcome
             .comparison

@@ -138,6 +138,9 @@ fn surface_layer(scene: &Scene) -> SurfaceLayer {
         .expect("a surface layer")
 }
 
+/// A vertex on a patch side as bits: parameter u, v and clip position.
+type SideVertex = (u32, u32, [u32; 4]);
+
 /// Every vertex on a side shared by two drawn patches has the same parameter and clip
 /// position bits from both patches, and both see the same vertices there (a vertex only
 /// one of them has would be a T-junction).
@@ -164,13 +167,13 @@ fn shared_edges_carry_the_same_bits_from_both_patches() {
             let meshes = tessellate(&layer, &levels);
             let n = layer.grid.n;
             // Per drawn patch, its vertices on each side keyed by the side's global edge.
-            let mut sides: std::collections::HashMap<u32, Vec<Vec<(u32, u32, [u32; 4])>>> =
+            let mut sides: std::collections::HashMap<u32, Vec<Vec<SideVertex>>> =
                 Default::default();
             for m in &meshes {
                 let (i, j) = (m.patch % n[0], m.patch / n[0]);
                 let edges = dunetess::surface::PatchGrid::patch_edges(n, i, j);
                 for (side, &e) in edges.iter().enumerate() {
-                    let mut on: Vec<(u32, u32, [u32; 4])> = m
+                    let mut on: Vec<SideVertex> = m
                         .coords
                         .iter()
                         .enumerate()

@@ -323,10 +323,8 @@ fn element_bound(pts: &[[f64; 3]], rect: [f64; 4], order: [usize; 2]) -> Element
         ..ElementBound::empty()
     };
     for pt in pts {
-        for k in 0..3 {
-            b.lo[k] = b.lo[k].min(pt[k]);
-            b.hi[k] = b.hi[k].max(pt[k]);
-        }
+        b.lo = std::array::from_fn(|k| b.lo[k].min(pt[k]));
+        b.hi = std::array::from_fn(|k| b.hi[k].max(pt[k]));
     }
     b
 }

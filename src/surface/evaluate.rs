@@ -33,7 +33,7 @@ pub fn bernstein(order: usize, s: f32) -> ([f32; MAX_ORDER], [f32; MAX_ORDER]) {
             b[j] = t * b[j] + s * b[j - 1];
             j -= 1;
         }
-        b[0] = t * b[0];
+        b[0] *= t;
     }
     let d = (order - 1) as f32;
     let mut db = [0.0f32; MAX_ORDER];

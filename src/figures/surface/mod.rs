@@ -16,7 +16,7 @@
 //! projected with the scene's camera. The wireframe is the triangles themselves, from
 //! [`crate::surface::mesh::tessellate`], whose vertices are the evaluation stage's clip
 //! positions. Both are drawn with the raster module's lines, pixel by pixel, where they
-//! are not behind the shaded picture ([`Overlay`]), so hidden lines stay hidden.
+//! are not behind the shaded picture (`Overlay`), so hidden lines stay hidden.
 //!
 //! The surface comes into the binary with `include_str!` (as the demo's scene does), so
 //! the figures need no file beside the binary and draw the same bytes wherever they run.
