@@ -19,7 +19,7 @@
 //! Every varying is `flat` in GLSL: a point's fragments all take its vertex's values
 //! there, as they do in the CPU pipeline, so no interpolation can move them.
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Vec3, Vec4};
 
 use super::{POINT_ID_BASE, PointAttributes, PointsUniforms};
 use crate::pipeline::{
@@ -56,17 +56,8 @@ pub struct PointVertex {
     pub index: f32,
 }
 
-/// `m * v` as `((c0 * v.x + c1 * v.y) + c2 * v.z) + c3 * v.w`, component by component,
-/// the order `mat_vec` in `points.tese` spells out (GLSL's `mat4 * vec4` would leave it
-/// to the compiler).
-#[must_use]
-#[inline]
-pub fn mat_vec(m: &Mat4, v: Vec4) -> Vec4 {
-    let r = m.x_axis * v.x;
-    let r = r + m.y_axis * v.y;
-    let r = r + m.z_axis * v.z;
-    r + m.w_axis * v.w
-}
+/// `m * v` in the order `mat_vec` in `points.tese` spells out: the glyphs' twin, shared.
+pub use crate::glyph::transform::mat_vec;
 
 /// `points.vert`'s `main` for the point `index` of the layer.
 #[must_use]
