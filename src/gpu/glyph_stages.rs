@@ -18,6 +18,7 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
+use super::feedback::{FeedbackError, MAX_FEEDBACK_BYTES, capture_batches};
 use super::glyph::{batches, bind_layer, build_glyph_program};
 use super::objects::Objects;
 use super::program::bind_one_pixel_target;
@@ -30,8 +31,6 @@ pub const LEVELS_PER_PATCH: usize = 6;
 const VERTEX_WORDS: usize = 14;
 /// The storage buffer's initial word: a NaN whose payload no shader arithmetic makes.
 pub const UNWRITTEN_LEVEL: u32 = 0x7fc0_dead;
-/// The largest transform-feedback buffer one batch may ask for.
-const MAX_FEEDBACK_BYTES: usize = 1 << 30;
 
 /// One vertex as the evaluation stage emitted it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -128,27 +127,13 @@ pub fn capture_glyph_stages(
         gl.buffer_data_u8_slice(glow::SHADER_STORAGE_BUFFER, &unwritten, glow::DYNAMIC_READ);
         gl.bind_buffer_base(glow::SHADER_STORAGE_BUFFER, 0, Some(levels));
 
-        let feedback = objects.buffer()?;
-        let generated = objects.query()?;
-        let written = objects.query()?;
-        let mut capacity = 0usize;
-        gl.enable(glow::RASTERIZER_DISCARD);
-        gl.bind_transform_feedback(glow::TRANSFORM_FEEDBACK, None);
-        for range in batches(layer) {
-            loop {
-                if capacity == 0 {
-                    capacity = 1 << 20;
-                    gl.bind_buffer(glow::TRANSFORM_FEEDBACK_BUFFER, Some(feedback));
-                    gl.buffer_data_size(
-                        glow::TRANSFORM_FEEDBACK_BUFFER,
-                        capacity as i32,
-                        glow::DYNAMIC_READ,
-                    );
-                }
-                gl.bind_buffer_base(glow::TRANSFORM_FEEDBACK_BUFFER, 0, Some(feedback));
-                gl.begin_query(glow::PRIMITIVES_GENERATED, generated);
-                gl.begin_query(glow::TRANSFORM_FEEDBACK_PRIMITIVES_WRITTEN, written);
-                gl.begin_transform_feedback(glow::TRIANGLES);
+        let bytes = capture_batches(
+            ctx,
+            &mut objects,
+            batches(layer),
+            stride,
+            "glyph stages",
+            |gl, range| {
                 gl.draw_arrays_instanced_base_instance(
                     glow::PATCHES,
                     0,
@@ -156,45 +141,18 @@ pub fn capture_glyph_stages(
                     range.len() as i32,
                     range.start as u32,
                 );
-                gl.end_transform_feedback();
-                gl.end_query(glow::TRANSFORM_FEEDBACK_PRIMITIVES_WRITTEN);
-                gl.end_query(glow::PRIMITIVES_GENERATED);
-                let n_generated =
-                    gl.get_query_parameter_u32(generated, glow::QUERY_RESULT) as usize;
-                let n_written = gl.get_query_parameter_u32(written, glow::QUERY_RESULT) as usize;
-                ctx.check_error("capturing a batch of glyph stages")?;
-                if n_written < n_generated {
-                    let need = n_generated * 3 * stride;
-                    if need > MAX_FEEDBACK_BYTES {
-                        return Err(StageCaptureError::FeedbackTooLarge {
-                            start: range.start,
-                            end: range.end,
-                            triangles: n_generated,
-                            max_bytes: MAX_FEEDBACK_BYTES,
-                        });
-                    }
-                    capacity = need.next_power_of_two().min(MAX_FEEDBACK_BYTES);
-                    gl.bind_buffer(glow::TRANSFORM_FEEDBACK_BUFFER, Some(feedback));
-                    gl.buffer_data_size(
-                        glow::TRANSFORM_FEEDBACK_BUFFER,
-                        capacity as i32,
-                        glow::DYNAMIC_READ,
-                    );
-                    // The storage buffer was written again by the same patches with the
-                    // same values, so redrawing the batch leaves it as it was.
-                    continue;
-                }
-                let mut bytes = vec![0u8; n_written * 3 * stride];
-                if !bytes.is_empty() {
-                    gl.bind_buffer(glow::COPY_READ_BUFFER, Some(feedback));
-                    gl.get_buffer_sub_data(glow::COPY_READ_BUFFER, 0, &mut bytes);
-                    gl.bind_buffer(glow::COPY_READ_BUFFER, None);
-                }
-                vertices.extend(bytes.chunks_exact(stride).map(decode));
-                break;
-            }
-        }
-        gl.disable(glow::RASTERIZER_DISCARD);
+            },
+        )
+        .map_err(|e| match e {
+            FeedbackError::Gpu(e) => StageCaptureError::from(e),
+            FeedbackError::TooLarge(t) => StageCaptureError::FeedbackTooLarge {
+                start: t.range.start,
+                end: t.range.end,
+                triangles: t.triangles,
+                max_bytes: MAX_FEEDBACK_BYTES,
+            },
+        })?;
+        vertices.extend(bytes.chunks_exact(stride).map(decode));
         gl.memory_barrier(glow::BUFFER_UPDATE_BARRIER_BIT);
         gl.bind_buffer(glow::SHADER_STORAGE_BUFFER, Some(levels));
         gl.get_buffer_sub_data(glow::SHADER_STORAGE_BUFFER, 0, &mut level_bytes);

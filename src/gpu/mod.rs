@@ -16,6 +16,7 @@
 
 pub mod capture;
 pub mod context;
+pub mod feedback;
 pub mod glyph;
 pub mod glyph_stages;
 mod objects;

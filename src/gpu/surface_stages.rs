@@ -20,6 +20,7 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
+use super::feedback::{FeedbackError, MAX_FEEDBACK_BYTES, capture_batches};
 pub use super::glyph_stages::{LEVELS_PER_PATCH, UNWRITTEN_LEVEL};
 use super::objects::Objects;
 use super::program::bind_one_pixel_target;
@@ -31,8 +32,6 @@ use crate::surface::SurfaceLayer;
 
 /// 32-bit words per captured vertex (see [`super::surface::FEEDBACK_VARYINGS`]).
 const VERTEX_WORDS: usize = 16;
-/// The largest transform-feedback buffer one batch may ask for.
-const MAX_FEEDBACK_BYTES: usize = 1 << 30;
 
 /// One vertex as the evaluation stage emitted it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,67 +134,26 @@ pub fn capture_surface_stages(
         );
 
         bind_patches(ctx, &mut objects, &programs, layer, &uploaded)?;
-        let feedback = objects.buffer()?;
-        let generated = objects.query()?;
-        let written = objects.query()?;
-        let mut capacity = 0usize;
-        gl.enable(glow::RASTERIZER_DISCARD);
-        gl.bind_transform_feedback(glow::TRANSFORM_FEEDBACK, None);
-        for range in batches(layer) {
-            loop {
-                if capacity == 0 {
-                    capacity = 1 << 20;
-                    gl.bind_buffer(glow::TRANSFORM_FEEDBACK_BUFFER, Some(feedback));
-                    gl.buffer_data_size(
-                        glow::TRANSFORM_FEEDBACK_BUFFER,
-                        capacity as i32,
-                        glow::DYNAMIC_READ,
-                    );
-                }
-                gl.bind_buffer_base(glow::TRANSFORM_FEEDBACK_BUFFER, 0, Some(feedback));
-                gl.begin_query(glow::PRIMITIVES_GENERATED, generated);
-                gl.begin_query(glow::TRANSFORM_FEEDBACK_PRIMITIVES_WRITTEN, written);
-                gl.begin_transform_feedback(glow::TRIANGLES);
-                draw_range(gl, programs.patches, &range);
-                gl.end_transform_feedback();
-                gl.end_query(glow::TRANSFORM_FEEDBACK_PRIMITIVES_WRITTEN);
-                gl.end_query(glow::PRIMITIVES_GENERATED);
-                let n_generated =
-                    gl.get_query_parameter_u32(generated, glow::QUERY_RESULT) as usize;
-                let n_written = gl.get_query_parameter_u32(written, glow::QUERY_RESULT) as usize;
-                ctx.check_error("capturing a batch of surface stages")?;
-                if n_written < n_generated {
-                    let need = n_generated * 3 * stride;
-                    if need > MAX_FEEDBACK_BYTES {
-                        return Err(SurfaceCaptureError::FeedbackTooLarge {
-                            start: range.start,
-                            end: range.end,
-                            triangles: n_generated,
-                            max_bytes: MAX_FEEDBACK_BYTES,
-                        });
-                    }
-                    capacity = need.next_power_of_two().min(MAX_FEEDBACK_BYTES);
-                    gl.bind_buffer(glow::TRANSFORM_FEEDBACK_BUFFER, Some(feedback));
-                    gl.buffer_data_size(
-                        glow::TRANSFORM_FEEDBACK_BUFFER,
-                        capacity as i32,
-                        glow::DYNAMIC_READ,
-                    );
-                    // The level buffer was written again by the same patches with the
-                    // same values, so redrawing the batch leaves it as it was.
-                    continue;
-                }
-                let mut bytes = vec![0u8; n_written * 3 * stride];
-                if !bytes.is_empty() {
-                    gl.bind_buffer(glow::COPY_READ_BUFFER, Some(feedback));
-                    gl.get_buffer_sub_data(glow::COPY_READ_BUFFER, 0, &mut bytes);
-                    gl.bind_buffer(glow::COPY_READ_BUFFER, None);
-                }
-                vertices.extend(bytes.chunks_exact(stride).map(decode));
-                break;
-            }
-        }
-        gl.disable(glow::RASTERIZER_DISCARD);
+        let bytes = capture_batches(
+            ctx,
+            &mut objects,
+            batches(layer),
+            stride,
+            "surface stages",
+            |gl, range| {
+                draw_range(gl, programs.patches, range);
+            },
+        )
+        .map_err(|e| match e {
+            FeedbackError::Gpu(e) => SurfaceCaptureError::from(e),
+            FeedbackError::TooLarge(t) => SurfaceCaptureError::FeedbackTooLarge {
+                start: t.range.start,
+                end: t.range.end,
+                triangles: t.triangles,
+                max_bytes: MAX_FEEDBACK_BYTES,
+            },
+        })?;
+        vertices.extend(bytes.chunks_exact(stride).map(decode));
         gl.memory_barrier(glow::BUFFER_UPDATE_BARRIER_BIT);
         if !level_bytes.is_empty() {
             gl.bind_buffer(glow::SHADER_STORAGE_BUFFER, Some(levels));
