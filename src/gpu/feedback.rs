@@ -122,3 +122,13 @@ pub(super) unsafe fn capture_batches(
     }
     Ok(out)
 }
+
+/// The native-endian word at the start of `b`, as GL wrote it.
+pub(super) fn word(b: &[u8]) -> u32 {
+    u32::from_ne_bytes([b[0], b[1], b[2], b[3]])
+}
+
+/// The same word as the f32 it holds.
+pub(super) fn word_f32(b: &[u8]) -> f32 {
+    f32::from_bits(word(b))
+}

@@ -18,7 +18,7 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::feedback::{FeedbackError, MAX_FEEDBACK_BYTES, capture_batches};
+use super::feedback::{FeedbackError, MAX_FEEDBACK_BYTES, capture_batches, word, word_f32};
 use super::glyph::{batches, bind_layer, build_glyph_program};
 use super::objects::Objects;
 use super::program::bind_one_pixel_target;
@@ -169,14 +169,6 @@ pub fn capture_glyph_stages(
         .map(|p| std::array::from_fn(|k| word_f32(&p[k * 4..])))
         .collect();
     Ok(StageCapture { levels, vertices })
-}
-
-fn word(b: &[u8]) -> u32 {
-    u32::from_ne_bytes([b[0], b[1], b[2], b[3]])
-}
-
-fn word_f32(b: &[u8]) -> f32 {
-    f32::from_bits(word(b))
 }
 
 fn decode(v: &[u8]) -> CapturedVertex {

@@ -20,7 +20,7 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::feedback::{FeedbackError, MAX_FEEDBACK_BYTES, capture_batches};
+use super::feedback::{FeedbackError, MAX_FEEDBACK_BYTES, capture_batches, word, word_f32};
 pub use super::glyph_stages::{LEVELS_PER_PATCH, UNWRITTEN_LEVEL};
 use super::objects::Objects;
 use super::program::bind_one_pixel_target;
@@ -176,14 +176,6 @@ pub fn capture_surface_stages(
         levels,
         vertices,
     })
-}
-
-fn word(b: &[u8]) -> u32 {
-    u32::from_ne_bytes([b[0], b[1], b[2], b[3]])
-}
-
-fn word_f32(b: &[u8]) -> f32 {
-    f32::from_bits(word(b))
 }
 
 fn decode(v: &[u8]) -> CapturedSurfaceVertex {
