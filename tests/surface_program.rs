@@ -60,6 +60,19 @@ fn bicubic_dunes() -> Case {
     )
 }
 
+/// The three test surfaces written into `dir`, with their evaluators.
+fn written_cases(dir: &Path) -> ([Case; 3], Vec<Evaluator>) {
+    let cases = [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()];
+    let evals = cases
+        .iter()
+        .map(|c| {
+            write_surface(dir, c.name, &c.surface);
+            Evaluator::new(&c.surface).expect("evaluator")
+        })
+        .collect();
+    (cases, evals)
+}
+
 fn write_surface(dir: &Path, name: &str, s: &LrSurface) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, dunetess::lr::io::write(s)).expect("write .lr");
@@ -278,14 +291,7 @@ fn reference(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Reference {
 #[test]
 fn watertight_at_210_random_views() {
     let dir = tempdir();
-    let cases = [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()];
-    let evals: Vec<Evaluator> = cases
-        .iter()
-        .map(|c| {
-            write_surface(dir.path(), c.name, &c.surface);
-            Evaluator::new(&c.surface).expect("evaluator")
-        })
-        .collect();
+    let (cases, evals) = written_cases(dir.path());
     let mut rng = ChaCha8Rng::seed_from_u64(200);
     let mut interior_total = 0usize;
     for view in 0..210 {
@@ -335,14 +341,7 @@ fn watertight_at_210_random_views() {
 #[test]
 fn pixel_accurate_at_the_default_tolerance() {
     let dir = tempdir();
-    let cases = [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()];
-    let evals: Vec<Evaluator> = cases
-        .iter()
-        .map(|c| {
-            write_surface(dir.path(), c.name, &c.surface);
-            Evaluator::new(&c.surface).expect("evaluator")
-        })
-        .collect();
+    let (cases, evals) = written_cases(dir.path());
     for tolerance in [0.5f32, 2.0, 8.0] {
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         let mut errors = Vec::new();
