@@ -478,3 +478,37 @@ fn a_space_surface_draws_as_its_height_field() {
         "colour differs by more than 2 on {far} pixels"
     );
 }
+
+/// A tolerance no frame can meet is refused with an error naming it, before either path
+/// tries to hold billions of triangles.
+#[test]
+fn a_tolerance_too_small_to_draw_is_an_error() {
+    let dir = tempdir();
+    let c = golden("dunes.lr");
+    write_surface(dir.path(), c.name, &c.surface);
+    let camera = "[camera]\neye = [100, -70, 45]\ntarget = [100, 75, -22]\nnear = 1\nfar = 1000\n";
+    let sc = scene(dir.path(), c.name, camera, [320, 240], 1e-5);
+    let err = layers::prepare(&sc).expect_err("too many triangles");
+    let text = err.to_string();
+    assert!(
+        text.contains("tolerance_px = 0.00001") && text.contains("raise tolerance_px"),
+        "{text}"
+    );
+    // The same view at the default tolerance draws.
+    let sc = scene(dir.path(), c.name, camera, [320, 240], 0.5);
+    let layer = surface_layer(&sc);
+    let frame = render::render(
+        &sc,
+        layers::Layers {
+            surface: Some(&layer),
+            ..Default::default()
+        },
+    );
+    let bound = layer.triangle_bound();
+    assert!(
+        frame.stats.triangles_in <= bound,
+        "{} > {bound}",
+        frame.stats.triangles_in
+    );
+    assert!(bound < 1 << 20);
+}

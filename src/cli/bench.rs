@@ -72,7 +72,7 @@ fn ms(d: Duration) -> f64 {
 /// Prepares `scene`, with a note where its surface file is missing: a bench scene may
 /// name a surface too big to commit, whose command its comments give.
 fn prepare(scene: &Scene) -> Result<crate::layers::Prepared, CliError> {
-    crate::layers::prepare(scene).map_err(|e| {
+    let prepared = crate::layers::prepare(scene).map_err(|e| {
         if let PrepareError::Surface(SurfaceLayerError::Io { source, .. }) = &e
             && source.kind() == std::io::ErrorKind::NotFound
         {
@@ -83,7 +83,9 @@ fn prepare(scene: &Scene) -> Result<crate::layers::Prepared, CliError> {
             );
         }
         CliError::from(e)
-    })
+    })?;
+    super::render::warn_saturated(scene, &prepared);
+    Ok(prepared)
 }
 
 pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {

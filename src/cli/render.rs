@@ -49,7 +49,23 @@ pub struct GpuArgs {
 pub fn load(path: &Path) -> Result<(Scene, Prepared), CliError> {
     let scene = Scene::load(path)?;
     let prepared = crate::layers::prepare(&scene)?;
+    warn_saturated(&scene, &prepared);
     Ok((scene, prepared))
+}
+
+/// Says so on stderr where the view needed more patches than the grid may have: levels
+/// are clamped at 64 there, and the tolerance is not met everywhere.
+pub fn warn_saturated(scene: &Scene, prepared: &Prepared) {
+    if let Some(layer) = &prepared.surface
+        && layer.grid.saturated
+    {
+        eprintln!(
+            "warning: {}: surface: the view needs more than {} render patches; levels are \
+             clamped at 64 and tolerance_px is not met everywhere (raise tolerance_px)",
+            scene.path.display(),
+            crate::surface::grid::MAX_PATCHES
+        );
+    }
 }
 
 pub fn cpu_frame(

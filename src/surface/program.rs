@@ -114,6 +114,30 @@ impl SurfaceLayer {
         self.grid.patches.len()
     }
 
+    /// An upper bound on the triangles the draw emits: per drawn patch (the CPU twins'
+    /// levels, rounded up as equal spacing does) two per inner cell plus two per outer
+    /// segment, which covers the generator's transition rings.
+    #[must_use]
+    pub fn triangle_bound(&self) -> u64 {
+        use rayon::prelude::*;
+        let levels = super::edge_pass::run(&self.grid.edges, &self.uniforms);
+        (0..self.num_patches() as u32)
+            .into_par_iter()
+            .map(|k| {
+                let c: Vec<SurfaceVertex> = (0..4)
+                    .map(|v| vertex(4 * k + v, &self.grid, self.uniforms.grid))
+                    .collect();
+                let pc = control(&c, k, &self.grid, &levels, &self.uniforms);
+                if pc.outer.iter().any(|&l| l <= 0.0) {
+                    return 0;
+                }
+                let n = |l: f32| l.ceil() as u64;
+                2 * n(pc.inner[0]) * n(pc.inner[1])
+                    + 2 * pc.outer.iter().map(|&l| n(l)).sum::<u64>()
+            })
+            .sum()
+    }
+
     /// The program bound to `edge_levels` (the edge pass's output).
     #[must_use]
     pub fn program<'a>(&'a self, edge_levels: &'a [f32]) -> SurfaceProgram<'a> {

@@ -128,6 +128,18 @@ pub enum SurfaceLayerError {
         /// Where and what.
         source: crate::lr::io::ReadError,
     },
+    /// The view at this tolerance needs more triangles than a draw may hold.
+    #[error(
+        "{path}: surface: tolerance_px = {tolerance_px} needs up to {triangles} triangles in this view, more than {MAX_TRIANGLES}; raise tolerance_px"
+    )]
+    TooManyTriangles {
+        /// The scene file.
+        path: PathBuf,
+        /// The bound on the triangles the draw would emit.
+        triangles: u64,
+        /// The tolerance asked for.
+        tolerance_px: f32,
+    },
     /// The surface cannot be drawn.
     #[error("{path}: surface: {file}: {source}")]
     Buffers {
@@ -309,11 +321,29 @@ pub fn prepare_layer(
 
 /// The scene's surface layer prepared for its view, with the settings it came from, or
 /// `None` where the scene has no surface.
+///
+/// # Errors
+/// As [`SurfaceSettings::from_scene`], and [`SurfaceLayerError::TooManyTriangles`] where
+/// the view at the scene's tolerance would emit more than [`MAX_TRIANGLES`] triangles:
+/// both paths hold a draw's geometry at once, so such a frame would exhaust memory
+/// rather than draw.
 pub fn prepare(
     scene: &Scene,
 ) -> Result<Option<(SurfaceSettings, SurfaceLayer)>, SurfaceLayerError> {
-    Ok(SurfaceSettings::from_scene(scene)?.map(|s| {
-        let layer = s.prepare(scene);
-        (s, layer)
-    }))
+    let Some(s) = SurfaceSettings::from_scene(scene)? else {
+        return Ok(None);
+    };
+    let layer = s.prepare(scene);
+    let triangles = layer.triangle_bound();
+    if triangles > MAX_TRIANGLES {
+        return Err(SurfaceLayerError::TooManyTriangles {
+            path: scene.path.clone(),
+            triangles,
+            tolerance_px: s.params.tolerance_px,
+        });
+    }
+    Ok(Some((s, layer)))
 }
+
+/// The most triangles a surface draw may emit (about 1.7 GB of pipeline geometry).
+pub const MAX_TRIANGLES: u64 = 1 << 24;
