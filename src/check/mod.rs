@@ -19,6 +19,7 @@ use crate::layers::{self, PrepareError};
 use crate::raster::Framebuffer;
 use crate::render;
 use crate::scene::{Scene, StageTolerance};
+use stages::UlpStats;
 
 pub use stages::{StageReport, compare_stages};
 pub use surface_stages::{SurfaceStageReport, compare_surface_stages};
@@ -204,6 +205,26 @@ pub fn image(fb: &Framebuffer) -> Rgba8Image {
         .expect("a framebuffer has width * height pixels")
 }
 
+/// The ULP bounds of `tolerance` that the position, normal and colour outputs exceed,
+/// as `(output, measured, bound)`: one rule for every program's evaluation stage.
+fn over_ulp_bounds(
+    tolerance: &StageTolerance,
+    [position, normal, color]: [UlpStats; 3],
+) -> Vec<(&'static str, u32, u32)> {
+    [
+        ("position", position.max, tolerance.position_ulp_max),
+        ("normal", normal.max, tolerance.normal_ulp_max),
+        ("color", color.max, tolerance.color_ulp_max),
+    ]
+    .into_iter()
+    .filter_map(|(output, ulps, bound)| {
+        bound
+            .filter(|&max| ulps > max)
+            .map(|max| (output, ulps, max))
+    })
+    .collect()
+}
+
 /// The stage and id bounds of `tolerance` that `stages` and `ids` exceed.
 #[must_use]
 pub fn exceeded(
@@ -222,20 +243,8 @@ pub fn exceeded(
             });
         }
         let v = &s.vertices;
-        for (output, measured, bound) in [
-            ("position", v.position.max, tolerance.position_ulp_max),
-            ("normal", v.normal.max, tolerance.normal_ulp_max),
-            ("color", v.color.max, tolerance.color_ulp_max),
-        ] {
-            if let Some(max) = bound
-                && measured > max
-            {
-                out.push(Exceeded::Ulps {
-                    output,
-                    ulps: measured,
-                    max,
-                });
-            }
+        for (output, ulps, max) in over_ulp_bounds(tolerance, [v.position, v.normal, v.color]) {
+            out.push(Exceeded::Ulps { output, ulps, max });
         }
         if v.stray > 0 {
             out.push(Exceeded::StrayVertices { count: v.stray });
@@ -272,20 +281,8 @@ pub fn surface_exceeded(tolerance: &StageTolerance, s: &SurfaceStageReport) -> V
         }
     }
     let v = &s.vertices;
-    for (output, measured, bound) in [
-        ("position", v.position.max, tolerance.position_ulp_max),
-        ("normal", v.normal.max, tolerance.normal_ulp_max),
-        ("color", v.color.max, tolerance.color_ulp_max),
-    ] {
-        if let Some(max) = bound
-            && measured > max
-        {
-            out.push(Exceeded::SurfaceUlps {
-                output,
-                ulps: measured,
-                max,
-            });
-        }
+    for (output, ulps, max) in over_ulp_bounds(tolerance, [v.position, v.normal, v.color]) {
+        out.push(Exceeded::SurfaceUlps { output, ulps, max });
     }
     if v.stray > 0 {
         out.push(Exceeded::SurfaceStrayVertices { count: v.stray });
