@@ -8,10 +8,13 @@
 //! - [`cloud`]: [`PointCloud`], an f64 local origin with f64 coordinates relative to it,
 //!   optional classification and the CRS; [`read_points`] dispatches on the extension.
 //! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
+//! - [`georef`]: [`Georef`], the origin and CRS a fitted surface carries in its `.lr` file.
 //! - [`las`]: LAS and LAZ through the `las` crate, with the CRS from the header's VLRs.
 
 pub mod cloud;
+pub mod georef;
 pub mod las;
 pub mod xyz;
 
 pub use cloud::{CloudError, PointCloud, PointCloudError, read_points};
+pub use georef::Georef;
