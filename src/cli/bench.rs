@@ -234,27 +234,8 @@ fn sweep(args: &BenchArgs, scene: &Scene, out: &Path) -> Result<ExitCode, CliErr
         );
         rows.push(row);
     }
-    write_atomically(out, &to_csv(&rows))?;
+    super::write_atomically(out, to_csv(&rows).as_bytes())?;
     print!("{}", table_markdown(&rows));
     println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
-}
-
-/// Writes `text` to `path` through a temporary file beside it and a rename, so that a
-/// failed run leaves no partial file.
-fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
-    let name = path
-        .file_name()
-        .map_or("sweep.csv".into(), |n| n.to_string_lossy());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|source| {
-            // Best effort: the error that matters is the one reported.
-            let _ = std::fs::remove_file(&tmp);
-            CliError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        })
 }

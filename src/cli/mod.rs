@@ -6,6 +6,7 @@ mod check;
 pub mod compare;
 mod demo;
 mod figures;
+mod fit;
 mod levels;
 mod lr;
 mod pick;
@@ -30,6 +31,9 @@ enum Command {
     /// Run the main job on the embedded default data and write its figures to out/.
     #[command(after_help = "Example:\n  dunetess demo\n  dunetess demo --out /tmp/dunetess-demo")]
     Demo(demo::DemoArgs),
+    /// Fit a survey's points with an LR B-spline surface to a tolerance.
+    #[command(after_help = fit::EXAMPLES)]
+    Fit(fit::FitArgs),
     /// Run the tessellation primitive generator on one patch, or check it against OpenGL.
     #[command(after_help = tess::EXAMPLES, args_conflicts_with_subcommands = true)]
     Tess(tess::TessArgs),
@@ -131,6 +135,9 @@ pub enum CliError {
     /// A `bench --tolerance-sweep` could not run.
     #[error("{0}")]
     Sweep(#[from] bench::SweepError),
+    /// A `fit` failed.
+    #[error("{0}")]
+    Fit(#[from] fit::FitCliError),
     /// The `compare` subcommand failed.
     #[error("{0}")]
     Compare(#[from] compare::CompareCliError),
@@ -141,6 +148,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
     match cli.command {
         Command::Demo(args) => demo::run(args),
         Command::Tess(args) => tess::run(args),
+        Command::Fit(args) => fit::run(args),
         Command::Figures(args) => figures::run(args),
         Command::Render(args) => render::run_render(args),
         Command::Gpu(args) => render::run_gpu(args),
@@ -150,6 +158,25 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Pick(args) => pick::run(args),
         Command::Compare(args) => Ok(compare::run(args)?),
     }
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it and a rename, so that a
+/// failed run leaves no partial file.
+fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {
+    let name = path
+        .file_name()
+        .map_or("output".into(), |n| n.to_string_lossy());
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|source| {
+            // Best effort: the error that matters is the one reported.
+            let _ = std::fs::remove_file(&tmp);
+            CliError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        })
 }
 
 /// Writes a command's output to stdout. A closed pipe (`dunetess tess ... | head`) is the

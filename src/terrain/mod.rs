@@ -8,10 +8,12 @@
 //! - [`cloud`]: [`PointCloud`], an f64 local origin with f64 coordinates relative to it,
 //!   optional classification and the CRS; [`read_points`] dispatches on the extension.
 //! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
+//! - [`fit`]: [`fit::fit`], the LR B-spline approximation of a cloud to a tolerance.
 //! - [`georef`]: [`Georef`], the origin and CRS a fitted surface carries in its `.lr` file.
 //! - [`las`]: LAS and LAZ through the `las` crate, with the CRS from the header's VLRs.
 
 pub mod cloud;
+pub mod fit;
 pub mod georef;
 pub mod las;
 pub mod xyz;
