@@ -10,6 +10,7 @@ mod levels;
 mod lr;
 mod pick;
 mod render;
+mod synth;
 mod tess;
 
 use std::process::ExitCode;
@@ -71,6 +72,9 @@ enum Command {
         after_help = "Example:\n  dunetess figures\n  dunetess figures --out /tmp/figures --data docs"
     )]
     Figures(figures::FiguresArgs),
+    /// Make a synthetic multibeam survey of a migrating dune field, with its truth.
+    #[command(after_help = synth::EXAMPLES)]
+    Synth(synth::SynthArgs),
 }
 
 /// What can go wrong in a subcommand, said so that a user can act on it.
@@ -134,6 +138,9 @@ pub enum CliError {
     /// The `compare` subcommand failed.
     #[error("{0}")]
     Compare(#[from] compare::CompareCliError),
+    /// A synthetic survey could not be made or written.
+    #[error("{0}")]
+    Synth(#[from] crate::terrain::synth::SynthError),
 }
 
 /// Runs the parsed command line; the exit code says whether a check held.
@@ -149,6 +156,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Bench(args) => bench::run(args),
         Command::Pick(args) => pick::run(args),
         Command::Compare(args) => Ok(compare::run(args)?),
+        Command::Synth(args) => synth::run(args),
     }
 }
 

@@ -10,10 +10,12 @@
 //! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
 //! - [`georef`]: [`Georef`], the origin and CRS a fitted surface carries in its `.lr` file.
 //! - [`las`]: LAS and LAZ through the `las` crate, with the CRS from the header's VLRs.
+//! - [`synth`]: synthetic multibeam surveys of a migrating dune field, with their truth.
 
 pub mod cloud;
 pub mod georef;
 pub mod las;
+pub mod synth;
 pub mod xyz;
 
 pub use cloud::{CloudError, PointCloud, PointCloudError, read_points};
