@@ -154,8 +154,12 @@ pub fn write(path: &Path, field: &FieldChannels) -> Result<(), ExrFieldError> {
         .collect();
     let image = Image::from_channels((field.width, field.height), AnyChannels::sort(list));
     let tmp = path.with_extension("exr.tmp");
+    // Parallel compression writes blocks in the order they finish (the default line order
+    // is "unspecified"), so the bytes would depend on scheduling; one thread keeps files
+    // byte-identical from run to run.
     image
         .write()
+        .non_parallel()
         .to_file(&tmp)
         .map_err(|source| ExrFieldError::Write {
             path: path.into(),

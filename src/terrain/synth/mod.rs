@@ -94,7 +94,9 @@ pub(crate) enum Purpose {
 /// never overlap, so each can be drawn from on its own thread.
 pub(crate) fn rng_for(seed: u64, purpose: Purpose, epoch: usize, line: usize) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let id = (purpose as u64) << 56 | ((epoch as u64) & 0xFF_FFFF) << 32 | (line as u64) & 0xFFFF_FFFF;
+    let id = ((purpose as u64) << 56)
+        | (((epoch as u64) & 0xFF_FFFF) << 32)
+        | ((line as u64) & 0xFFFF_FFFF);
     rng.set_stream(id);
     rng
 }

@@ -167,8 +167,8 @@ pub fn write_survey(
             path: path.clone(),
             what,
         };
-        let field =
-            displacement_field(&survey.truth, a, a + 1, cell).map_err(|e| field_err(e.to_string()))?;
+        let field = displacement_field(&survey.truth, a, a + 1, cell)
+            .map_err(|e| field_err(e.to_string()))?;
         // exr::write renames its own temporary file; it writes to a staging name here so
         // that the final name appears only with the others.
         let tmp = Staged::temp(dir, &name).with_extension("exr");
@@ -292,7 +292,12 @@ fn write_xyz(survey: &Survey, e: usize, tmp: &Path, path: &Path) -> Result<(), S
     let file = File::create(tmp).map_err(io_err)?;
     let mut out = BufWriter::new(file);
     let crs = super::spec_crs(&survey.spec);
-    writeln!(out, "# dunetess synth epoch {}, {crs}, x y z in metres", e + 1).map_err(io_err)?;
+    writeln!(
+        out,
+        "# dunetess synth epoch {}, {crs}, x y z in metres",
+        e + 1
+    )
+    .map_err(io_err)?;
     for p in survey.epochs[e].cloud.absolute_points() {
         writeln!(out, "{:.3} {:.3} {:.3}", p[0], p[1], p[2]).map_err(io_err)?;
     }
