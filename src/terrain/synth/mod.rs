@@ -9,11 +9,11 @@
 //!   each train migrating by its own vector; [`Truth::height`] and
 //!   [`Truth::displacement`] (whose meaning the module docs pin down).
 //! - [`survey`]: the multibeam sampling: swaths, beams, gaps, noise and spikes.
-//! - [`write`]: the files: one LAZ (or XYZ) per epoch, `truth.json`, and the true
+//! - [`write`](mod@write): the files: one LAZ (or XYZ) per epoch, `truth.json`, and the true
 //!   displacement between consecutive epochs as EXR fields.
 //!
 //! Everything is drawn from ChaCha8 streams of the seed, one stream per purpose, epoch
-//! and survey line ([`rng_for`]), so the same spec gives the same bytes for any thread
+//! and survey line, so the same spec gives the same bytes for any thread
 //! count.
 
 pub mod dunes;

@@ -124,9 +124,8 @@ impl SynthSpec {
             })
         };
         let [w, h] = self.extent;
-        if !(w.is_finite() && h.is_finite() && (200.0..=100_000.0).contains(&w))
-            || !(200.0..=100_000.0).contains(&h)
-        {
+        let side = 200.0..=100_000.0;
+        if !(side.contains(&w) && side.contains(&h)) {
             return bad(
                 "extent",
                 format!("{w} x {h}"),
