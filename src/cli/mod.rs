@@ -6,11 +6,13 @@ mod check;
 pub mod compare;
 mod demo;
 mod figures;
+mod grid;
 mod levels;
 mod lr;
 mod pick;
 mod render;
 mod tess;
+mod trim;
 
 use std::process::ExitCode;
 
@@ -71,6 +73,14 @@ enum Command {
         after_help = "Example:\n  dunetess figures\n  dunetess figures --out /tmp/figures --data docs"
     )]
     Figures(figures::FiguresArgs),
+    /// The outline of a point cloud (a concave hull with holes where the data has
+    /// gaps) as GeoJSON.
+    #[command(after_help = trim::EXAMPLES)]
+    Trim(trim::TrimArgs),
+    /// Sample a fitted surface to a DEM (GeoTIFF or EXR) on a grid aligned to the
+    /// resolution, nodata outside the surface and the trim extent.
+    #[command(after_help = grid::EXAMPLES)]
+    Grid(grid::GridArgs),
 }
 
 /// What can go wrong in a subcommand, said so that a user can act on it.
@@ -134,6 +144,12 @@ pub enum CliError {
     /// The `compare` subcommand failed.
     #[error("{0}")]
     Compare(#[from] compare::CompareCliError),
+    /// The `trim` subcommand failed.
+    #[error("{0}")]
+    Trim(#[from] trim::TrimCliError),
+    /// The `grid` subcommand failed.
+    #[error("{0}")]
+    Grid(#[from] grid::GridCliError),
 }
 
 /// Runs the parsed command line; the exit code says whether a check held.
@@ -149,6 +165,8 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Bench(args) => bench::run(args),
         Command::Pick(args) => pick::run(args),
         Command::Compare(args) => Ok(compare::run(args)?),
+        Command::Trim(args) => Ok(trim::run(args)?),
+        Command::Grid(args) => Ok(grid::run(args)?),
     }
 }
 

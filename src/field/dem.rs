@@ -6,7 +6,13 @@
 //! published in. Only what a single-band elevation raster uses is read: the samples (as
 //! the `tiff` crate decodes them, strips or tiles, any of its compressions), the model's
 //! pixel scale and tie point (or a transformation matrix without rotation), GDAL's
-//! nodata tag and the EPSG code in the GeoKey directory.
+//! nodata tag and the EPSG code in the GeoKey directory (or a WKT citation, as the
+//! writer stores a CRS without a code).
+//!
+//! DEMs are written too, as the terrain workflow's `grid` step makes them: GeoTIFF
+//! (`dem::geotiff`, f32, deflate, readable by GDAL) and EXR (`dem::openexr`, f32 with
+//! the georeferencing as attributes). [`Dem::read`] and [`Dem::write`] choose the
+//! format by the file's extension, so the correlation reads either.
 //!
 //! ```text
 //!   top = y of the grid's upper edge          row 0 is the northernmost row, as stored
@@ -33,6 +39,9 @@
 
 use std::path::{Path, PathBuf};
 
+mod geotiff;
+mod openexr;
+
 use tiff::decoder::{Decoder, DecodingResult, Limits, ifd::Value};
 use tiff::tags::Tag;
 
@@ -45,8 +54,11 @@ const TIEPOINT: u16 = 33922;
 const TRANSFORMATION: u16 = 34264;
 const GEO_KEYS: u16 = 34735;
 const GDAL_NODATA: u16 = 42113;
+/// GeoAsciiParamsTag: the strings GeoKeys point into.
+const GEO_ASCII: u16 = 34737;
 /// GeoKeys (GeoTIFF 1.0 spec, section 6.2).
 const KEY_RASTER_TYPE: u16 = 1025;
+const KEY_CITATION: u16 = 1026;
 const KEY_GEOGRAPHIC_TYPE: u16 = 2048;
 const KEY_PROJECTED_TYPE: u16 = 3072;
 /// GTRasterTypeGeoKey's value for PixelIsPoint: tie points name cell centres.
@@ -164,6 +176,111 @@ pub enum DemError {
         /// What is wrong.
         source: GridError,
     },
+    /// A DEM file name whose extension names no format [`Dem::read`] knows.
+    #[error("{}: unknown DEM extension `{ext}`; expected .tif, .tiff or .exr", path.display())]
+    Extension {
+        /// The file.
+        path: PathBuf,
+        /// The extension found (empty for none).
+        ext: String,
+    },
+    /// The TIFF encoder failed.
+    #[error("{}: cannot write GeoTIFF: {source}", path.display())]
+    TiffWrite {
+        /// The file asked for.
+        path: PathBuf,
+        /// The encoder's error.
+        source: tiff::TiffError,
+    },
+    /// The EXR decoder refused the file.
+    #[error("{}: cannot read EXR: {source}", path.display())]
+    Exr {
+        /// The file.
+        path: PathBuf,
+        /// The decoder's error.
+        source: exr::error::Error,
+    },
+    /// The EXR encoder failed.
+    #[error("{}: cannot write EXR: {source}", path.display())]
+    ExrWrite {
+        /// The file asked for.
+        path: PathBuf,
+        /// The encoder's error.
+        source: exr::error::Error,
+    },
+    /// An EXR file without a height channel.
+    #[error(
+        "{}: no height channel: expected `height`, `Z` or a single channel, found {}",
+        path.display(),
+        found.join(", ")
+    )]
+    ExrChannel {
+        /// The file.
+        path: PathBuf,
+        /// The channels the file has.
+        found: Vec<String>,
+    },
+    /// An EXR attribute the DEM needs is absent or of the wrong type.
+    #[error("{}: EXR attribute `{name}`: expected {expected}", path.display())]
+    ExrAttribute {
+        /// The file.
+        path: PathBuf,
+        /// The attribute.
+        name: &'static str,
+        /// What it should be.
+        expected: &'static str,
+    },
+}
+
+/// `dir/.name.tmp`: beside the final file, so the rename cannot cross file systems.
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp"))
+}
+
+/// Renames the finished temporary file into place, or removes it after a failure.
+fn finish_temp(result: Result<(), DemError>, tmp: &Path, path: &Path) -> Result<(), DemError> {
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(tmp);
+        return Err(e);
+    }
+    std::fs::rename(tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(tmp);
+        DemError::Io {
+            path: path.into(),
+            source,
+        }
+    })
+}
+
+/// The DEM file formats, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DemFormat {
+    /// `.tif`, `.tiff`: a single-band GeoTIFF.
+    GeoTiff,
+    /// `.exr`: OpenEXR with the attributes of [`Dem::write_exr`].
+    Exr,
+}
+
+impl DemFormat {
+    /// The format of `path` by its extension (any case); the error names the extension.
+    pub fn of(path: &Path) -> Result<DemFormat, DemError> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        match ext.to_ascii_lowercase().as_str() {
+            "tif" | "tiff" => Ok(DemFormat::GeoTiff),
+            "exr" => Ok(DemFormat::Exr),
+            _ => Err(DemError::Extension {
+                path: path.into(),
+                ext,
+            }),
+        }
+    }
 }
 
 /// A north-up grid of heights. See the module docs for the layout.
@@ -329,6 +446,25 @@ impl Dem {
         (v00 * gx + v10 * fx) * gy + (v01 * gx + v11 * fx) * fy
     }
 
+    /// Reads a DEM, GeoTIFF or EXR by the file's extension ([`DemFormat::of`]).
+    pub fn read(path: impl AsRef<Path>) -> Result<Dem, DemError> {
+        let path = path.as_ref();
+        match DemFormat::of(path)? {
+            DemFormat::GeoTiff => Dem::read_geotiff(path),
+            DemFormat::Exr => Dem::read_exr(path),
+        }
+    }
+
+    /// Writes the DEM as GeoTIFF or EXR by the file's extension ([`DemFormat::of`]);
+    /// nothing is written for an unknown one.
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<(), DemError> {
+        let path = path.as_ref();
+        match DemFormat::of(path)? {
+            DemFormat::GeoTiff => self.write_geotiff(path),
+            DemFormat::Exr => self.write_exr(path),
+        }
+    }
+
     /// Reads a single-band GeoTIFF. See the module docs for what is read.
     pub fn read_geotiff(path: impl AsRef<Path>) -> Result<Dem, DemError> {
         let path = path.as_ref();
@@ -455,11 +591,14 @@ fn read_geo_keys<R: std::io::Read + std::io::Seek>(
     }
     let n = usize::from(dir[3]);
     let entries = dir.get(4..4 + 4 * n).ok_or_else(bad)?;
-    let (mut projected, mut geographic) = (None, None);
+    let (mut projected, mut geographic, mut citation) = (None, None, None);
     for e in entries.chunks_exact(4) {
-        // Location 0: the value is the key's fourth short itself. Keys stored in other
-        // tags (doubles, ASCII citations) are not needed here.
+        // Location 0: the value is the key's fourth short itself. Of the keys stored in
+        // other tags only the citation is read, for a CRS written as WKT.
         let (id, location, value) = (e[0], e[1], e[3]);
+        if id == KEY_CITATION && location == GEO_ASCII {
+            citation = Some((usize::from(e[2]), usize::from(value)));
+        }
         if location != 0 {
             continue;
         }
@@ -475,8 +614,41 @@ fn read_geo_keys<R: std::io::Read + std::io::Seek>(
     keys.crs = projected
         .or(geographic)
         .filter(|&c| c != 0 && c != USER_DEFINED)
-        .map(|c| format!("EPSG:{c}"));
+        .map(|c| format!("EPSG:{c}"))
+        .or(match citation {
+            Some((count, offset)) => read_wkt_citation(d, path, count, offset)?,
+            None => None,
+        });
     Ok(keys)
+}
+
+/// The GTCitationGeoKey's text where it is a WKT definition (as
+/// [`Dem::write_geotiff`] writes a CRS without an EPSG code); a plain name, as other
+/// writers put there, is no CRS the project can use.
+fn read_wkt_citation<R: std::io::Read + std::io::Seek>(
+    d: &mut Decoder<R>,
+    path: &Path,
+    count: usize,
+    offset: usize,
+) -> Result<Option<String>, DemError> {
+    let Some(Value::Ascii(all)) = find(d, path, GEO_ASCII)? else {
+        return Ok(None);
+    };
+    let text = all
+        .get(offset..offset.saturating_add(count))
+        .unwrap_or("")
+        .trim_end_matches(['|', '\0']);
+    let wkt = [
+        "PROJCS[",
+        "GEOGCS[",
+        "PROJCRS[",
+        "GEOGCRS[",
+        "COMPD_CS[",
+        "COMPOUNDCRS[",
+    ]
+    .iter()
+    .any(|p| text.starts_with(p));
+    Ok(wkt.then(|| text.to_string()))
 }
 
 /// The grid's position from the pixel scale and the first tie point, or else from a

@@ -10,12 +10,12 @@
 //!   bilinear sampling every reader goes through; analytic test fields.
 //! - [`exr`]: channels by name in EXR files, rows flipped to the project's y-up order.
 //! - [`dem`]: [`Dem`], heights on a north-up grid with georeferencing and CRS, read
-//!   from single-band GeoTIFFs.
+//!   from and written to single-band GeoTIFFs and EXR files.
 
 pub mod dem;
 pub mod displacement;
 pub mod exr;
 
-pub use dem::{Dem, DemError, GeoTransform, GridError};
+pub use dem::{Dem, DemError, DemFormat, GeoTransform, GridError};
 pub use displacement::{Field, FieldError};
 pub use exr::{ExrFieldError, FieldChannels};
