@@ -254,19 +254,16 @@ fn the_real_dems_read_and_survive_a_rewrite() {
     let zh = Dem::read(data("zurich-dem-25m.tif")).expect("reads");
     assert_eq!((zh.width(), zh.height()), (399, 366));
     assert_eq!((zh.geo().cell_width, zh.geo().cell_height), (25.0, 25.0));
-    // int16 with nodata -9999: those cells are NaN, the rest whole metres of Zurich.
-    assert!(zh.nodata_count() > 0, "nodata cells");
-    let finite: Vec<f32> = zh
+    // int16, GDAL_NODATA -9999 (which no cell holds), no GeoKeys: whole metres of
+    // Zurich's terrain and no CRS.
+    assert_eq!(zh.nodata_count(), 0);
+    assert_eq!(zh.crs(), None);
+    let (lo, hi) = zh
         .values()
         .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    assert!(
-        finite
-            .iter()
-            .all(|v| v.fract() == 0.0 && (300.0..1000.0).contains(v))
-    );
+        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    assert_eq!((lo, hi), (393.0, 870.0));
+    assert!(zh.values().iter().all(|v| v.fract() == 0.0));
     for (name, dem) in [("mn", &mn), ("zh", &zh)] {
         for ext in ["tif", "exr"] {
             let path = dir.join(format!("{name}.{ext}"));
