@@ -75,13 +75,17 @@ fn a_square_gap_wider_than_max_edge_is_a_hole_and_the_area_is_the_true_one() {
         assert_eq!(p.holes.len(), 1, "{max_edge:?}");
         assert!(signed_area(&p.outer) > 0.0, "outer ring counter-clockwise");
         assert!(signed_area(&p.holes[0]) < 0.0, "hole clockwise");
-        // The boundary points are unjittered, so the outline is the nominal one exactly
-        // and the area is 100 x 60 less the 20 x 20 gap, up to rounding.
+        // The boundary points are unjittered, so the outer ring is the nominal one
+        // exactly, and the area is 100 x 60 less the 20 x 20 gap, except that short
+        // triangles cut the gap's corners: triangles with edges of at most max_edge
+        // between points on the gap's two sides stay within a max_edge square at each
+        // corner.
         let want = 100.0 * 60.0 - 20.0 * 20.0;
+        let m = e.max_edge().unwrap();
+        let area = e.area();
         assert!(
-            (e.area() - want).abs() < 1e-6,
-            "area {} vs {want}",
-            e.area()
+            area >= want - 1e-6 && area <= want + 4.0 * m * m,
+            "area {area} vs {want}"
         );
         for q in &pts {
             assert!(
@@ -127,20 +131,23 @@ fn the_outline_does_not_depend_on_the_order_or_duplicates_of_the_points() {
 #[test]
 fn the_norway_tile_has_an_outline_in_its_crs_around_its_points() {
     let cloud = read_points(&data("norway-32-1-472-150-76.laz"), None).expect("reads");
-    let e = trim(&cloud, None).expect("trims");
-    assert_eq!(e.crs(), cloud.crs());
-    let outside: Vec<usize> = (0..cloud.len())
-        .filter(|&i| {
-            let p = cloud.absolute(i).unwrap();
-            !e.contains(p[0], p[1])
-        })
-        .collect();
-    assert!(
-        outside.is_empty(),
-        "{} points outside: {:?}",
-        outside.len(),
-        &outside[..outside.len().min(5)]
-    );
+    let outside = |e: &Extent| {
+        (0..cloud.len())
+            .filter(|&i| {
+                let p = cloud.absolute(i).unwrap();
+                !e.contains(p[0], p[1])
+            })
+            .count()
+    };
+    // The tile's returns come in close clusters (median nearest neighbour 0.19 m, 99th
+    // percentile 1.06 m), so the default limit (0.76 m) leaves the sparse parts out:
+    // 517 of 5,658 points.
+    let d = trim(&cloud, None).expect("trims");
+    assert_eq!(d.crs(), cloud.crs());
+    assert!(outside(&d) < cloud.len() / 10, "{} outside", outside(&d));
+    // A limit of a few of the widest spacings keeps every point.
+    let e = trim(&cloud, Some(5.0)).expect("trims");
+    assert_eq!(outside(&e), 0);
     let [x0, y0, x1, y1] = e.bounds();
     let area = e.area();
     assert!(area > 0.0 && area <= (x1 - x0) * (y1 - y0), "area {area}");
