@@ -80,7 +80,7 @@ pub fn sample(
     let [u0, u1, v0, v1] = surface.domain();
     let [ox, oy, oz] = georef.origin;
     let (k0, j_top, cols, rows) = aligned(ox + u0, ox + u1, oy + v0, oy + v1, resolution);
-    if !(cols * rows <= MAX_CELLS as f64) {
+    if cols * rows > MAX_CELLS as f64 {
         return Err(SampleError::TooManyCells {
             resolution,
             columns: cols,

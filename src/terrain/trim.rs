@@ -530,7 +530,7 @@ impl EdgeIndex {
     }
 
     fn contains(&self, polygons: &[Polygon], p: [f64; 2]) -> bool {
-        if !(p[1] >= self.y0 && p[1] <= self.y1) || !p[0].is_finite() {
+        if !(p[1] >= self.y0 && p[1] <= self.y1 && p[0].is_finite()) {
             return false;
         }
         let ring = |ri: usize| -> &Ring {

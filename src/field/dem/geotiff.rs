@@ -122,7 +122,6 @@ impl Dem {
         dir.write_tag(Tag::Unknown(GDAL_NODATA), NODATA)
             .map_err(tiff_err)?;
         image.write_data(&self.values).map_err(tiff_err)?;
-        drop(enc);
         let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
         file.sync_all().map_err(io_err)
     }
