@@ -10,7 +10,7 @@
 //! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
 //! - [`georef`]: [`Georef`], the origin and CRS a fitted surface carries in its `.lr` file.
 //! - [`las`]: LAS and LAZ through the `las` crate, with the CRS from the header's VLRs.
-//! - [`trim`]: [`Extent`], the outline of the data (a concave hull with holes).
+//! - [`trim`](mod@trim): [`Extent`], the outline of the data (a concave hull with holes).
 //! - [`geojson`]: an [`Extent`] as GeoJSON, written and read.
 //! - [`grid`]: a surface sampled to a [`crate::field::Dem`] on an aligned grid.
 
