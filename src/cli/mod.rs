@@ -7,12 +7,14 @@ pub mod compare;
 mod demo;
 mod figures;
 mod fit;
+mod grid;
 mod levels;
 mod lr;
 mod pick;
 mod render;
 mod synth;
 mod tess;
+mod trim;
 
 use std::process::ExitCode;
 
@@ -79,6 +81,14 @@ enum Command {
     /// Make a synthetic multibeam survey of a migrating dune field, with its truth.
     #[command(after_help = synth::EXAMPLES)]
     Synth(synth::SynthArgs),
+    /// The outline of a point cloud (a concave hull with holes where the data has
+    /// gaps) as GeoJSON.
+    #[command(after_help = trim::EXAMPLES)]
+    Trim(trim::TrimArgs),
+    /// Sample a fitted surface to a DEM (GeoTIFF or EXR) on a grid aligned to the
+    /// resolution, nodata outside the surface and the trim extent.
+    #[command(after_help = grid::EXAMPLES)]
+    Grid(grid::GridArgs),
 }
 
 /// What can go wrong in a subcommand, said so that a user can act on it.
@@ -148,6 +158,12 @@ pub enum CliError {
     /// A synthetic survey could not be made or written.
     #[error("{0}")]
     Synth(#[from] crate::terrain::synth::SynthError),
+    /// The `trim` subcommand failed.
+    #[error("{0}")]
+    Trim(#[from] trim::TrimCliError),
+    /// The `grid` subcommand failed.
+    #[error("{0}")]
+    Grid(#[from] grid::GridCliError),
 }
 
 /// Runs the parsed command line; the exit code says whether a check held.
@@ -165,6 +181,8 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Pick(args) => pick::run(args),
         Command::Compare(args) => Ok(compare::run(args)?),
         Command::Synth(args) => synth::run(args),
+        Command::Trim(args) => Ok(trim::run(args)?),
+        Command::Grid(args) => Ok(grid::run(args)?),
     }
 }
 
