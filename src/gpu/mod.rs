@@ -24,6 +24,7 @@ pub mod points;
 pub mod program;
 pub mod scene;
 pub mod surface;
+pub mod surface_overlay;
 pub mod surface_stages;
 pub mod target;
 

@@ -8,7 +8,10 @@
 //! 1. the edge pass, a compute shader with one invocation per grid edge, writes the edge
 //!    level buffer; `glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT)` makes it visible to
 //! 2. the patches, `GL_PATCHES` with `GL_PATCH_VERTICES` 4, whose control stage reads
-//!    its four outer levels from that buffer.
+//!    its four outer levels from that buffer;
+//! 3. where the layer has overlays ([`crate::surface::overlay`]), the outlines
+//!    ([`super::surface_overlay`]), then the wireframe (the patches again, in line
+//!    polygon mode, with [`WIRE_FRAGMENT_SHADER`]).
 //!
 //! The buffers are uploaded exactly as [`crate::surface::SurfaceBuffers`] and
 //! [`crate::surface::PatchGrid`] hold them, as std430 shader storage buffers:
@@ -54,6 +57,9 @@ pub const CONTROL_SHADER: &str = include_str!("shaders/surface.tesc");
 pub const EVALUATION_SHADER: &str = include_str!("shaders/surface.tese");
 /// Fragment stage source without the colour map and the shading.
 pub const FRAGMENT_SHADER: &str = include_str!("shaders/surface.frag");
+/// The wireframe's fragment stage (the overlay `triangles`), replacing
+/// [`FRAGMENT_SHADER`] on the surface program's second draw.
+pub const WIRE_FRAGMENT_SHADER: &str = include_str!("shaders/surface_wire.frag");
 /// The edge pass (compute) without the shared arithmetic.
 pub const EDGE_PASS_SHADER: &str = include_str!("shaders/surface_edges.comp");
 /// The level-of-detail bound the edge pass and the control stage share (the twin of
@@ -103,11 +109,6 @@ pub(super) fn build_programs(
     capture: bool,
 ) -> Result<Programs, GpuError> {
     check_limits(ctx, capture)?;
-    let define = if capture {
-        "#define CAPTURE_STAGES\n"
-    } else {
-        ""
-    };
     let shared = format!("{TRANSFORM_GLSL}{BOUND_GLSL}");
     let edge_source = spliced(EDGE_PASS_SHADER, &shared);
     let edges = objects.adopt_program(super::program::link(
@@ -116,9 +117,27 @@ pub(super) fn build_programs(
         &[(glow::COMPUTE_SHADER, "surface edge pass", &edge_source)],
         &[],
     )?);
+    let fragment = spliced(FRAGMENT_SHADER, &format!("{COLORMAP_GLSL}{PHONG_GLSL}"));
+    let patches = link_patches(ctx, objects, capture, "surface", &fragment)?;
+    Ok(Programs { edges, patches })
+}
+
+/// Links the patch program's vertex, control and evaluation stages with `fragment`.
+fn link_patches(
+    ctx: &GlContext,
+    objects: &mut Objects<'_>,
+    capture: bool,
+    name: &'static str,
+    fragment: &str,
+) -> Result<glow::Program, GpuError> {
+    let define = if capture {
+        "#define CAPTURE_STAGES\n"
+    } else {
+        ""
+    };
+    let shared = format!("{TRANSFORM_GLSL}{BOUND_GLSL}");
     let control = spliced(CONTROL_SHADER, &format!("{define}{shared}"));
     let evaluation = spliced(EVALUATION_SHADER, &format!("{define}{TRANSFORM_GLSL}"));
-    let fragment = spliced(FRAGMENT_SHADER, &format!("{COLORMAP_GLSL}{PHONG_GLSL}"));
     let stages: [(u32, &'static str, &str); 4] = [
         (glow::VERTEX_SHADER, "surface vertex", VERTEX_SHADER),
         (
@@ -131,11 +150,10 @@ pub(super) fn build_programs(
             "surface tessellation evaluation",
             &evaluation,
         ),
-        (glow::FRAGMENT_SHADER, "surface fragment", &fragment),
+        (glow::FRAGMENT_SHADER, "surface fragment", fragment),
     ];
     let feedback: &[&str] = if capture { &FEEDBACK_VARYINGS } else { &[] };
-    let patches = objects.adopt_program(super::program::link(ctx, "surface", &stages, feedback)?);
-    Ok(Programs { edges, patches })
+    Ok(objects.adopt_program(super::program::link(ctx, name, &stages, feedback)?))
 }
 
 fn check_limits(ctx: &GlContext, capture: bool) -> Result<(), GpuError> {
@@ -505,14 +523,56 @@ pub fn draw_surface(ctx: &GlContext, layer: &SurfaceLayer) -> Result<(), GpuErro
         let uploaded = upload(ctx, &mut objects, layer)?;
         run_edge_pass(ctx, &programs, layer, &uploaded)?;
         bind_patches(ctx, &mut objects, &programs, layer, &uploaded)?;
-        for range in batches(layer) {
-            draw_range(gl, programs.patches, &range);
+        let ranges = batches(layer);
+        for range in &ranges {
+            draw_range(gl, programs.patches, range);
         }
         ctx.check_error(&format!("drawing {} surface patches", layer.num_patches()))?;
         gl.use_program(None);
         gl.bind_vertex_array(None);
+        if let Some(o) = &layer.overlay {
+            super::surface_overlay::draw_lines(ctx, layer, o)?;
+            if let Some(color) = o.triangles {
+                bind_patches(ctx, &mut objects, &programs, layer, &uploaded)?;
+                draw_wire(ctx, &mut objects, layer, &uploaded, &ranges, color)?;
+                gl.use_program(None);
+                gl.bind_vertex_array(None);
+            }
+        }
     }
     Ok(())
+}
+
+/// The wireframe: the patches drawn again, in `ranges`, with the wire fragment stage,
+/// the overlay's depth-biased projection and `glPolygonMode(GL_FRONT_AND_BACK,
+/// GL_LINE)`, which is restored to `GL_FILL` after.
+///
+/// # Safety
+/// The context must be current and [`bind_patches`] done.
+unsafe fn draw_wire(
+    ctx: &GlContext,
+    objects: &mut Objects<'_>,
+    layer: &SurfaceLayer,
+    uploaded: &Uploaded,
+    ranges: &[Range<usize>],
+    color: [f32; 4],
+) -> Result<(), GpuError> {
+    let gl = ctx.gl();
+    let wire = link_patches(ctx, objects, false, "surface wireframe", WIRE_FRAGMENT_SHADER)?;
+    let proj = layer.overlay.as_ref().map_or(layer.uniforms.proj, |o| o.proj);
+    // SAFETY: as the caller promises; the program is held by `objects`.
+    unsafe {
+        set_uniforms(gl, wire, layer, uploaded.offsets);
+        let loc = |name: &str| gl.get_uniform_location(wire, name);
+        gl.uniform_matrix_4_f32_slice(loc("u_proj").as_ref(), false, &proj.to_cols_array());
+        gl.uniform_4_f32_slice(loc("u_color").as_ref(), &color);
+        gl.polygon_mode(glow::FRONT_AND_BACK, glow::LINE);
+        for range in ranges {
+            draw_range(gl, wire, range);
+        }
+        gl.polygon_mode(glow::FRONT_AND_BACK, glow::FILL);
+    }
+    ctx.check_error("drawing the surface's wireframe")
 }
 
 /// Draws `layer` alone on a `width x height` framebuffer cleared to `background` and

@@ -233,7 +233,7 @@ fn shade_tile<P: Program>(
                 let r = 1.0 / s;
                 let p = [q[0] * r, q[1] * r];
                 let varyings = interpolate(&[v[0], v[1]], &p);
-                emit(x, y, z, &varyings, s, true, prim.primitive_id);
+                emit(x, y, z, &varyings, s, prim.front_facing, prim.primitive_id);
             }),
             Shape::Point(point) => point.rasterize(rect, |x, y| {
                 // GL 4.6 section 14.4: every fragment of a point takes the vertex's values.

@@ -6,7 +6,7 @@
 //! yields a [`PatchGeometry`] and the draw keeps them in submission order.
 
 use super::clip::{ClipPlanes, ClipVertex, MAX_CLIPPED, point_inside};
-use super::{Draw, Program, State, Stats, Varyings};
+use super::{Draw, PolygonMode, Program, State, Stats, Varyings};
 use crate::raster::{FillRule, Line, MAX_WINDOW_COORD, Point, Rect, Triangle};
 use crate::tess::{Mode, PrimitiveKind, TessCache, TessParams};
 
@@ -59,6 +59,7 @@ pub(crate) struct Fixed {
     pub fill_rule: FillRule,
     pub cull_back: bool,
     pub point_size: f32,
+    pub polygon_mode: PolygonMode,
 }
 
 impl Fixed {
@@ -79,6 +80,7 @@ impl Fixed {
             fill_rule: state.fill_rule,
             cull_back: state.cull_back,
             point_size: state.point_size,
+            polygon_mode: state.polygon_mode,
         }
     }
 
@@ -273,13 +275,43 @@ pub(crate) fn patch_geometry<P: Program>(
 }
 
 /// Sets up a triangle of window vertices, applying face culling (GL 4.6 section
-/// 14.6.1: the facing is the sign of the window-space area, counter-clockwise front).
+/// 14.6.1: the facing is the sign of the window-space area, counter-clockwise front),
+/// as its area or, in [`PolygonMode::Line`], as its three edges.
 fn push_triangle(out: &mut PatchGeometry, fixed: &Fixed, idx: [u32; 3], patch: u32) {
     let p = idx.map(|i| {
         let v = &out.vertices[i as usize];
         [v.x, v.y]
     });
-    let Some(tri) = Triangle::setup(p, fixed.fill_rule) else {
+    let tri = Triangle::setup(p, fixed.fill_rule);
+    if fixed.polygon_mode == PolygonMode::Line {
+        // A zero-area triangle has no facing to cull by; GL draws its edges all the same.
+        let front_facing = tri.is_none_or(|t| t.counter_clockwise());
+        if fixed.cull_back && !front_facing {
+            return;
+        }
+        let mut any = false;
+        for k in 0..3 {
+            let (a, b) = (idx[k], idx[(k + 1) % 3]);
+            let Some(line) = Line::setup(p[k], p[(k + 1) % 3]) else {
+                continue;
+            };
+            let bounds = line.bounds().intersect(&fixed.screen);
+            if bounds.is_empty() {
+                continue;
+            }
+            any = true;
+            out.primitives.push(Primitive {
+                shape: Shape::Line(line),
+                vertices: [a, b, b],
+                front_facing,
+                primitive_id: patch,
+                bounds,
+            });
+        }
+        out.stats.triangles_rasterized += u64::from(any);
+        return;
+    }
+    let Some(tri) = tri else {
         return;
     };
     let front_facing = tri.counter_clockwise();

@@ -158,6 +158,27 @@ pub struct State {
     pub point_size: f32,
     /// Which edges own the pixel centres on them; see [`crate::raster::triangle`].
     pub fill_rule: FillRule,
+    /// `glPolygonMode(GL_FRONT_AND_BACK, ...)`: how triangles are rasterized.
+    pub polygon_mode: PolygonMode,
+}
+
+/// `glPolygonMode`'s two modes that the programs use.
+///
+/// In [`PolygonMode::Line`] a triangle that survives clipping and face culling is drawn
+/// as its three edges, `(v0, v1)`, `(v1, v2)`, `(v2, v0)` in its emission order, each a
+/// line of [`crate::raster::line`] with the line rules (depth and varyings interpolated
+/// along the line, GL 4.6 section 14.6.4). The edges of a triangle of zero area after
+/// snapping are drawn too: GL decides a polygon's mode before it rasterizes its area.
+/// The pieces of a triangle cut by the near or far plane are drawn as the fan the
+/// clipper makes, diagonals included (GL draws the clipped polygon's outline): the
+/// guard band keeps the side planes from cutting anything.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PolygonMode {
+    /// `GL_FILL`: the triangle's area.
+    #[default]
+    Fill,
+    /// `GL_LINE`: the triangle's edges.
+    Line,
 }
 
 impl Default for State {
@@ -168,6 +189,7 @@ impl Default for State {
             cull_back: false,
             point_size: 1.0,
             fill_rule: FillRule::TopLeft,
+            polygon_mode: PolygonMode::Fill,
         }
     }
 }

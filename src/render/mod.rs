@@ -7,10 +7,12 @@
 //! only in who runs the stages, and [`crate::check`] puts them side by side.
 
 use crate::layers::Layers;
-use crate::pipeline::{self, State, Stats};
+use crate::pipeline::{self, Draw, PolygonMode, State, Stats};
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
-use crate::surface::edge_pass;
+use crate::surface::overlay::stages::LinesUniforms;
+use crate::surface::overlay::{LinesProgram, WireProgram};
+use crate::surface::{SurfaceLayer, edge_pass};
 
 /// The oracle's picture of a scene.
 pub struct CpuFrame {
@@ -20,8 +22,8 @@ pub struct CpuFrame {
     pub stats: Stats,
 }
 
-/// Draws the scene's prepared layers: the surface (its edge pass, then its patches),
-/// the points, then the glyphs.
+/// Draws the scene's prepared layers: the surface (its edge pass, then its patches,
+/// then its overlays), the points, then the glyphs.
 ///
 /// # Panics
 /// If the scene's image size is outside `1..=`[`crate::raster::MAX_IMAGE_SIDE`], which
@@ -38,6 +40,7 @@ pub fn render(scene: &Scene, layers: Layers<'_>) -> CpuFrame {
         let levels = edge_pass::run(&layer.grid.edges, &layer.uniforms);
         let program = layer.program(&levels);
         stats += pipeline::draw(&mut framebuffer, &State::default(), &layer.draw(&program));
+        stats += draw_overlay(&mut framebuffer, layer, &levels);
     }
     if let Some(layer) = layers.points {
         let program = layer.program();
@@ -48,4 +51,46 @@ pub fn render(scene: &Scene, layers: Layers<'_>) -> CpuFrame {
         stats += pipeline::draw(&mut framebuffer, &State::default(), &layer.draw(&program));
     }
     CpuFrame { framebuffer, stats }
+}
+
+/// The surface's overlays over it: each set of outlines, then the wireframe (the
+/// surface program again, in line mode, with the depth-biased projection).
+fn draw_overlay(fb: &mut Framebuffer, layer: &SurfaceLayer, levels: &[f32]) -> Stats {
+    let mut stats = Stats::default();
+    let Some(o) = &layer.overlay else {
+        return stats;
+    };
+    for lines in &o.lines {
+        let program = LinesProgram {
+            uniforms: LinesUniforms {
+                view: layer.uniforms.view,
+                proj: o.proj,
+                color: lines.color,
+            },
+        };
+        let draw = Draw {
+            program: &program,
+            input: &lines.vertices,
+            vertices: lines.vertices.len() as u32,
+            instances: 1,
+        };
+        stats += pipeline::draw(fb, &State::default(), &draw);
+    }
+    if let Some(color) = o.triangles {
+        let mut surface = layer.program(levels);
+        surface.uniforms.proj = o.proj;
+        let wire = WireProgram { surface, color };
+        let state = State {
+            polygon_mode: PolygonMode::Line,
+            ..State::default()
+        };
+        let draw = Draw {
+            program: &wire,
+            input: &(),
+            vertices: 4 * layer.num_patches() as u32,
+            instances: 1,
+        };
+        stats += pipeline::draw(fb, &state, &draw);
+    }
+    stats
 }

@@ -22,6 +22,8 @@
 //! - [`settings`]: the scene's `[surface]` table and [`prepare`].
 //! - [`mesh`]: the emitted triangles kept, for tests and figures; [`raycast`]: the exact
 //!   picture of a height field, the reference they are measured against.
+//! - [`overlay`]: element outlines, patch outlines and the wireframe (`overlay = [...]`),
+//!   drawn over the surface by both paths.
 //! - [`points`]: the survey's points drawn against the surface, coloured by their
 //!   error (a program of its own, drawn after the surface).
 //! - [`samples`]: built-in surfaces (analytic dunes, a lidar DEM) made by
@@ -37,6 +39,7 @@ pub mod edge_pass;
 pub mod evaluate;
 pub mod grid;
 pub mod mesh;
+pub mod overlay;
 pub mod points;
 pub mod program;
 pub mod raycast;

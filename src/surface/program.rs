@@ -105,6 +105,8 @@ pub struct SurfaceLayer {
     pub grid: PatchGrid,
     /// The draw's uniforms.
     pub uniforms: SurfaceUniforms,
+    /// The outlines and the wireframe drawn over it, where the scene asks for them.
+    pub overlay: Option<super::overlay::SurfaceOverlay>,
 }
 
 impl SurfaceLayer {

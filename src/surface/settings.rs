@@ -10,6 +10,7 @@
 //! color_map = "viridis"
 //! range = "auto"           # or [min, max]: the control points' height range by default
 //! patches = [16, 12]       # the base patch grid; default: about 2 x 2 knot cells each
+//! overlay = ["elements", "patches", "triangles"]   # drawn over it; default none
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -19,6 +20,7 @@ use serde::Deserialize;
 
 use super::buffers::{BufferError, SurfaceBuffers};
 use super::grid::{MAX_PATCHES_PER_SIDE, PatchGrid};
+use super::overlay::{self, OVERLAY_NAMES, Overlays};
 use super::program::{SurfaceLayer, SurfaceUniforms};
 use crate::color::{ColorMap, Range};
 use crate::glyph::RangeSpec;
@@ -52,6 +54,11 @@ pub struct SurfaceParams {
     /// The base patch grid before the view's subdivision. Default: about two knot cells
     /// per patch in each direction, at most 256.
     pub patches: Option<[u32; 2]>,
+    /// The outlines and the wireframe drawn over the surface ([`super::overlay`]).
+    /// Default none. Read by [`SurfaceSettings::from_table`] itself, so that an unknown
+    /// entry's error names the key and what it accepts.
+    #[serde(skip)]
+    pub overlay: Overlays,
 }
 
 impl Default for SurfaceParams {
@@ -62,6 +69,7 @@ impl Default for SurfaceParams {
             color_map: ColorMap::Viridis,
             range: RangeSpec::Auto,
             patches: None,
+            overlay: Overlays::default(),
         }
     }
 }
@@ -181,13 +189,23 @@ impl SurfaceSettings {
             }
             None => return Err(SurfaceLayerError::MissingFile { path: path_buf() }),
         };
-        let params: SurfaceParams =
+        let overlay = match table.remove("overlay") {
+            Some(v) => Overlays::parse(&v).map_err(|()| SurfaceLayerError::Domain {
+                path: path_buf(),
+                field: "overlay",
+                value: v.to_string(),
+                expected: OVERLAY_NAMES,
+            })?,
+            None => Overlays::default(),
+        };
+        let mut params: SurfaceParams =
             toml::Value::Table(table)
                 .try_into()
                 .map_err(|source| SurfaceLayerError::Settings {
                     path: path_buf(),
                     source,
                 })?;
+        params.overlay = overlay;
         if !(params.tolerance_px.is_finite() && params.tolerance_px > 0.0) {
             return Err(SurfaceLayerError::Domain {
                 path: path_buf(),
@@ -312,10 +330,15 @@ pub fn prepare_layer(
     let mut u = uniforms(b, params, scene, base);
     let grid = PatchGrid::for_view(b, base, &u);
     u.grid = grid.n;
+    let overlay = (!params.overlay.is_empty()).then(|| {
+        let levels = super::edge_pass::run(&grid.edges, &u);
+        overlay::prepare(b, &grid, &u, &levels, params.overlay)
+    });
     SurfaceLayer {
         buffers: Arc::clone(b),
         grid,
         uniforms: u,
+        overlay: overlay.flatten(),
     }
 }
 

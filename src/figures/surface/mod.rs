@@ -140,6 +140,7 @@ impl Fig2 {
                 max: hi + 0.2 * (hi - lo),
             },
             patches: None,
+            overlay: Default::default(),
         };
         prepare_layer(&self.buffers, &params, &self.scene)
     }
