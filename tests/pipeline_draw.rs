@@ -511,10 +511,12 @@ fn isolines_draw_one_pixel_per_column_per_line() {
     let mut fb = Framebuffer::new(w, h, BG).unwrap();
     let stats = run(&mut fb, &no_depth(), &program, 1);
     assert_eq!(stats.lines_in, 32);
-    // Lines at v = 0, 1/4, 1/2, 3/4: window rows 0, 16, 32, 48; segments meet without
-    // sharing a column.
-    assert_eq!(stats.fragments_shaded, 4 * w as u64);
-    for y in [0, 16, 32, 48] {
+    // Lines at v = 0, 1/4, 1/2, 3/4: window y 0, 16, 32, 48, each on a row boundary,
+    // which the pipeline's lower-left rule (as llvmpipe) gives to the row below: rows
+    // 15, 31, 47, and the first line's row -1 is off the framebuffer. Segments meet
+    // without sharing a column.
+    assert_eq!(stats.fragments_shaded, 3 * w as u64);
+    for y in [15, 31, 47] {
         assert!((0..w).all(|x| fb.ids()[fb.index(x, y)] == 1), "row {y}");
     }
 }

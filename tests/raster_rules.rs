@@ -312,3 +312,36 @@ fn writing_into_a_missing_directory_names_the_file() {
     let err = fb.write_png(path).unwrap_err().to_string();
     assert!(err.contains("/nonexistent-dunetess-dir/out.png"), "{err}");
 }
+
+/// At a pixel boundary the default rule sends a line's pixel up (or right), the
+/// pipeline's lower-left rule down (or left); elsewhere the two agree.
+#[test]
+fn line_ties_go_up_by_default_and_lower_left_in_the_pipeline() {
+    use dunetess::raster::LineTies;
+    let pixels = |p0: [f32; 2], p1: [f32; 2], ties| {
+        let mut v = Vec::new();
+        Line::setup_with(p0, p1, ties)
+            .unwrap()
+            .rasterize(Rect::new(0, 0, 64, 64), |x, y, _| v.push((x, y)));
+        v
+    };
+    // Horizontal on the boundary between rows 9 and 10, vertical between columns 4 and 5.
+    let (h0, h1, v0, v1) = ([2.5, 10.0], [8.5, 10.0], [5.0, 3.5], [5.0, 9.5]);
+    assert!(pixels(h0, h1, LineTies::Up).iter().all(|p| p.1 == 10));
+    assert!(pixels(h0, h1, LineTies::LowerLeft).iter().all(|p| p.1 == 9));
+    assert!(pixels(v0, v1, LineTies::Up).iter().all(|p| p.0 == 5));
+    assert!(pixels(v0, v1, LineTies::LowerLeft).iter().all(|p| p.0 == 4));
+    // Reversed, the same rows and columns.
+    assert!(pixels(h1, h0, LineTies::LowerLeft).iter().all(|p| p.1 == 9));
+    assert!(pixels(v1, v0, LineTies::LowerLeft).iter().all(|p| p.0 == 4));
+    // Off the boundaries both rules give the same pixels.
+    let (a, b) = ([1.3, 2.7], [40.2, 17.9]);
+    assert_eq!(
+        pixels(a, b, LineTies::Up),
+        pixels(a, b, LineTies::LowerLeft)
+    );
+    assert_eq!(
+        pixels(b, a, LineTies::Up),
+        pixels(b, a, LineTies::LowerLeft)
+    );
+}

@@ -102,7 +102,7 @@ fn outlines_lie_on_the_surface_along_element_sides_and_grid_lines() {
     let o = layer.overlay.as_ref().unwrap();
     assert!(o.triangles.is_none());
     assert_eq!(o.lines.len(), 2);
-    let [patches, elements] = [&o.lines[0], &o.lines[1]];
+    let [elements, patches] = [&o.lines[0], &o.lines[1]];
     let b = &layer.buffers;
     let [lo, hi] = b.height_range;
     // The twin's f32 evaluation: a few ULPs of the heights' magnitude.
@@ -111,7 +111,10 @@ fn outlines_lie_on_the_surface_along_element_sides_and_grid_lines() {
     let mut z = [0.0f64; 1];
     for v in elements.vertices.iter().chain(&patches.vertices) {
         let (x, y) = (f64::from(v.position.x), f64::from(v.position.y));
-        assert!(eval.evaluate_into(x, y, 0, &mut z), "({x}, {y}) outside the domain");
+        assert!(
+            eval.evaluate_into(x, y, 0, &mut z),
+            "({x}, {y}) outside the domain"
+        );
         worst = worst.max((v.position.z - z[0] as f32).abs());
     }
     assert!(worst <= bound, "{worst} > {bound}");
@@ -179,7 +182,11 @@ fn overlay_pixels(with: &Framebuffer, without: &Framebuffer) -> [usize; 3] {
             .position(|c| c == a)
             .unwrap_or_else(|| panic!("pixel {i}: {a:?} over {b:?} is no overlay's colour"));
         n[k] += 1;
-        assert!(with.ids()[i] >= SURFACE_IDS, "pixel {i}: id {}", with.ids()[i]);
+        assert!(
+            with.ids()[i] >= SURFACE_IDS,
+            "pixel {i}: id {}",
+            with.ids()[i]
+        );
     }
     n
 }
@@ -233,7 +240,12 @@ fn element_outlines_land_where_the_camera_puts_them() {
         }
     }
     assert!(checked > 500, "{checked}");
-    assert!(missed.is_empty(), "{} of {checked}: {:?}", missed.len(), &missed[..missed.len().min(8)]);
+    assert!(
+        missed.is_empty(),
+        "{} of {checked}: {:?}",
+        missed.len(),
+        &missed[..missed.len().min(8)]
+    );
 }
 
 /// The wireframe draws every triangle's three edges: from above, the wire pixels are
@@ -247,7 +259,10 @@ fn the_wireframe_outlines_the_triangles_drawn() {
     let n = overlay_pixels(&frame.framebuffer, &plain);
     let triangles = frame.stats.triangles_rasterized / 2;
     eprintln!("{} wire pixels for {triangles} triangles", n[0]);
-    assert!(n[0] as u64 > triangles && n[1] + n[2] == 0, "{n:?}, {triangles}");
+    assert!(
+        n[0] as u64 > triangles && n[1] + n[2] == 0,
+        "{n:?}, {triangles}"
+    );
 }
 
 /// One overlay at a time through both paths: the pixels of overlay colour on one path
@@ -255,17 +270,36 @@ fn the_wireframe_outlines_the_triangles_drawn() {
 /// images within the golden scene's bounds.
 #[test]
 fn each_overlay_on_the_gpu_path_agrees_with_the_oracle() {
-    let Some(ctx) = context_or_skip("surface_overlay::each_overlay_on_the_gpu_path_agrees_with_the_oracle") else {
+    let Some(ctx) =
+        context_or_skip("surface_overlay::each_overlay_on_the_gpu_path_agrees_with_the_oracle")
+    else {
         return;
     };
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("surface_overlay");
     std::fs::create_dir_all(&out).unwrap();
     let mut failures = Vec::new();
     for (name, camera, keys) in [
-        ("triangles", OBLIQUE, "tolerance_px = 6.0\noverlay = [\"triangles\"]"),
-        ("patches", OBLIQUE, "tolerance_px = 6.0\noverlay = [\"patches\"]"),
+        (
+            "golden",
+            OBLIQUE,
+            "tolerance_px = 6.0\ncolor_map = \"cividis\"\noverlay = [\"elements\", \"patches\", \"triangles\"]",
+        ),
+        (
+            "triangles",
+            OBLIQUE,
+            "tolerance_px = 6.0\noverlay = [\"triangles\"]",
+        ),
+        (
+            "patches",
+            OBLIQUE,
+            "tolerance_px = 6.0\noverlay = [\"patches\"]",
+        ),
         ("elements", OBLIQUE, "overlay = [\"elements\"]"),
-        ("top-all", TOP, "tolerance_px = 4.0\noverlay = [\"elements\", \"patches\", \"triangles\"]"),
+        (
+            "top-all",
+            TOP,
+            "tolerance_px = 4.0\noverlay = [\"elements\", \"patches\", \"triangles\"]",
+        ),
     ] {
         let sc = scene(camera, keys);
         let outcome = check::run(&ctx, &sc, false).unwrap();
@@ -278,6 +312,24 @@ fn each_overlay_on_the_gpu_path_agrees_with_the_oracle() {
         let both = cpu.iter().zip(&gpu).filter(|(a, b)| **a && **b).count();
         let one = cpu.iter().zip(&gpu).filter(|(a, b)| a != b).count();
         let (cpu_far, gpu_far) = (unmatched(&cpu, &gpu, w, h), unmatched(&gpu, &cpu, w, h));
+        // Of the pixels whose ids differ, those where both paths show an overlay.
+        let prepared = layers::prepare(&sc).unwrap();
+        let cfb = render::render(&sc, prepared.layers()).framebuffer;
+        let gfb = dunetess::gpu::scene::render(&ctx, &sc, prepared.layers()).unwrap();
+        let (cm, gm) = (
+            line_mask(cfb.color().as_flattened()),
+            line_mask(gfb.color().as_flattened()),
+        );
+        let (mut ids_unequal, mut ids_on_lines) = (0usize, 0usize);
+        for i in 0..cm.len() {
+            if cfb.ids()[i] != gfb.ids()[i] {
+                ids_unequal += 1;
+                ids_on_lines += usize::from(cm[i] && gm[i]);
+            }
+        }
+        eprintln!(
+            "{name}: {ids_unequal} ids unequal, {ids_on_lines} of them where both show an overlay"
+        );
         let r = &outcome.comparison.report;
         eprintln!(
             "{name}: line pixels on both paths {both}, on one {one}, of which beyond 1 px of \
@@ -298,8 +350,10 @@ fn each_overlay_on_the_gpu_path_agrees_with_the_oracle() {
             )
             .unwrap();
         dunetess::compare::write_png(&out.join(format!("{name}.cpu.png")), &outcome.cpu).unwrap();
-        // Lines one pixel apart are the two rasterizers' rules; lines missing are not.
-        if (cpu_far + gpu_far) * 100 > both {
+        // Measured (llvmpipe, Mesa 22.3.6): 5 or 6 line pixels on one path only per
+        // overlay from the oblique camera, 43 of 27,926 from above, none farther than a
+        // pixel from the other path's lines.
+        if one * 200 > both || (cpu_far + gpu_far) * 1000 > both {
             failures.push(format!(
                 "{name}: {cpu_far} + {gpu_far} line pixels with none of the other path's near"
             ));

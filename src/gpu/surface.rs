@@ -558,8 +558,17 @@ unsafe fn draw_wire(
     color: [f32; 4],
 ) -> Result<(), GpuError> {
     let gl = ctx.gl();
-    let wire = link_patches(ctx, objects, false, "surface wireframe", WIRE_FRAGMENT_SHADER)?;
-    let proj = layer.overlay.as_ref().map_or(layer.uniforms.proj, |o| o.proj);
+    let wire = link_patches(
+        ctx,
+        objects,
+        false,
+        "surface wireframe",
+        WIRE_FRAGMENT_SHADER,
+    )?;
+    let proj = layer
+        .overlay
+        .as_ref()
+        .map_or(layer.uniforms.proj, |o| o.proj);
     // SAFETY: as the caller promises; the program is held by `objects`.
     unsafe {
         set_uniforms(gl, wire, layer, uploaded.offsets);

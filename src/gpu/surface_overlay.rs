@@ -46,7 +46,11 @@ fn build_lines_program(ctx: &GlContext) -> Result<glow::Program, GpuError> {
             "overlay lines tessellation evaluation",
             &evaluation,
         ),
-        (glow::FRAGMENT_SHADER, "overlay lines fragment", FRAGMENT_SHADER),
+        (
+            glow::FRAGMENT_SHADER,
+            "overlay lines fragment",
+            FRAGMENT_SHADER,
+        ),
     ];
     super::program::link(ctx, "overlay lines", &stages, &[])
 }

@@ -7,7 +7,7 @@
 
 use super::clip::{ClipPlanes, ClipVertex, MAX_CLIPPED, point_inside};
 use super::{Draw, PolygonMode, Program, State, Stats, Varyings};
-use crate::raster::{FillRule, Line, MAX_WINDOW_COORD, Point, Rect, Triangle};
+use crate::raster::{FillRule, Line, LineTies, MAX_WINDOW_COORD, Point, Rect, Triangle};
 use crate::tess::{Mode, PrimitiveKind, TessCache, TessParams};
 
 /// A vertex after the perspective divide and the viewport transform.
@@ -235,7 +235,9 @@ pub(crate) fn patch_geometry<P: Program>(
                     &out.vertices[ends[0] as usize],
                     &out.vertices[ends[1] as usize],
                 );
-                if let Some(line) = Line::setup([wa.x, wa.y], [wb.x, wb.y]) {
+                if let Some(line) =
+                    Line::setup_with([wa.x, wa.y], [wb.x, wb.y], LineTies::LowerLeft)
+                {
                     let bounds = line.bounds().intersect(&fixed.screen);
                     if !bounds.is_empty() {
                         out.primitives.push(Primitive {
@@ -292,7 +294,7 @@ fn push_triangle(out: &mut PatchGeometry, fixed: &Fixed, idx: [u32; 3], patch: u
         let mut any = false;
         for k in 0..3 {
             let (a, b) = (idx[k], idx[(k + 1) % 3]);
-            let Some(line) = Line::setup(p[k], p[(k + 1) % 3]) else {
+            let Some(line) = Line::setup_with(p[k], p[(k + 1) % 3], LineTies::LowerLeft) else {
                 continue;
             };
             let bounds = line.bounds().intersect(&fixed.screen);

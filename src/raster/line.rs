@@ -10,12 +10,27 @@
 //!   excluded, in the direction of travel), so the segments of a strip share no pixel;
 //! - in that column the row is the one containing the line's exact y at the column
 //!   centre (`floor(y)`, computed as an exact rational on the grid); a y exactly on a row
-//!   boundary goes to the row above it.
+//!   boundary goes to the row above it, and, for a y-major line, a column boundary to
+//!   the column right of it ([`LineTies::Up`], the default of [`Line::setup`]).
 //!
-//! Every decision is integer arithmetic on snapped coordinates, so a pixel's fragment
-//! does not depend on the rectangle being rasterized.
+//! [`LineTies::LowerLeft`] is the other choice at a boundary: the tie goes to the row
+//! below, or to the column on the left, as if the line were the one-pixel-wide
+//! rectangle around it rasterized with a rule that owns the rectangle's lower and left
+//! sides. Measured on llvmpipe (Mesa 22.3.6, which draws lines as such rectangles):
+//! horizontal and vertical lines on pixel boundaries land in the row below and the
+//! column to the left. The pipeline uses it, so that both paths agree at ties.
 
 use super::fixed::{ONE, Rect, centre, first_centre_at_or_after, last_centre_at_or_before, snap};
+
+/// Where a line's pixel goes when its exact minor coordinate lies on a pixel boundary.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LineTies {
+    /// To the row above, or the column to the right.
+    #[default]
+    Up,
+    /// To the row below, or the column to the left.
+    LowerLeft,
+}
 
 /// A set-up line segment.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,6 +40,8 @@ pub struct Line {
     b: [i64; 2],
     /// 0 when x is the major axis, 1 when y is.
     major: usize,
+    /// 1 where a tie on the minor axis goes to the lower pixel, else 0.
+    tie_low: i64,
     bounds: Rect,
 }
 
@@ -33,6 +50,12 @@ impl Line {
     /// length after snapping, or its coordinates are not finite or out of range.
     #[must_use]
     pub fn setup(p0: [f32; 2], p1: [f32; 2]) -> Option<Line> {
+        Line::setup_with(p0, p1, LineTies::Up)
+    }
+
+    /// [`Line::setup`] with the given rule at pixel boundaries.
+    #[must_use]
+    pub fn setup_with(p0: [f32; 2], p1: [f32; 2], ties: LineTies) -> Option<Line> {
         let a = [snap(p0[0])?, snap(p0[1])?];
         let b = [snap(p1[0])?, snap(p1[1])?];
         let (dx, dy) = ((b[0] - a[0]).abs(), (b[1] - a[1]).abs());
@@ -61,6 +84,7 @@ impl Line {
             a,
             b,
             major,
+            tie_low: i64::from(ties == LineTies::LowerLeft),
             bounds,
         })
     }
@@ -123,8 +147,9 @@ impl Line {
         loop {
             let c = centre(i);
             // Exact minor coordinate at the centre: a_n + (c - a_m) * d_n / d_m, floored
-            // to a pixel: floor((a_n * d_m + (c - a_m) * d_n) / (d_m * ONE)).
-            let num = a_n * d_m + (c - a_m) * d_n;
+            // to a pixel: floor((a_n * d_m + (c - a_m) * d_n) / (d_m * ONE)); one less
+            // in the numerator (the quantities are integers) sends a tie down instead.
+            let num = a_n * d_m + (c - a_m) * d_n - self.tie_low * d_m.signum();
             let den = d_m * ONE;
             let j = if den > 0 {
                 num.div_euclid(den)

@@ -250,7 +250,11 @@ fn curve(
 }
 
 /// Every edge of the patch grid, cut as the edge pass's level cuts it.
-fn patch_lines(buf: &SurfaceBuffersRef<'_>, grid: &PatchGrid, edge_levels: &[f32]) -> Vec<LineVertex> {
+fn patch_lines(
+    buf: &SurfaceBuffersRef<'_>,
+    grid: &PatchGrid,
+    edge_levels: &[f32],
+) -> Vec<LineVertex> {
     let [nu, nv] = grid.n.map(|n| n as usize);
     let (gu, gv) = (&grid.gu, &grid.gv);
     let mut out = Vec::new();
@@ -258,14 +262,28 @@ fn patch_lines(buf: &SurfaceBuffersRef<'_>, grid: &PatchGrid, edge_levels: &[f32
     for j in 0..=nv {
         for i in 0..nu {
             let e = i + nu * j;
-            curve(buf, grid, [gu[i], gv[j]], [gu[i + 1], gv[j]], chords(e), &mut out);
+            curve(
+                buf,
+                grid,
+                [gu[i], gv[j]],
+                [gu[i + 1], gv[j]],
+                chords(e),
+                &mut out,
+            );
         }
     }
     let along_u = nu * (nv + 1);
     for j in 0..nv {
         for i in 0..=nu {
             let e = along_u + i + (nu + 1) * j;
-            curve(buf, grid, [gu[i], gv[j]], [gu[i], gv[j + 1]], chords(e), &mut out);
+            curve(
+                buf,
+                grid,
+                [gu[i], gv[j]],
+                [gu[i], gv[j + 1]],
+                chords(e),
+                &mut out,
+            );
         }
     }
     out
@@ -273,11 +291,19 @@ fn patch_lines(buf: &SurfaceBuffersRef<'_>, grid: &PatchGrid, edge_levels: &[f32
 
 /// Chords for a piece of parameter length `len` along a direction whose second
 /// derivative the bounds' `second[k]` holds, between the elements `sides`.
-fn side_chords(b: &SurfaceBuffers, sides: [Option<u32>; 2], k: usize, len: f32, u: &SurfaceUniforms) -> u32 {
+fn side_chords(
+    b: &SurfaceBuffers,
+    sides: [Option<u32>; 2],
+    k: usize,
+    len: f32,
+    u: &SurfaceUniforms,
+) -> u32 {
     let e = sides
         .iter()
         .flatten()
-        .fold(ElementBound::empty(), |acc, &e| acc.union(&b.bounds[e as usize]));
+        .fold(ElementBound::empty(), |acc, &e| {
+            acc.union(&b.bounds[e as usize])
+        });
     let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
     let n = edge_chords(e.second[k] as f32, len, v(e.lo), v(e.hi), u);
     if n.is_nan() {

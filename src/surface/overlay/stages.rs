@@ -83,7 +83,11 @@ pub fn control() -> PatchControl<()> {
 
 /// `overlay_lines.tese`'s `main`: clip position and the patch.
 #[must_use]
-pub fn evaluate(v: &[LineStageVertex], tess_coord: [f32; 3], u: &LinesUniforms) -> (Vec4, Varyings) {
+pub fn evaluate(
+    v: &[LineStageVertex],
+    tess_coord: [f32; 3],
+    u: &LinesUniforms,
+) -> (Vec4, Varyings) {
     let p = if tess_coord[0] < 0.5 { &v[0] } else { &v[1] };
     let eye = mat_vec(&u.view, p.position.extend(1.0));
     let clip = mat_vec(&u.proj, eye);
