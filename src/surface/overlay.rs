@@ -259,31 +259,17 @@ fn patch_lines(
     let (gu, gv) = (&grid.gu, &grid.gv);
     let mut out = Vec::new();
     let chords = |e: usize| level(edge_levels[e]) as u32;
-    for j in 0..=nv {
+    for (j, &v) in gv.iter().enumerate() {
         for i in 0..nu {
             let e = i + nu * j;
-            curve(
-                buf,
-                grid,
-                [gu[i], gv[j]],
-                [gu[i + 1], gv[j]],
-                chords(e),
-                &mut out,
-            );
+            curve(buf, grid, [gu[i], v], [gu[i + 1], v], chords(e), &mut out);
         }
     }
     let along_u = nu * (nv + 1);
     for j in 0..nv {
-        for i in 0..=nu {
+        for (i, &u) in gu.iter().enumerate() {
             let e = along_u + i + (nu + 1) * j;
-            curve(
-                buf,
-                grid,
-                [gu[i], gv[j]],
-                [gu[i], gv[j + 1]],
-                chords(e),
-                &mut out,
-            );
+            curve(buf, grid, [u, gv[j]], [u, gv[j + 1]], chords(e), &mut out);
         }
     }
     out
