@@ -15,6 +15,7 @@ use dunetess::render;
 use dunetess::scene::Scene;
 use dunetess::surface::overlay::{ELEMENT_COLOR, PATCH_COLOR, TRIANGLE_COLOR};
 use dunetess::surface::{SURFACE_IDS, SurfaceLayer, SurfaceSettings};
+use proptest::prelude::*;
 
 fn golden() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("golden")
@@ -81,6 +82,41 @@ fn overlay_key_parses_and_bad_entries_name_the_key() {
                 && e.contains("\"elements\", \"patches\", \"triangles\""),
             "{bad}: {e}"
         );
+    }
+}
+
+proptest! {
+    /// Any list of names parses exactly when every name is one of the three, and then
+    /// sets exactly the named overlays; any other value is refused, never a panic.
+    #[test]
+    fn overlay_parser_accepts_exactly_lists_of_the_three_names(
+        names in proptest::collection::vec(
+            prop_oneof![
+                Just("elements".to_string()),
+                Just("patches".to_string()),
+                Just("triangles".to_string()),
+                "[a-zA-Z \"]{0,12}",
+            ],
+            0..6,
+        ),
+        other in prop_oneof![
+            Just(toml::Value::Integer(3)),
+            "[a-z]{0,8}".prop_map(toml::Value::String),
+            Just(toml::Value::Array(vec![toml::Value::Boolean(true)])),
+        ],
+    ) {
+        use dunetess::surface::overlay::Overlays;
+        let value = toml::Value::Array(names.iter().cloned().map(toml::Value::String).collect());
+        let known = ["elements", "patches", "triangles"];
+        let parsed = Overlays::parse(&value);
+        if names.iter().all(|n| known.contains(&n.as_str())) {
+            let o = parsed.unwrap();
+            let has = |n: &str| names.iter().any(|m| m == n);
+            prop_assert_eq!((o.elements, o.patches, o.triangles), (has("elements"), has("patches"), has("triangles")));
+        } else {
+            prop_assert!(parsed.is_err());
+        }
+        prop_assert!(Overlays::parse(&other).is_err());
     }
 }
 

@@ -3,9 +3,9 @@
 //! vertices per segment, drawing the very segments the CPU path draws into the bound
 //! framebuffer, with the target's state (`GL_LESS` with depth writes, no blending).
 //!
-//! The segments go in draws of `SEGMENTS_PER_DRAW` (32,000 segments), under the ~65k tessellated
-//! vertices per draw past which llvmpipe slows down; the patch travels with each vertex,
-//! so batching changes no id.
+//! The segments go in draws of 32,000 (`SEGMENTS_PER_DRAW`), under the ~65k
+//! tessellated vertices per draw past which llvmpipe slows down; the patch travels with
+//! each vertex, so batching changes no id.
 
 use glow::HasContext;
 
