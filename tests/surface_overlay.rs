@@ -242,6 +242,20 @@ fn overlays_change_only_the_pixels_they_cover() {
     eprintln!("wireframe, patch and element pixels: {n:?} of {total}");
     assert!(n.iter().all(|&k| k > 300), "{n:?}");
     assert!(n.iter().sum::<usize>() < total / 2, "{n:?}");
+    // Elsewhere the surface's own fragments stand: same colour, depth bits and id.
+    let mut untouched = 0;
+    for i in 0..total {
+        if with.color()[i] == without.color()[i] {
+            untouched += 1;
+            assert_eq!(with.ids()[i], without.ids()[i], "pixel {i}: id");
+            assert_eq!(
+                with.depth()[i].to_bits(),
+                without.depth()[i].to_bits(),
+                "pixel {i}: depth"
+            );
+        }
+    }
+    assert_eq!(untouched + n.iter().sum::<usize>(), total);
 }
 
 /// Seen from straight above nothing hides a line: every element side's segment, its
