@@ -68,18 +68,28 @@ pub struct Overlays {
 /// The entries `overlay` accepts, as the error message lists them.
 pub const OVERLAY_NAMES: &str = "a list of \"elements\", \"patches\", \"triangles\"";
 
+/// Why a value is not a list of overlays.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OverlayError {
+    /// Not an array.
+    #[error("expected {OVERLAY_NAMES}")]
+    NotAList,
+    /// An entry that is not one of the names (shown as TOML).
+    #[error("unknown entry {0}: expected {OVERLAY_NAMES}")]
+    Unknown(String),
+}
+
 impl Overlays {
-    /// The overlays named by `overlay`'s value; `Err(())` for anything but an array of
-    /// known names (the caller names the key and the scene).
-    #[allow(clippy::result_unit_err)]
-    pub fn parse(value: &toml::Value) -> Result<Overlays, ()> {
+    /// The overlays named by `overlay`'s value (the caller names the key and the scene
+    /// in its error).
+    pub fn parse(value: &toml::Value) -> Result<Overlays, OverlayError> {
         let mut o = Overlays::default();
-        for v in value.as_array().ok_or(())? {
-            match v.as_str().ok_or(())? {
-                "elements" => o.elements = true,
-                "patches" => o.patches = true,
-                "triangles" => o.triangles = true,
-                _ => return Err(()),
+        for v in value.as_array().ok_or(OverlayError::NotAList)? {
+            match v.as_str() {
+                Some("elements") => o.elements = true,
+                Some("patches") => o.patches = true,
+                Some("triangles") => o.triangles = true,
+                _ => return Err(OverlayError::Unknown(v.to_string())),
             }
         }
         Ok(o)

@@ -190,7 +190,7 @@ impl SurfaceSettings {
             None => return Err(SurfaceLayerError::MissingFile { path: path_buf() }),
         };
         let overlay = match table.remove("overlay") {
-            Some(v) => Overlays::parse(&v).map_err(|()| SurfaceLayerError::Domain {
+            Some(v) => Overlays::parse(&v).map_err(|_| SurfaceLayerError::Domain {
                 path: path_buf(),
                 field: "overlay",
                 value: v.to_string(),
