@@ -68,6 +68,9 @@ fn same_seed_same_bytes_for_any_thread_count_other_seed_other_bytes() {
             "epoch-1.laz",
             "epoch-2.laz",
             "epoch-3.laz",
+            "truth-1.tif",
+            "truth-2.tif",
+            "truth-3.tif",
             "truth.json"
         ]
     );
@@ -513,4 +516,35 @@ fn the_command_writes_a_survey() {
             .to_string_lossy()
             .starts_with('.'))
     );
+}
+
+#[test]
+fn the_true_heights_are_written_as_a_georeferenced_dem_per_epoch() {
+    let spec = small_spec();
+    let survey = generate_on(2, &spec);
+    let dir = out_dir("truth-dem");
+    synth::write_survey(&survey, &dir, Format::Xyz).unwrap();
+    for e in 0..spec.epochs {
+        let dem = dunetess::field::Dem::read_geotiff(dir.join(format!("truth-{}.tif", e + 1)))
+            .expect("the truth DEM reads");
+        assert_eq!(dem.crs(), Some(spec.crs.as_str()));
+        let g = dem.geo();
+        assert_eq!(g.left, spec.origin[0]);
+        assert_eq!(g.cell_width, spec.truth_cell);
+        for (col, row) in [
+            (0, 0),
+            (dem.width() / 2, dem.height() / 3),
+            (dem.width() - 1, dem.height() - 1),
+        ] {
+            let [x, y] = dem.cell_centre(col, row);
+            let want = survey
+                .truth
+                .height(e, x - spec.origin[0], y - spec.origin[1]) as f32;
+            assert_eq!(
+                dem.value(col, row),
+                Some(want),
+                "epoch {e}, cell ({col}, {row})"
+            );
+        }
+    }
 }

@@ -124,7 +124,8 @@ mod tests {
     fn the_grid_is_the_smallest_aligned_one_around_the_domain() {
         assert_eq!(aligned(0.5, 9.5, 2.0, 4.0, 1.0), (0.0, 4.0, 10.0, 2.0));
         assert_eq!(aligned(-3.2, 3.2, -0.1, 0.1, 2.0), (-2.0, 1.0, 4.0, 2.0));
-        // A domain of zero width on a cell edge still gets one cell.
-        assert_eq!(aligned(4.0, 4.0, 4.0, 4.0, 2.0), (2.0, 2.0, 1.0, 1.0));
+        // A domain of zero width on a cell edge still gets one cell: the one above and to
+        // the right of the edge, whose top edge is at 6 = 3 * 2.
+        assert_eq!(aligned(4.0, 4.0, 4.0, 4.0, 2.0), (2.0, 3.0, 1.0, 1.0));
     }
 }

@@ -369,7 +369,7 @@ fn median_nearest(tri: &DelaunayTriangulation<Point2<f64>>) -> f64 {
             v.out_edges()
                 .map(|e| {
                     let q = e.to().position();
-                    (p.x - q.x).hypot(p.y - q.y)
+                    libm::hypot(p.x - q.x, p.y - q.y)
                 })
                 .fold(f64::INFINITY, f64::min)
         })

@@ -27,7 +27,6 @@
 //! stream, and joined in order, so the points are the same for any thread count.
 
 use rand::RngExt;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -289,7 +288,7 @@ fn sample_line(
             // Draws happen for every beam in the same order, so the stream of a line does
             // not depend on which beams fall outside.
             let u: f64 = rng.random();
-            let n: f64 = rng.sample(StandardNormal);
+            let n = standard_normal(&mut rng);
             let spike_draw: f64 = rng.random();
             let spike_size = rng.random_range(1.0..=10.0);
             let spike_up = rng.random_bool(SPIKES_UP);
@@ -380,4 +379,14 @@ mod tests {
         assert_eq!(p.holes.len(), 2);
         assert_ne!(p, plan(&spec, &truth, 1));
     }
+}
+
+/// A standard normal draw by the Box-Muller transform, with `libm`'s logarithm and
+/// cosine so that the noise is the same bits on every machine (the determinism contract;
+/// a sampler through the platform's `exp`/`ln` would not promise that).
+fn standard_normal(rng: &mut impl rand::Rng) -> f64 {
+    // `1 - u` is in (0, 1], so the logarithm is finite.
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random();
+    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(std::f64::consts::TAU * u2)
 }

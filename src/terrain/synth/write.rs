@@ -26,6 +26,7 @@ use las::point::Classification;
 use serde_json::json;
 
 use super::{SEABED_CLASS, Survey, SynthError, Truth, spec::crs_code};
+use crate::field::dem::{Dem, GeoTransform};
 use crate::field::{Field, FieldChannels, exr};
 
 /// The point-file format.
@@ -197,6 +198,21 @@ pub fn write_survey(
             "channels": ["dx", "dy", "amplitude"],
         }));
     }
+    // The noise-free seabed of every epoch, for checking fits and DEMs against.
+    let mut truth_dems = Vec::new();
+    for e in 0..survey.epochs.len() {
+        let name = format!("truth-{}.tif", e + 1);
+        let path = dir.join(&name);
+        let tmp = Staged::temp(dir, &name).with_extension("tif");
+        staged.files.push((tmp.clone(), path.clone()));
+        truth_dem(survey, e)
+            .and_then(|dem| dem.write_geotiff(&tmp).map_err(|e| e.to_string()))
+            .map_err(|what| SynthError::Field {
+                path: path.clone(),
+                what,
+            })?;
+        truth_dems.push(json!({"epoch": e + 1, "file": name, "cell": cell}));
+    }
     let truth = json!({
         "generator": "dunetess synth",
         "frame": "local: x, y in metres from `origin`, z the height in metres (negative below sea level)",
@@ -210,6 +226,7 @@ pub fn write_survey(
         "displacement_truth": "the energy-weighted migration of the large trains: sum A_t^2 m_t / sum A_t^2 per epoch, A_t a large train's local amplitude at the mid epoch; NaN where sum A_t < 1 m",
         "epochs": epochs,
         "displacement": fields,
+        "heights": truth_dems,
     });
     let path = dir.join("truth.json");
     let tmp = Staged::temp(dir, "truth.json");
@@ -220,6 +237,31 @@ pub fn write_survey(
     })?;
     std::fs::write(&tmp, text + "\n").map_err(|source| SynthError::Io { path, source })?;
     staged.commit()
+}
+
+/// The true heights of epoch `e` at the centres of `truth_cell` cells over the extent,
+/// georeferenced in the spec's CRS.
+fn truth_dem(survey: &Survey, e: usize) -> Result<Dem, String> {
+    let spec = &survey.spec;
+    let cell = spec.truth_cell;
+    let w = (spec.extent[0] / cell).ceil().max(1.0) as usize;
+    let h = (spec.extent[1] / cell).ceil().max(1.0) as usize;
+    let mut values = Vec::with_capacity(w * h);
+    for row in 0..h {
+        // Row 0 is the north edge.
+        let y = spec.extent[1] - (row as f64 + 0.5) * cell;
+        for col in 0..w {
+            let x = (col as f64 + 0.5) * cell;
+            values.push(survey.truth.height(e, x, y) as f32);
+        }
+    }
+    let geo = GeoTransform {
+        left: spec.origin[0],
+        top: spec.origin[1] + spec.extent[1],
+        cell_width: cell,
+        cell_height: cell,
+    };
+    Dem::new(w, h, values, geo, Some(super::spec_crs(spec))).map_err(|e| e.to_string())
 }
 
 /// The GeoTIFF key directory of a projected CRS with EPSG code `code`: model type
