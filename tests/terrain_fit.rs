@@ -366,3 +366,21 @@ fn the_real_norway_lidar_ground_is_fitted_and_written_with_its_crs() {
     assert_eq!(g.origin, cloud.origin());
     assert_eq!(io::write(&back), io::write(&f.surface));
 }
+
+#[test]
+fn noise_above_the_tolerance_stops_the_refinement_before_it_fits_the_noise() {
+    // Noise with a standard deviation of the tolerance itself: a third of the points are
+    // beyond it whatever the surface, so refining on would only follow the noise.
+    let s = survey(20_000, 0.05, 0, 0.0, 9);
+    let f = fit(&s.cloud, &opts(0.05), |_| {}).expect("fits");
+    let last = f.report.iterations.last().expect("iterations");
+    assert!(
+        ["noise", "resolution"].contains(&f.report.stopped_by),
+        "{}: {last:?}",
+        f.report.stopped_by
+    );
+    // Fewer functions than half the points, and what is left is near the noise's
+    // standard deviation rather than fitted into it.
+    assert!(last.functions * 2 < s.cloud.len(), "{last:?}");
+    assert!((0.035..0.07).contains(&last.rms_error), "{last:?}");
+}
