@@ -349,6 +349,16 @@ fn clip_band(
     range
 }
 
+/// A standard normal draw by the Box-Muller transform, with `libm`'s logarithm and
+/// cosine so that the noise is the same bits on every machine (the determinism contract;
+/// a sampler through the platform's `exp`/`ln` would not promise that).
+fn standard_normal(rng: &mut impl rand::Rng) -> f64 {
+    // `1 - u` is in (0, 1], so the logarithm is finite.
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random();
+    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(std::f64::consts::TAU * u2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -379,14 +389,4 @@ mod tests {
         assert_eq!(p.holes.len(), 2);
         assert_ne!(p, plan(&spec, &truth, 1));
     }
-}
-
-/// A standard normal draw by the Box-Muller transform, with `libm`'s logarithm and
-/// cosine so that the noise is the same bits on every machine (the determinism contract;
-/// a sampler through the platform's `exp`/`ln` would not promise that).
-fn standard_normal(rng: &mut impl rand::Rng) -> f64 {
-    // `1 - u` is in (0, 1], so the logarithm is finite.
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random();
-    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(std::f64::consts::TAU * u2)
 }
