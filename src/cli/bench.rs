@@ -10,6 +10,10 @@
 //! charts of `docs/surface.md` are drawn from ([`crate::figures::surface::tradeoff`]).
 //! Where no GL implementation can be opened the sweep still runs, with the GPU column
 //! empty: the CPU numbers do not depend on it.
+//!
+//! With `--terrain-models FILE` (and no scene), regular DEMs, a TIN and LR B-spline
+//! surfaces are fitted to the same surveys and measured instead
+//! ([`super::terrain_models`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -30,8 +34,12 @@ use crate::{gpu, render};
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// The scene file (TOML).
-    pub scene: PathBuf,
+    /// The scene file (TOML); not with --terrain-models.
+    #[arg(
+        required_unless_present = "terrain_models",
+        conflicts_with = "terrain_models"
+    )]
+    pub scene: Option<PathBuf>,
     /// Timed frames per path.
     #[arg(long, default_value_t = 5)]
     pub frames: usize,
@@ -42,11 +50,22 @@ pub struct BenchArgs {
     /// picture's screen error, and write the rows to this CSV file.
     #[arg(long, value_name = "CSV")]
     pub tolerance_sweep: Option<PathBuf>,
+    /// Fit regular DEMs, a TIN and LR B-spline surfaces to the same surveys, measure
+    /// their error at held-out points, size and fitting time, and write the rows to this
+    /// CSV file.
+    #[arg(long, value_name = "CSV")]
+    pub terrain_models: Option<PathBuf>,
+    /// The folder holding the real surveys of --terrain-models.
+    #[arg(long, value_name = "DIR", default_value = "tests/data")]
+    pub terrain_data: PathBuf,
 }
 
 /// Why a tolerance sweep could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
+    /// Neither a scene nor --terrain-models.
+    #[error("a scene file is needed (or --terrain-models FILE)")]
+    NoScene,
     /// The scene has nothing the tolerance applies to.
     #[error("{}: --tolerance-sweep needs a [surface] table", .0.display())]
     NoSurface(PathBuf),
@@ -89,8 +108,15 @@ fn prepare(scene: &Scene) -> Result<crate::layers::Prepared, CliError> {
 }
 
 pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
+    if let Some(out) = &args.terrain_models {
+        super::terrain_models::run(out, &args.terrain_data)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let Some(scene_path) = args.scene.clone() else {
+        return Err(SweepError::NoScene.into());
+    };
     let frames = args.frames.max(1);
-    let scene = Scene::load(&args.scene)?;
+    let scene = Scene::load(&scene_path)?;
     if let Some(out) = &args.tolerance_sweep {
         return sweep(&args, &scene, out);
     }
@@ -126,7 +152,7 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     let cpu = median(cpu);
     println!(
         "{}: {}x{}, {} glyphs, {} triangles generated, {} rasterized, {} fragments",
-        args.scene.display(),
+        scene_path.display(),
         scene.image.width,
         scene.image.height,
         glyphs,

@@ -13,6 +13,7 @@ mod lr;
 mod pick;
 mod render;
 mod synth;
+mod terrain_models;
 mod tess;
 mod trim;
 
@@ -67,7 +68,7 @@ enum Command {
     Pick(pick::PickArgs),
     /// Time the oracle and the GPU path on the same scene, in one run.
     #[command(
-        after_help = "Examples:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5\n  dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep docs/surface-tradeoff-lidar.csv"
+        after_help = "Examples:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5\n  dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep docs/surface-tradeoff-lidar.csv\n  dunetess bench --terrain-models docs/terrain-models.csv"
     )]
     Bench(bench::BenchArgs),
     /// Compare two PNG images: exact, per-channel, position-tolerant and FLIP metrics.
@@ -164,6 +165,9 @@ pub enum CliError {
     /// The `grid` subcommand failed.
     #[error("{0}")]
     Grid(#[from] grid::GridCliError),
+    /// `bench --terrain-models` failed.
+    #[error("{0}")]
+    TerrainModels(#[from] terrain_models::TerrainModelsError),
 }
 
 /// Runs the parsed command line; the exit code says whether a check held.

@@ -19,6 +19,9 @@
 //!   surface (`surface-fig2-*.png`), and [`surface::tradeoff_chart`]: its speed against
 //!   accuracy (`surface-tradeoff*.png`) from the CSV files of `dunetess bench
 //!   --tolerance-sweep`.
+//! - [`terrain_models::write_terrain_models`]: regular DEMs, a TIN and LR surfaces by
+//!   held-out error against size and fitting time (`terrain-models.png`), from the CSV
+//!   of `dunetess bench --terrain-models`.
 //! - [`write_all`]: all of them.
 
 pub mod chart;
@@ -27,6 +30,7 @@ pub mod glyphs;
 pub mod lod;
 pub mod lr;
 pub mod surface;
+pub mod terrain_models;
 mod tess;
 
 use std::fs;
@@ -38,7 +42,7 @@ pub use tess::write_tessellation_figures;
 
 /// The CSV files in the data folder that charts are drawn from, each with its chart and
 /// the command that writes it.
-pub const CHART_SOURCES: [ChartSource; 4] = [
+pub const CHART_SOURCES: [ChartSource; 5] = [
     ChartSource {
         csv: lod::CSV_NAME,
         chart: chart::CHART_NAME,
@@ -59,6 +63,11 @@ pub const CHART_SOURCES: [ChartSource; 4] = [
         chart: surface::tradeoff_chart::LIDAR_CHART,
         command: "dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep docs/surface-tradeoff-lidar.csv",
     },
+    ChartSource {
+        csv: terrain_models::CSV_NAME,
+        chart: terrain_models::CHART_NAME,
+        command: "dunetess bench --terrain-models docs/terrain-models.csv",
+    },
 ];
 
 /// A chart drawn from a benchmark's CSV file.
@@ -73,8 +82,8 @@ pub struct ChartSource {
 }
 
 /// Writes every figure into `dir`: the tessellation figures, the glyph figures, the LOD
-/// chart, the LR figures, the surface figures and the surface's charts, and returns the
-/// written paths in that order. The charts
+/// chart, the LR figures, the surface figures, the surface's charts and the terrain
+/// models' chart, and returns the written paths in that order. The charts
 /// are drawn from the CSV files of [`CHART_SOURCES`] in `data` (`docs/` in a checkout);
 /// a chart whose file is missing is left out.
 pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
@@ -84,6 +93,7 @@ pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     written.extend(lr::write_lr_figures(dir, data)?);
     written.extend(surface::write_surface_figures(dir)?);
     written.extend(surface::tradeoff_chart::write_surface_tradeoff(dir, data)?);
+    written.extend(terrain_models::write_terrain_models(dir, data)?);
     Ok(written)
 }
 
@@ -159,6 +169,14 @@ pub enum FigureError {
         path: PathBuf,
         /// What is wrong, and where.
         source: lod::CsvError,
+    },
+    /// The terrain models' CSV does not parse.
+    #[error("{}: {source}", .path.display())]
+    ModelCsv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        source: crate::terrain::compare::ModelCsvError,
     },
     /// A surface sweep's CSV does not parse.
     #[error("{}: {source}", .path.display())]

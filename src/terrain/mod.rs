@@ -8,6 +8,8 @@
 //! - [`cloud`]: [`PointCloud`], an f64 local origin with f64 coordinates relative to it,
 //!   optional classification and the CRS; [`read_points`] dispatches on the extension.
 //! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
+//! - [`compare`](mod@compare): regular DEMs, a TIN and LR surfaces on the same points, by
+//!   held-out error against size and fitting time.
 //! - [`fit`]: [`fit::fit`], the LR B-spline approximation of a cloud to a tolerance.
 //! - [`georef`]: [`Georef`], the origin and CRS a fitted surface carries in its `.lr` file.
 //! - [`las`]: LAS and LAZ through the `las` crate, with the CRS from the header's VLRs.
@@ -17,6 +19,7 @@
 //! - [`grid`]: a surface sampled to a [`crate::field::Dem`] on an aligned grid.
 
 pub mod cloud;
+pub mod compare;
 pub mod fit;
 pub mod geojson;
 pub mod georef;

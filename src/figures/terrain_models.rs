@@ -1,0 +1,289 @@
+//! The chart of `docs/terrain.md`'s "Model no more than the scene needs",
+//! `terrain-models.png`: the held-out error of regular DEMs, a TIN and LR B-spline
+//! surfaces against their degrees of freedom and against their fitting time, one row of
+//! panels per survey, both axes logarithmic. It is drawn from the CSV that `dunetess
+//! bench --terrain-models` writes ([`crate::terrain::compare::csv`]); the same file
+//! gives the same bytes.
+//!
+//! Where the survey has a truth (the synthetic one), the error against the truth is
+//! drawn too, in a paler shade of each family's colour: held-out points carry the
+//! survey's noise, so their error cannot fall below it, while the truth shows what the
+//! model got right. A DEM that leaves more than half of the held-out points uncovered is
+//! left out of the chart (its error would be measured on the few points it covers); the
+//! table in the docs keeps it.
+
+use std::io;
+use std::path::{Path, PathBuf};
+
+use super::draw::{ACCENT, Canvas, GREY, INK, Rgba, WIRE, text_width};
+use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
+use super::{FigureError, write_png};
+use crate::terrain::compare::{Model, ModelRow, parse_csv};
+
+/// The CSV's name in the data folder.
+pub const CSV_NAME: &str = "terrain-models.csv";
+/// The chart's file name.
+pub const CHART_NAME: &str = "terrain-models.png";
+
+/// DEMs leaving more of the held-out points than this uncovered are not drawn.
+const MAX_UNCOVERED: f64 = 0.5;
+
+const GREEN: Rgba = Rgba(40, 140, 60, 255);
+
+fn color(m: Model) -> Rgba {
+    match m {
+        Model::Dem => WIRE,
+        Model::Tin => ACCENT,
+        Model::Lr => GREEN,
+    }
+}
+
+fn pale(c: Rgba) -> Rgba {
+    let mix = |v: u8| ((u16::from(v) + 2 * 255) / 3) as u8;
+    Rgba(mix(c.0), mix(c.1), mix(c.2), 255)
+}
+
+fn label(m: Model) -> &'static str {
+    match m {
+        Model::Dem => "regular dem",
+        Model::Tin => "tin (greedy)",
+        Model::Lr => "lr b-spline",
+    }
+}
+
+/// Draws the chart into `dir` from `data/terrain-models.csv`; `None` (and nothing
+/// written) when there is no such file.
+pub fn write_terrain_models(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
+    let path = data.join(CSV_NAME);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(FigureError::Read { path, source }),
+    };
+    let rows = parse_csv(&text).map_err(|source| FigureError::ModelCsv {
+        path: path.clone(),
+        source,
+    })?;
+    write_chart(dir, &rows).map(Some)
+}
+
+/// A log-log plot's data area over `[10^x0, 10^x1] x [10^y0, 10^y1]`.
+#[derive(Clone, Copy)]
+struct Axes {
+    x: f32,
+    y: f32,
+    w: f32,
+    h: f32,
+    decades: [i32; 4],
+}
+
+impl Axes {
+    fn at(&self, (vx, vy): (f64, f64)) -> (f32, f32) {
+        let [x0, x1, y0, y1] = self.decades.map(f64::from);
+        let tx = (vx.log10() - x0) / (x1 - x0);
+        let ty = (vy.log10() - y0) / (y1 - y0);
+        (
+            self.x + tx as f32 * self.w,
+            self.y + self.h - ty as f32 * self.h,
+        )
+    }
+}
+
+/// Whole decades around the positive finite values of `v`.
+fn decades(v: impl Iterator<Item = f64>) -> [i32; 2] {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+    if !lo.is_finite() {
+        return [0, 1];
+    }
+    let a = lo.log10().floor() as i32;
+    let b = (hi.log10().ceil() as i32).max(a + 1);
+    [a, b]
+}
+
+fn decade_label(e: i32) -> String {
+    if (-3..0).contains(&e) {
+        format!("{:.*}", e.unsigned_abs() as usize, 10f64.powi(e))
+    } else if (0..=4).contains(&e) {
+        format!("{:.0}", 10f64.powi(e))
+    } else {
+        format!("1e{e}")
+    }
+}
+
+/// One polyline with dots, in the order given.
+struct Line {
+    pts: Vec<(f64, f64)>,
+    color: Rgba,
+}
+
+/// Axes, decade grid and labels, then the lines.
+fn plot(c: &mut Canvas, a: Axes, lines: &[Line], x_label: &str, y_label: &str) {
+    let [x0, x1, y0, y1] = a.decades;
+    let light = Rgba(225, 225, 230, 255);
+    for e in y0..=y1 {
+        let (_, y) = a.at((10f64.powi(x0), 10f64.powi(e)));
+        c.line((a.x, y), (a.x + a.w, y), light, 1.0);
+        let l = decade_label(e);
+        c.text(a.x - 8.0 - text_width(&l, TEXT), y - 7.0, TEXT, &l, INK);
+    }
+    for e in x0..=x1 {
+        let (x, _) = a.at((10f64.powi(e), 10f64.powi(y0)));
+        c.line((x, a.y), (x, a.y + a.h), light, 1.0);
+        c.line((x, a.y + a.h), (x, a.y + a.h + 5.0), INK, 1.0);
+        let l = decade_label(e);
+        c.text(
+            x - text_width(&l, TEXT) * 0.5,
+            a.y + a.h + 10.0,
+            TEXT,
+            &l,
+            INK,
+        );
+    }
+    c.outline(
+        &[
+            (a.x, a.y),
+            (a.x + a.w, a.y),
+            (a.x + a.w, a.y + a.h),
+            (a.x, a.y + a.h),
+        ],
+        GREY,
+        1.0,
+    );
+    c.text(
+        a.x + (a.w - text_width(x_label, TEXT)) * 0.5,
+        a.y + a.h + 10.0 + TEXT_LINE,
+        TEXT,
+        x_label,
+        INK,
+    );
+    c.text(a.x, a.y - TEXT_LINE, TEXT, y_label, INK);
+    for l in lines {
+        let pts: Vec<(f32, f32)> = l.pts.iter().map(|&p| a.at(p)).collect();
+        let segs: Vec<_> = pts.windows(2).map(|w| (w[0], w[1])).collect();
+        c.segments(&segs, l.color, 2.5);
+        for &p in &pts {
+            c.dot(p, 4.0, l.color);
+        }
+    }
+}
+
+/// The rows drawn: every one with an error, except DEMs that cover too little.
+fn drawn(r: &ModelRow) -> bool {
+    r.error.is_some() && (r.model != Model::Dem || r.uncovered <= MAX_UNCOVERED) && r.dof > 0
+}
+
+/// Draws `rows` as `terrain-models.png` in `dir`: per survey (in the CSV's order), the
+/// RMS error against degrees of freedom and against fitting time.
+pub fn write_chart(dir: &Path, rows: &[ModelRow]) -> Result<PathBuf, FigureError> {
+    super::create_dir(dir)?;
+    let mut surveys: Vec<&str> = Vec::new();
+    for r in rows {
+        if !surveys.contains(&r.survey.as_str()) {
+            surveys.push(&r.survey);
+        }
+    }
+    let (pw, ph) = (420.0f32, 260.0f32);
+    let left = 80.0;
+    let cell_w = left + pw + MARGIN * 2.0;
+    let cell_h = 3.0 * TEXT_LINE + ph + 3.0 * TEXT_LINE;
+    let head = MARGIN + 2.0 * TEXT_LINE;
+    let cw = MARGIN + 2.0 * cell_w;
+    let ch = head + surveys.len().max(1) as f32 * cell_h + MARGIN;
+    let mut c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
+        path: dir.join(CHART_NAME),
+        width,
+        height,
+    })?;
+    c.text(
+        MARGIN,
+        MARGIN,
+        TEXT,
+        "rms error at held-out points against model size and fitting time",
+        INK,
+    );
+    let mut lx = MARGIN;
+    for m in [Model::Dem, Model::Tin, Model::Lr] {
+        lx += c.text(lx, MARGIN + TEXT_LINE, TEXT, label(m), color(m)) + 20.0;
+    }
+    c.text(
+        lx,
+        MARGIN + TEXT_LINE,
+        TEXT,
+        "pale: against the truth",
+        GREY,
+    );
+    let models = [Model::Dem, Model::Tin, Model::Lr];
+    for (k, survey) in surveys.iter().enumerate() {
+        let of: Vec<&ModelRow> = rows
+            .iter()
+            .filter(|r| r.survey == *survey && drawn(r))
+            .collect();
+        let errors = || {
+            of.iter().flat_map(|r| {
+                [r.error.map(|e| e.rms), r.truth_error.map(|e| e.rms)]
+                    .into_iter()
+                    .flatten()
+            })
+        };
+        let [y0, y1] = decades(errors());
+        let top = head + k as f32 * cell_h + 3.0 * TEXT_LINE;
+        let fit_points = of.first().map_or(0, |r| r.fit_points);
+        c.text(
+            MARGIN,
+            top - 2.5 * TEXT_LINE,
+            TEXT,
+            &format!("{survey}: {fit_points} points fitted"),
+            INK,
+        );
+        let panels: [(&str, fn(&ModelRow) -> f64); 2] = [
+            ("degrees of freedom", |r| r.dof as f64),
+            ("fitting time (s)", |r| r.time_s.max(1e-6)),
+        ];
+        for (j, (x_label, x_of)) in panels.into_iter().enumerate() {
+            let [x0, x1] = decades(of.iter().map(|r| x_of(r)));
+            let a = Axes {
+                x: MARGIN + j as f32 * cell_w + left,
+                y: top,
+                w: pw,
+                h: ph,
+                decades: [x0, x1, y0, y1],
+            };
+            let mut lines = Vec::new();
+            for m in models {
+                let mut held: Vec<(f64, f64)> = Vec::new();
+                let mut truth: Vec<(f64, f64)> = Vec::new();
+                for r in of.iter().filter(|r| r.model == m) {
+                    let x = x_of(r);
+                    if let Some(e) = r.error {
+                        held.push((x, e.rms.max(1e-12)));
+                    }
+                    if let Some(e) = r.truth_error {
+                        truth.push((x, e.rms.max(1e-12)));
+                    }
+                }
+                held.sort_by(|p, q| p.0.total_cmp(&q.0));
+                truth.sort_by(|p, q| p.0.total_cmp(&q.0));
+                lines.push(Line {
+                    pts: truth,
+                    color: pale(color(m)),
+                });
+                lines.push(Line {
+                    pts: held,
+                    color: color(m),
+                });
+            }
+            plot(
+                &mut c,
+                a,
+                &lines,
+                &format!("{x_label}, log scale"),
+                "rms error (m)",
+            );
+        }
+    }
+    write_png(&c.pixmap, dir, CHART_NAME)
+}
