@@ -114,6 +114,9 @@ fn decade_label(e: i32) -> String {
     }
 }
 
+/// A panel's x-axis label and what it plots along x.
+type Panel = (&'static str, fn(&ModelRow) -> f64);
+
 /// One polyline with dots, in the order given.
 struct Line {
     pts: Vec<(f64, f64)>,
@@ -239,9 +242,9 @@ pub fn write_chart(dir: &Path, rows: &[ModelRow]) -> Result<PathBuf, FigureError
             &format!("{survey}: {fit_points} points fitted"),
             INK,
         );
-        let panels: [(&str, fn(&ModelRow) -> f64); 2] = [
+        let panels: [Panel; 2] = [
             ("degrees of freedom", |r| r.dof as f64),
-            ("fitting time (s)", |r| r.time_s.max(1e-6)),
+            ("fitting time (s)", |r| r.time_s.max(1e-5)),
         ];
         for (j, (x_label, x_of)) in panels.into_iter().enumerate() {
             let [x0, x1] = decades(of.iter().map(|r| x_of(r)));
@@ -254,19 +257,18 @@ pub fn write_chart(dir: &Path, rows: &[ModelRow]) -> Result<PathBuf, FigureError
             };
             let mut lines = Vec::new();
             for m in models {
-                let mut held: Vec<(f64, f64)> = Vec::new();
-                let mut truth: Vec<(f64, f64)> = Vec::new();
-                for r in of.iter().filter(|r| r.model == m) {
-                    let x = x_of(r);
-                    if let Some(e) = r.error {
-                        held.push((x, e.rms.max(1e-12)));
-                    }
-                    if let Some(e) = r.truth_error {
-                        truth.push((x, e.rms.max(1e-12)));
-                    }
-                }
-                held.sort_by(|p, q| p.0.total_cmp(&q.0));
-                truth.sort_by(|p, q| p.0.total_cmp(&q.0));
+                // Each family in its order of refinement (size), in both panels, so
+                // a line runs from the coarsest model to the finest.
+                let mut family: Vec<&&ModelRow> = of.iter().filter(|r| r.model == m).collect();
+                family.sort_by_key(|r| r.dof);
+                let held: Vec<(f64, f64)> = family
+                    .iter()
+                    .filter_map(|r| r.error.map(|e| (x_of(r), e.rms.max(1e-12))))
+                    .collect();
+                let truth: Vec<(f64, f64)> = family
+                    .iter()
+                    .filter_map(|r| r.truth_error.map(|e| (x_of(r), e.rms.max(1e-12))))
+                    .collect();
                 lines.push(Line {
                     pts: truth,
                     color: pale(color(m)),

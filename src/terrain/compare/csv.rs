@@ -79,7 +79,7 @@ pub fn to_csv(rows: &[ModelRow]) -> String {
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{:.6},{},{},{:.4},{}",
+            "{},{},{},{},{},{},{:.6},{},{},{:.6},{}",
             r.survey.replace(',', " "),
             r.model.name(),
             r.setting,

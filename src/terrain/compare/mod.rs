@@ -15,7 +15,7 @@
 //! ```
 //!
 //! Where the measurement leaves a choice, the choices made here:
-//! - Spikes are flagged once, with [`fit`](crate::terrain::fit::fit)'s own test, before
+//! - Spikes are flagged once, with [`fit`]'s own test, before
 //!   the split, and left out of every model and of the held-out set: greedy insertion
 //!   would otherwise spend its first vertices on them and a mean would smear them into
 //!   a cell, which measures the spike filter and not the model.
