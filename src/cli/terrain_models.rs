@@ -28,7 +28,13 @@ pub const NORWAY: &str = "norway lidar";
 /// Why the comparison could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum TerrainModelsError {
-    /// An input file could not be read.
+    /// A DEM could not be read (the error names the file).
+    #[error(transparent)]
+    Dem(#[from] crate::field::DemError),
+    /// A point cloud could not be read (the error names the file).
+    #[error(transparent)]
+    Cloud(#[from] crate::terrain::CloudError),
+    /// An input's points make no cloud.
     #[error("{}: {why}", path.display())]
     Input {
         /// The file.
@@ -64,7 +70,7 @@ fn input(path: &Path, why: impl ToString) -> TerrainModelsError {
 
 /// The cell centres of every `every`-th row and column of a DEM, as a cloud.
 fn dem_points(path: &Path, every: usize) -> Result<PointCloud, TerrainModelsError> {
-    let dem = Dem::read(path).map_err(|e| input(path, e))?;
+    let dem = Dem::read(path)?;
     let mut pts = Vec::new();
     for row in (0..dem.height()).step_by(every) {
         for col in (0..dem.width()).step_by(every) {
@@ -87,7 +93,7 @@ fn surveys(data: &Path) -> Result<Vec<Survey>, TerrainModelsError> {
         truth: None,
     };
     let laz = data.join("norway-32-1-472-150-76.laz");
-    let cloud = read_points(&laz, Some(&[2, 9])).map_err(|e| input(&laz, e))?;
+    let cloud = read_points(&laz, Some(&[2, 9]))?;
     let norway = Survey {
         name: NORWAY.into(),
         cloud,
