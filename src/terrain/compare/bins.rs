@@ -21,7 +21,7 @@ pub enum BinError {
     /// A resolution that is not a finite length above 0.
     #[error("DEM resolution {0}: expected a finite cell size greater than 0")]
     Resolution(f64),
-    /// No points, or a point with a negative or non-finite coordinate.
+    /// A point with a negative or non-finite coordinate.
     #[error("point {index}: expected finite coordinates at least 0 (the points' local frame)")]
     Point {
         /// The point's index.
