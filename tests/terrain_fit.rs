@@ -374,11 +374,7 @@ fn noise_above_the_tolerance_stops_the_refinement_before_it_fits_the_noise() {
     let s = survey(20_000, 0.05, 0, 0.0, 9);
     let f = fit(&s.cloud, &opts(0.05), |_| {}).expect("fits");
     let last = f.report.iterations.last().expect("iterations");
-    assert!(
-        ["noise", "resolution"].contains(&f.report.stopped_by),
-        "{}: {last:?}",
-        f.report.stopped_by
-    );
+    assert_eq!(f.report.stopped_by, "resolution", "{last:?}");
     // Fewer functions than half the points, and what is left is near the noise's
     // standard deviation rather than fitted into it.
     assert!(last.functions * 2 < s.cloud.len(), "{last:?}");

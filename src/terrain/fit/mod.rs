@@ -25,9 +25,6 @@
 //!   points and splitting it could only fit the noise of those few points: the fit stops
 //!   at the data's resolution (`stopped_by: "resolution"`), and what is left beyond the
 //!   tolerance there is reported, not chased.
-//! - An element whose last refinement left its RMS error above 90% of what it was, while
-//!   that error is below two tolerances, is not refined again (`stopped_by: "noise"`):
-//!   the error left there is the survey's noise.
 //! - Spikes are flagged once, before fitting, by a robust local test ([`spikes`]), and
 //!   left out; they are counted in the report.
 //! - The fit is a function of the points and the extent only (no state, no randomness,
@@ -48,13 +45,6 @@ use super::georef::Georef;
 use crate::lr::{LrSurface, RefineOptions, Strategy};
 
 pub use spikes::{SpikeTest, spikes};
-
-/// An element whose refinement last time left its RMS error above `NOISE_GAIN` of what
-/// it was is not refined again: the error left there is noise, which more functions
-/// would only follow. The rule applies only where the element's RMS error is below this many tolerances: a
-/// coarse element far off the data may need two refinements before the error drops.
-const NOISE_GAIN: f64 = 0.9;
-const NOISE_RMS: f64 = 2.0;
 
 /// How to fit.
 #[derive(Clone, Debug, PartialEq)]
@@ -327,9 +317,6 @@ pub fn fit(
     for (p, r) in resid.iter_mut().enumerate() {
         *r = mean_z - pts[p][2];
     }
-    // Per point, the RMS error of its element when that element was last refined (NaN
-    // where it was not refined in the last iteration).
-    let mut parent_rms = vec![f64::NAN; n];
     let stopped_by;
     let mut it = 0;
     loop {
@@ -352,48 +339,15 @@ pub fn fit(
             stopped_by = "max_iterations";
             break;
         }
-        let rms_of = |ps: &[u32]| {
-            (ps.iter().map(|&p| resid[p as usize].powi(2)).sum::<f64>() / ps.len().max(1) as f64)
-                .sqrt()
-        };
-        let mut noise_limited = false;
         let to_refine: Vec<usize> = (0..surface.num_elements())
             .filter(|&e| {
                 let ps = buckets.of(e);
-                let wanted = ps.len() >= needed
-                    && ps.iter().any(|&p| resid[p as usize].abs() > opts.tolerance);
-                if !wanted {
-                    return false;
-                }
-                // Where the last refinement left the error as it was, what is left is
-                // noise: refining again would only add functions.
-                let before: Vec<f64> = ps
-                    .iter()
-                    .map(|&p| parent_rms[p as usize])
-                    .filter(|x| x.is_finite())
-                    .collect();
-                if before.len() == ps.len() && !before.is_empty() {
-                    let was = before.iter().sum::<f64>() / before.len() as f64;
-                    let now = rms_of(ps);
-                    if now > NOISE_GAIN * was && now < NOISE_RMS * opts.tolerance {
-                        noise_limited = true;
-                        return false;
-                    }
-                }
-                true
+                ps.len() >= needed && ps.iter().any(|&p| resid[p as usize].abs() > opts.tolerance)
             })
             .collect();
         if to_refine.is_empty() {
-            stopped_by = if noise_limited { "noise" } else { "resolution" };
+            stopped_by = "resolution";
             break;
-        }
-        parent_rms.iter_mut().for_each(|x| *x = f64::NAN);
-        for &e in &to_refine {
-            let ps = buckets.of(e);
-            let r = rms_of(ps);
-            for &p in ps {
-                parent_rms[p as usize] = r;
-            }
         }
         surface
             .refine_elements(&to_refine, &refine)
