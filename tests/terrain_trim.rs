@@ -106,10 +106,32 @@ fn a_square_gap_wider_than_max_edge_is_a_hole_and_the_area_is_the_true_one() {
 }
 
 #[test]
-fn the_default_max_edge_is_four_median_spacings() {
-    let (_, cloud) = gappy_cloud(3);
+fn the_default_max_edge_is_four_times_the_90th_percentile_spacing() {
+    let (pts, cloud) = gappy_cloud(3);
     let e = trim(&cloud, None).expect("trims");
     let m = e.max_edge().expect("recorded");
+    // Every point's nearest neighbour by brute force, then the sorted value at
+    // floor(0.9 (n - 1)), the quantile the module documents.
+    let mut d: Vec<f64> = pts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            pts.iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    d.sort_by(f64::total_cmp);
+    let p90 = d[(0.9 * (d.len() - 1) as f64) as usize];
+    // The trim measures in local coordinates, the test in absolute ones: equal to the
+    // rounding of the origin's subtraction.
+    assert!(
+        (m - 4.0 * p90).abs() <= 1e-9 * m,
+        "default max edge {m}, 4 x p90 {}",
+        4.0 * p90
+    );
     // Jitter of +-0.2 m on a 1 m grid: nearest neighbours 0.6-1 m apart.
     assert!((2.4..4.0).contains(&m), "default max edge {m}");
 }
@@ -140,11 +162,12 @@ fn the_norway_tile_has_an_outline_in_its_crs_around_its_points() {
             .count()
     };
     // The tile's returns come in close clusters (median nearest neighbour 0.19 m, 99th
-    // percentile 1.06 m), so the default limit (0.76 m) leaves the sparse parts out:
-    // 517 of 5,658 points.
+    // percentile 1.06 m). A default drawn from the median (0.76 m) left the sparse parts
+    // out, 517 of 5,658 points; drawn from the 90th percentile (1.68 m) it leaves 63,
+    // isolated returns.
     let d = trim(&cloud, None).expect("trims");
     assert_eq!(d.crs(), cloud.crs());
-    assert!(outside(&d) < cloud.len() / 10, "{} outside", outside(&d));
+    assert!(outside(&d) < cloud.len() / 50, "{} outside", outside(&d));
     // A limit of a few of the widest spacings keeps every point.
     let e = trim(&cloud, Some(5.0)).expect("trims");
     assert_eq!(outside(&e), 0);

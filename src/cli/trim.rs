@@ -23,7 +23,7 @@ pub struct TrimArgs {
     #[arg(short = 'o', long)]
     pub output: PathBuf,
     /// Longest triangle edge kept, in the CRS's units; a gap wider than this becomes a
-    /// hole. Default: 4 times the median nearest-neighbour distance.
+    /// hole. Default: 4 times the 90th percentile of the nearest-neighbour distances.
     #[arg(long)]
     pub max_edge: Option<f64>,
     /// Keep only the points of these ASPRS classes (LAS/LAZ), such as 2,9 for ground
@@ -79,7 +79,7 @@ pub fn run(args: TrimArgs) -> Result<ExitCode, TrimCliError> {
     let how = if args.max_edge.is_some() {
         String::new()
     } else {
-        format!(" ({DEFAULT_SPACING_FACTOR} x the median point spacing)")
+        format!(" ({DEFAULT_SPACING_FACTOR} x the 90th percentile of the point spacing)")
     };
     eprintln!(
         "{}: {} points, {} polygon(s) with {holes} hole(s), area {:.1}, max edge {:.3}{how}, CRS {}",

@@ -6,13 +6,16 @@
 //! `max_edge` long; the kept region's boundary is the outline. A gap in the data wider
 //! than `max_edge` has no short triangles across it and becomes a hole.
 //!
-//! - Default `max_edge`: [`DEFAULT_SPACING_FACTOR`] times the median over the points of
-//!   the distance to the nearest other point (read off the triangulation, whose edges
-//!   include every point's nearest neighbour). The median ignores outliers and dense
-//!   clusters alike; the factor is large enough that the longer edges of an ordinary
-//!   sampling (the diagonals of a grid, the gaps between the scan lines of airborne
-//!   lidar, a few times the along-line spacing) are kept, and small enough that a gap
-//!   of a few missed lines shows.
+//! - Default `max_edge`: [`DEFAULT_SPACING_FACTOR`] times the
+//!   [`DEFAULT_SPACING_QUANTILE`] quantile over the points of the distance to the
+//!   nearest other point (read off the triangulation, whose edges include every point's
+//!   nearest neighbour). A high quantile rather than the median: surveys are sampled
+//!   unevenly (the clustered returns of airborne lidar, the dense nadir and sparse outer
+//!   beams of a multibeam swath), and a limit drawn from the dense part cuts the sparse
+//!   part away as if it were a gap. The 90th percentile still ignores the sparsest tenth
+//!   (isolated returns, the edge of a swath); the factor is large enough that the
+//!   longer edges of an ordinary sampling (the diagonals of a grid, the gaps between scan
+//!   lines) are kept, and small enough that a gap of a few missed lines shows.
 //! - Rings: outer rings counter-clockwise, holes clockwise (the right-hand rule of RFC
 //!   7946), vertices in absolute coordinates (the cloud's `origin + relative`, which is
 //!   the file's value itself for a projected survey).
@@ -34,8 +37,12 @@ use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 use super::PointCloud;
 
-/// The default `max_edge` is this many times the median nearest-neighbour distance.
+/// The default `max_edge` is this many times the [`DEFAULT_SPACING_QUANTILE`] quantile
+/// of the nearest-neighbour distances.
 pub const DEFAULT_SPACING_FACTOR: f64 = 4.0;
+
+/// The quantile of the nearest-neighbour distances the default `max_edge` is drawn from.
+pub const DEFAULT_SPACING_QUANTILE: f64 = 0.9;
 
 /// A ring of absolute `(x, y)` vertices, not repeating the first at the end.
 pub type Ring = Vec<[f64; 2]>;
@@ -87,13 +94,13 @@ pub enum TrimError {
     MaxEdge(f64),
     /// No triangle is short enough.
     #[error(
-        "max edge {max_edge}: no triangle has all its edges that short (the median \
-         nearest-neighbour distance is {spacing}); expected a larger --max-edge"
+        "max edge {max_edge}: no triangle has all its edges that short (the 90th \
+         percentile of the nearest-neighbour distances is {spacing}); expected a larger --max-edge"
     )]
     NothingKept {
         /// The limit used.
         max_edge: f64,
-        /// The median nearest-neighbour distance.
+        /// The 90th percentile of the nearest-neighbour distances.
         spacing: f64,
     },
     /// The triangulation refused a coordinate (too large for its exact predicates).
@@ -276,7 +283,7 @@ pub fn trim(cloud: &PointCloud, max_edge: Option<f64>) -> Result<Extent, TrimErr
     if tri.num_inner_faces() == 0 {
         return Err(TrimError::Collinear { distinct });
     }
-    let spacing = median_nearest(&tri);
+    let spacing = nearest_quantile(&tri, DEFAULT_SPACING_QUANTILE);
     let max_edge = max_edge.unwrap_or(DEFAULT_SPACING_FACTOR * spacing);
     let limit = max_edge * max_edge;
     let len2 = |e: spade::handles::DirectedEdgeHandle<'_, Point2<f64>, (), (), ()>| {
@@ -359,9 +366,10 @@ fn canonical(mut ring: Ring) -> Ring {
     ring
 }
 
-/// The median over the vertices of the shortest incident edge: the median
-/// nearest-neighbour distance (the lower middle for an even count).
-fn median_nearest(tri: &DelaunayTriangulation<Point2<f64>>) -> f64 {
+/// The quantile `q` over the vertices of the shortest incident edge, the
+/// nearest-neighbour distance: the sorted value at index `floor(q * (n - 1))`, so that
+/// it is always one of the distances and no interpolation depends on rounding.
+fn nearest_quantile(tri: &DelaunayTriangulation<Point2<f64>>, q: f64) -> f64 {
     let mut d: Vec<f64> = tri
         .vertices()
         .map(|v| {
@@ -375,7 +383,7 @@ fn median_nearest(tri: &DelaunayTriangulation<Point2<f64>>) -> f64 {
         })
         .collect();
     d.sort_by(f64::total_cmp);
-    d[(d.len() - 1) / 2]
+    d[(q * (d.len() - 1) as f64) as usize]
 }
 
 /// The kept region's boundary as rings of local vertices, walked with the region on
