@@ -1,8 +1,9 @@
 //! Fitting throughput: points per second of `terrain::fit` at a fixed tolerance on
 //! synthetic multibeam surveys of one extent at growing density, so that how the time
 //! grows with the points is read off one run. `FIT_BENCH_MAX` (default 100000) sets the
-//! largest survey; the 1e6-point figure of docs/terrain.md comes from
-//! `FIT_BENCH_MAX=1000000 cargo bench --bench fit`.
+//! largest survey (`FIT_BENCH_MAX=1000000` adds 3e5 and 1e6, whose 10 samples take many
+//! minutes); docs/terrain.md's 1e6-point figures come from five runs of the command
+//! line, timed by `/usr/bin/time`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use dunetess::terrain::fit::{FitOptions, fit};
