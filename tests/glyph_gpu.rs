@@ -208,7 +208,7 @@ fn glyphs_crossing_the_near_plane_render_on_both_paths() {
     let near = l
         .instances
         .iter()
-        .filter(|g| (g.center - Vec3::new(50.0, 40.0, 3.0)).length() < 2.0 + 3.0 * l.uniforms.size)
+        .filter(|g| (g.center - Vec3::new(50.0, 40.0, 3.0)).length() < 2.0 + 3.0 * g.size)
         .count();
     assert!(near > 0, "some glyph reaches the near plane");
     let fb = cpu(&l, w, h);

@@ -216,6 +216,57 @@ fn degenerate_fields_place_finite_instances() {
             );
         }
         let u = layer.uniforms;
-        assert!(u.range.min.is_finite() && u.range.max.is_finite() && u.size > 0.0);
+        assert!(u.range.min.is_finite() && u.range.max.is_finite());
+        // The glyph size moved from the uniforms onto each instance.
+        assert!(layer.instances.iter().all(|g| g.size > 0.0), "{name}");
     }
+}
+
+/// Each glyph's footprint along its own direction, from the vertex stage twin: from the
+/// tail's end to the head's tip, in world units from the centre.
+fn footprint(g: &dunetess::glyph::GlyphInstance, u: &dunetess::glyph::GlyphUniforms) -> (f32, f32) {
+    let v = dunetess::glyph::vertex::vertex(Vec3::ZERO, g, u, 0);
+    (v.length * g.size, g.size)
+}
+
+#[test]
+fn equal_long_vectors_keep_their_tails_in_their_own_cells_by_default() {
+    // Long equal vectors along +x: with a tail longer than half the spacing, each tail
+    // would lie over its left neighbour's head and tail.
+    let n = 24;
+    let rect = [0.0, 0.0, 100.0, 100.0];
+    let field = Field::new(n, n, rect, vec![50.0; n * n], vec![0.0; n * n], vec![]).unwrap();
+    let (view, proj) = top_down(50.0, 50.0, 120.0);
+    for global_scale in [1.0, 0.5, 1.7] {
+        let params = GlyphParams {
+            spacing_mode: SpacingMode::PowerOfTwo,
+            goal_spacing: 30.0,
+            global_scale,
+            ..GlyphParams::default()
+        };
+        let layer = place(&field, &params, view, proj, VIEWPORT).unwrap();
+        assert!(layer.instances.len() > 50);
+        for g in &layer.instances {
+            let s = g.size / (global_scale * dunetess::glyph::SIZE_PER_SPACING);
+            let (tail, head) = footprint(g, &layer.uniforms);
+            assert!(tail > 0.0);
+            // The tail ends at the cell's border, half a spacing behind the centre.
+            assert!(tail <= 0.5 * s * (1.0 + 1e-6), "tail {tail} of spacing {s}");
+            // The right neighbour's tail and this head never overlap: this head's tip,
+            // s/4 * global_scale ahead, against the neighbour's tail end at s - tail.
+            assert!(head < s - tail, "head {head}, tail {tail}, spacing {s}");
+        }
+    }
+    // A user may set it higher: the tails then reach into the neighbours' cells.
+    let params = GlyphParams {
+        spacing_mode: SpacingMode::PowerOfTwo,
+        goal_spacing: 30.0,
+        max_length: Some(8.0),
+        ..GlyphParams::default()
+    };
+    let layer = place(&field, &params, view, proj, VIEWPORT).unwrap();
+    let g = &layer.instances[0];
+    let (tail, _) = footprint(g, &layer.uniforms);
+    assert_eq!(tail, 8.0 * g.size);
+    assert!(tail > g.size / dunetess::glyph::SIZE_PER_SPACING);
 }

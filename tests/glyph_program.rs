@@ -16,7 +16,6 @@ fn uniforms(eye: Vec3, target: Vec3) -> GlyphUniforms {
         proj: Mat4::perspective_rh_gl(50f32.to_radians(), 1.0, 0.1, 1000.0),
         viewport: [512.0, 512.0],
         lod_factor: 4.0,
-        size: 1.0,
         max_length: 8.0,
         range: Range { min: 0.0, max: 2.0 },
         color_map: ColorMap::Viridis,
@@ -32,6 +31,7 @@ fn instance(d: Vec2) -> GlyphInstance {
         center: Vec3::ZERO,
         dir_and_scale: d,
         color_value: 1.0,
+        size: 1.0,
     }
 }
 

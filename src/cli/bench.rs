@@ -26,6 +26,7 @@ use crate::figures::surface::accuracy;
 use crate::figures::surface::tradeoff::{
     SweepRow, TOLERANCES_PX, at_tolerance, table_markdown, to_csv,
 };
+use crate::glyph::GlyphSettings;
 use crate::layers::PrepareError;
 use crate::lr::BezierError;
 use crate::scene::Scene;
@@ -46,6 +47,9 @@ pub struct BenchArgs {
     /// Time only the CPU oracle.
     #[arg(long)]
     pub cpu_only: bool,
+    /// Time only the glyph placement, no frames.
+    #[arg(long)]
+    pub placement_only: bool,
     /// Time the scene's surface at every tolerance from 0.25 to 16 px, measure each
     /// picture's screen error, and write the rows to this CSV file.
     #[arg(long, value_name = "CSV")]
@@ -120,11 +124,33 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     if let Some(out) = &args.tolerance_sweep {
         return sweep(&args, &scene, out);
     }
-    let t = Instant::now();
     let prepared = prepare(&scene)?;
     let layer = prepared.glyphs.as_ref();
-    let placement = t.elapsed();
     let glyphs = layer.map_or(0, |g| g.instances.len());
+    // The placement alone, with the field already loaded: what a new view costs.
+    let placement = match GlyphSettings::from_scene(&scene)? {
+        Some(settings) => {
+            let mut times = Vec::with_capacity(frames);
+            for _ in 0..frames {
+                let t = Instant::now();
+                std::hint::black_box(settings.place(&scene)?);
+                times.push(t.elapsed());
+            }
+            Some(median(times))
+        }
+        None => None,
+    };
+    if let Some(p) = placement {
+        println!(
+            "{}: {} glyphs placed in {:.3} ms, median of {frames}",
+            scene_path.display(),
+            glyphs,
+            ms(p)
+        );
+    }
+    if args.placement_only {
+        return Ok(ExitCode::SUCCESS);
+    }
     let gl = if args.cpu_only {
         None
     } else {
@@ -160,7 +186,9 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
         stats.triangles_rasterized,
         stats.fragments_shaded
     );
-    println!("placement            {:10.2} ms", ms(placement));
+    if let Some(p) = placement {
+        println!("placement            {:10.2} ms, median of {frames}", ms(p));
+    }
     println!(
         "oracle (CPU)         {:10.2} ms per frame, median of {frames} ({} threads)",
         ms(cpu),

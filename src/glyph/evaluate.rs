@@ -87,7 +87,7 @@ pub fn evaluate(
     let p = bilinear([v[0].local, v[1].local, v[2].local, v[3].local], u, w);
     let (local, n) = surface(p, u, w, cap, head);
     let g = &v[0];
-    let world = to_world(local, head, g.length, un.size, g.dir, g.center);
+    let world = to_world(local, head, g.length, g.size, g.dir, g.center);
     let nw = rotate(n, g.dir);
     let eye = mat_vec(&un.view, world.extend(1.0));
     let ne = mat3_vec(&un.view, nw);

@@ -16,7 +16,7 @@
 //! color_source = "length"         # or { channel = "correlation" }
 //! color_map = "viridis"
 //! range = "auto"                  # or [0.0, 2.5] or { min = 0.0, max = 2.5 }
-//! max_length = 8.0
+//! max_length = 2.0               # default 2 / global_scale: the glyph's own cell
 //! ```
 
 use serde::Deserialize;
@@ -135,8 +135,11 @@ pub struct GlyphParams {
     pub range: RangeSpec,
     /// The longest tail, in glyph units (head heights): longer vectors (and vectors too
     /// large for f32 arithmetic) are drawn at this length in their own direction, so one
-    /// outlier cannot cover the picture. Default 8.
-    pub max_length: f32,
+    /// outlier cannot cover the picture. Default (`None`) `2 / global_scale`: the tail
+    /// ends at the border of the glyph's own cell (half its spacing behind the centre),
+    /// so equal neighbouring vectors never lay tails over each other. A user may set it
+    /// higher ([`GlyphParams::effective_max_length`]).
+    pub max_length: Option<f32>,
 }
 
 impl Default for GlyphParams {
@@ -150,7 +153,7 @@ impl Default for GlyphParams {
             color_source: ColorSource::Length,
             color_map: ColorMap::Viridis,
             range: RangeSpec::Auto,
-            max_length: 8.0,
+            max_length: None,
         }
     }
 }
@@ -178,7 +181,19 @@ pub struct ParamError {
     pub expected: ParamDomain,
 }
 
+/// The default longest tail, in glyph units at global scale 1: a glyph unit is a quarter
+/// of the spacing ([`super::SIZE_PER_SPACING`]), so 2 units are half a spacing.
+pub const CELL_MAX_LENGTH: f32 = 2.0;
+
 impl GlyphParams {
+    /// The longest tail in glyph units: `max_length` if set, else
+    /// [`CELL_MAX_LENGTH`]` / global_scale` (the tail stays in the glyph's cell).
+    #[must_use]
+    pub fn effective_max_length(&self) -> f32 {
+        self.max_length
+            .unwrap_or(CELL_MAX_LENGTH / self.global_scale)
+    }
+
     /// Checks every number's domain; placement calls it first.
     pub fn validate(&self) -> Result<(), ParamError> {
         let positive = |field, value: f32| {
@@ -195,7 +210,9 @@ impl GlyphParams {
         positive("goal_spacing", self.goal_spacing)?;
         positive("lod_factor", self.lod_factor)?;
         positive("global_scale", self.global_scale)?;
-        positive("max_length", self.max_length)?;
+        if let Some(m) = self.max_length {
+            positive("max_length", m)?;
+        }
         if !(self.length_scale.is_finite() && self.length_scale >= 0.0) {
             return Err(ParamError {
                 field: "length_scale",

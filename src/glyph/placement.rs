@@ -1,29 +1,55 @@
 //! Glyph placement from the view (section 3.3.1, "Glyph spacing"): where the glyphs
-//! stand, what they point along and what colour they carry. CPU-side preparation shared
-//! by both paths (DESIGN.md): the oracle and `render_glyphs` draw the same
-//! [`GlyphLayer`].
+//! stand, how big they are, what they point along and what colour they carry. CPU-side
+//! preparation shared by both paths (DESIGN.md): the oracle and `render_glyphs` draw the
+//! same [`GlyphLayer`].
 //!
-//! Centres lie on a square world grid anchored at the field's corner `(x0, y0)`:
-//! `(x0 + i*s, y0 + j*s)`. The world spacing `s` follows the goal spacing on screen,
-//! measured with the view's scale `k` in pixels per world unit: the larger of the
-//! on-screen lengths of the rectangle's two midlines, each over its world length (a
-//! midline that reaches behind the camera is shortened about the centre until it does
-//! not). Then, with `W` the rectangle's x extent:
+//! One world spacing for the whole field cannot follow a perspective view: near the
+//! camera a world cell covers many pixels, towards the horizon a fraction of one. So the
+//! spacing follows the *local* on-screen scale, through nested lattices over the field:
 //!
-//! - `Default`: `s = goal / k`.
-//! - `PowerOfTwo`: `s = W / n` with `n = 2^e` the power of two (e >= 0) whose spacing
-//!   `k W / n` is closest to the goal. Zooming in by two doubles n, and
-//!   `x0 + 2i * (s/2)` is bit-for-bit `x0 + i*s`: every glyph stays and one appears
-//!   between each pair.
-//! - `WholeFraction`: the same with any whole `n >= 1`.
+//! - Level `e` is the square lattice `(x0 + i·s_e, y0 + j·s_e)` anchored at the field's
+//!   corner with `s_e = S0 · 2^-e` (`e` may be negative). Every point of level `e` is a
+//!   point of level `e + 1`, and `x0 + 2i·(s/2)` is bit for bit `x0 + i·s`.
+//! - A point's *own* spacing is that of the coarsest level it belongs to. The point is
+//!   shown where its own spacing on screen, `k(p)·s`, exceeds [`SHOW_FRACTION`] × the
+//!   goal; `k(p)` is the local scale in pixels per world unit at the point (below). Where
+//!   `k` is constant this shows exactly the level whose spacing is closest to the goal
+//!   (within `(2/3, 4/3]` goals), and where `k` changes each part of the field shows its
+//!   own level: a quadtree of regions.
+//! - The local scale: with `s1 >= s2` the singular values of the map from the field plane
+//!   to pixels at `p`, `k = s2·sqrt(min(s1/s2, 4))`. It is their geometric mean where the
+//!   view is not too oblique, and twice the compressed scale where it is: glyphs seen at
+//!   a grazing angle keep at least half the goal along the compressed direction.
+//! - The modes differ only in the base spacing `S0`: `PowerOfTwo`, `S0 = W` (the
+//!   field's width; the lattices never move, so a glyph whose region keeps its level
+//!   stays bit for bit); `WholeFraction`, `S0 = W/n` with `n` the whole number whose
+//!   spacing at the reference point is closest to the goal (it snaps when `n` changes);
+//!   `Default`, `S0 = goal / k_ref`, exactly the goal at the reference point (it swims).
+//!   The reference point is where the ray through the image's centre meets the field
+//!   plane, clamped into the field, else the field's centre.
+//! - A glyph's size follows its own spacing (`global_scale × s × SIZE_PER_SPACING`), so
+//!   it rides on the instance ([`GlyphInstance::size`]).
 //!
-//! Only grid points whose glyph can reach the view are generated: the view frustum is
-//! cut with the planes z = -h, 0, h (h the glyph's half-height) and the bounding box of
-//! the cuts, grown by the glyph's reach, bounds the indices. A centre outside the field
-//! rectangle, with a non-finite displacement, or with a NaN colour value (nodata in the
-//! colour channel) is skipped.
+//! Which glyphs are placed at all:
+//! - only centres inside the field rectangle and in front of the near plane;
+//! - only glyphs whose bounding box (the reach of the longest tail and the head, the
+//!   head's height) meets the view frustum;
+//! - no glyph whose head would be narrower than [`MIN_HEAD_PX`] on screen;
+//! - none where dx or dy is not finite (nodata) or the colour value is NaN.
+//!
+//! The walk is a quadtree over the lattice cells: a cell is entered only if its box meets
+//! the frustum and the largest local scale at the corners of its part in front of the
+//! near plane, times [`PRUNE_MARGIN`], could show its finer points. The cells visited are
+//! therefore a small multiple of the glyphs placed, whatever the field's size. Finer
+//! levels than [`MAX_DEPTH`] below the root are not made (their indices would no longer
+//! be exact in f32).
+//!
+//! The density: where `k` is locally constant a shown level has its on-screen spacing
+//! above 2/3 of the goal along the scale `k`, and the anisotropy clamp keeps each glyph's
+//! screen area above that of a square of side 2/3 goal; so the glyphs are at most
+//! [`DENSITY_BOUND`] per `goal²` of visible field, borders included (tested).
 
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{DMat4, DVec4, Mat4, Vec2, Vec3};
 
 use super::params::{ColorSource, GlyphParams, ParamError, RangeSpec, SpacingMode};
 use super::program::{GlyphInstance, GlyphLayer, GlyphUniforms};
@@ -36,8 +62,33 @@ use crate::field::Field;
 pub const SIZE_PER_SPACING: f32 = 0.25;
 
 /// More glyphs than this in one layer is an error rather than an allocation that may
-/// not end: it takes a goal spacing far below a pixel, or a grazing view of a huge field.
+/// not end: it takes a goal spacing far below a pixel.
 pub const MAX_GLYPHS: usize = 1 << 22;
+
+/// A lattice point is shown where its own spacing on screen exceeds this fraction of the
+/// goal: where the scale is constant, the level shown is then the one closest to the goal.
+pub const SHOW_FRACTION: f64 = 2.0 / 3.0;
+
+/// No glyph is placed whose head (2 glyph units wide) is narrower than this many pixels
+/// at the local scale.
+pub const MIN_HEAD_PX: f64 = 1.0;
+
+/// The ratio of the two singular values beyond which the local scale stops following the
+/// stretched direction (see the module docs).
+pub const MAX_ANISOTROPY: f64 = 4.0;
+
+/// At most this many glyphs are placed per `goal_spacing²` of the field's visible screen
+/// area (tested on random views; docs/glyphs.md).
+pub const DENSITY_BOUND: f64 = 4.0;
+
+/// The deepest level below the root lattice (whose spacing covers the whole field): its
+/// indices stay below 2^24, so every centre is exact and nested levels agree to the bit.
+pub const MAX_DEPTH: usize = 23;
+
+/// A cell is entered if its largest corner scale, times this, could show its points.
+/// The scale of a plane seen in perspective peaks at a corner of a convex region; the
+/// margin covers the clamp and the few cells where it does not.
+pub const PRUNE_MARGIN: f64 = 2.0;
 
 /// Why a glyph layer could not be placed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -65,9 +116,9 @@ pub enum PlacementError {
         height: u32,
     },
     /// More than [`MAX_GLYPHS`] glyphs would be in view.
-    #[error("{count} glyphs in view (limit {MAX_GLYPHS}); raise goal_spacing")]
+    #[error("more than {count} glyphs in view (limit {MAX_GLYPHS}); raise goal_spacing")]
     TooManyGlyphs {
-        /// Glyphs the view would hold.
+        /// Glyphs placed when the limit was hit.
         count: usize,
     },
 }
@@ -112,79 +163,396 @@ pub fn place(
         }
         .unwrap_or(Range { min: 0.0, max: 1.0 }),
     };
-    let view_proj = proj * view;
     let vp = Vec2::new(width as f32, height as f32);
-    let spacing = pixels_per_unit(field, &view_proj, vp)
-        .map(|k| world_spacing(field, params, k))
-        .filter(|s| s.is_finite() && *s > 0.0);
-    let size = spacing.map_or(0.0, |s| params.global_scale * s * SIZE_PER_SPACING);
+    let max_length = params.effective_max_length();
     let uniforms = GlyphUniforms {
         view,
         proj,
         viewport: [vp.x, vp.y],
         lod_factor: params.lod_factor,
-        size,
-        max_length: params.max_length,
+        max_length,
         range,
         color_map: params.color_map,
     };
-    let mut layer = GlyphLayer {
-        instances: Vec::new(),
-        uniforms,
-        spacing: spacing.unwrap_or(0.0),
-    };
-    let Some(s) = spacing else {
-        return Ok(layer);
-    };
-
+    let screen = Screen::new(view, proj, vp);
     let [x0, y0, x1, y1] = field.rect();
-    // Reach of a glyph from its centre: the tail (max_length units), the head (1 unit
-    // ahead, 1 unit wide), rounded up.
-    let reach = size * (params.max_length + 2.0);
-    let Some([bx0, by0, bx1, by1]) = visible_box(&view_proj, size) else {
-        return Ok(layer);
+    let goal = f64::from(params.goal_spacing);
+    let k_ref = reference_scale(&screen, field.rect());
+    let s0 = base_spacing(params, x1 - x0, k_ref);
+    let levels = Levels::new(s0, (x1 - x0).max(y1 - y0), params, max_length);
+    let spacing = k_ref.map_or(0.0, |k| levels.spacing_at(k, goal));
+    let mut walk = Walk {
+        field,
+        screen: &screen,
+        levels: &levels,
+        rect: [x0, y0, x1, y1],
+        show_px: goal * SHOW_FRACTION,
+        length_scale: params.length_scale,
+        max_length,
+        color_channel,
+        instances: Vec::new(),
     };
-    let imax = ((x1 - x0) / s).floor();
-    let jmax = ((y1 - y0) / s).floor();
-    let range_of = |lo: f32, hi: f32, origin: f32, max: f32| {
-        let a = ((lo - reach - origin) / s).floor().max(0.0);
-        let b = ((hi + reach - origin) / s).ceil().min(max);
-        (a, b)
-    };
-    let (ia, ib) = range_of(bx0, bx1, x0, imax);
-    let (ja, jb) = range_of(by0, by1, y0, jmax);
-    if !(ia <= ib && ja <= jb) {
-        return Ok(layer);
+    for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+        walk.point(0, i, j)?;
     }
-    let count = (ib - ia + 1.0) as f64 * (jb - ja + 1.0) as f64;
-    if count > MAX_GLYPHS as f64 {
-        return Err(PlacementError::TooManyGlyphs {
-            count: count as usize,
-        });
+    for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+        walk.cell(0, i, j)?;
     }
-    for j in ja as u32..=jb as u32 {
-        let y = y0 + j as f32 * s;
-        for i in ia as u32..=ib as u32 {
-            let x = x0 + i as f32 * s;
-            let [dx, dy] = field.sample_displacement(x, y);
-            if !(dx.is_finite() && dy.is_finite()) {
-                continue;
-            }
-            let color_value = match color_channel {
-                Some(c) => field.sample(c, x, y),
-                None => length(dx, dy),
-            };
-            if color_value.is_nan() {
-                continue;
-            }
-            layer.instances.push(GlyphInstance {
-                center: Vec3::new(x, y, 0.0),
-                dir_and_scale: scaled(dx, dy, params.length_scale),
-                color_value,
-            });
+    Ok(GlyphLayer {
+        instances: walk.instances,
+        uniforms,
+        spacing,
+    })
+}
+
+/// The field plane seen through the camera: clip coordinates and the local scale, in f64
+/// so that the decisions do not hinge on f32 rounding of the derivatives.
+struct Screen {
+    m: DMat4,
+    half: [f64; 2],
+}
+
+impl Screen {
+    fn new(view: Mat4, proj: Mat4, vp: Vec2) -> Screen {
+        Screen {
+            m: proj.as_dmat4() * view.as_dmat4(),
+            half: [f64::from(vp.x) * 0.5, f64::from(vp.y) * 0.5],
         }
     }
-    Ok(layer)
+
+    fn clip(&self, x: f64, y: f64, z: f64) -> DVec4 {
+        self.m * DVec4::new(x, y, z, 1.0)
+    }
+
+    /// Whether (x, y, 0) is on the visible side of the near plane (GL: z >= -w) with a
+    /// positive w.
+    fn in_front(&self, x: f64, y: f64) -> bool {
+        let c = self.clip(x, y, 0.0);
+        c.w > 0.0 && c.z + c.w >= 0.0
+    }
+
+    /// The local scale `k` at (x, y, 0) in pixels per world unit, or `None` where the
+    /// point has no finite image (on or behind the eye plane).
+    fn scale(&self, x: f64, y: f64) -> Option<f64> {
+        let c = self.clip(x, y, 0.0);
+        if !(c.w > 0.0) {
+            return None;
+        }
+        let (cx, cy) = (self.m.x_axis, self.m.y_axis);
+        let w2 = c.w * c.w;
+        // d(pixel)/d(x) and d(pixel)/d(y) of pixel = half * (clip.xy / clip.w + 1).
+        let a = self.half[0] * (cx.x * c.w - c.x * cx.w) / w2;
+        let b = self.half[0] * (cy.x * c.w - c.x * cy.w) / w2;
+        let d = self.half[1] * (cx.y * c.w - c.y * cx.w) / w2;
+        let e = self.half[1] * (cy.y * c.w - c.y * cy.w) / w2;
+        let sum = a * a + b * b + d * d + e * e;
+        let det = (a * e - b * d).abs();
+        let p = (sum + 2.0 * det).max(0.0).sqrt();
+        let q = (sum - 2.0 * det).max(0.0).sqrt();
+        let (s1, s2) = ((p + q) * 0.5, (p - q) * 0.5);
+        let k = if s2 > 0.0 {
+            s2 * (s1 / s2).min(MAX_ANISOTROPY).sqrt()
+        } else {
+            0.0
+        };
+        k.is_finite().then_some(k)
+    }
+
+    /// Whether the box `[x0, x1] × [y0, y1] × [-h, h]` lies wholly outside one clip plane.
+    fn box_outside(&self, b: [f64; 4], h: f64) -> bool {
+        let mut all = 63u32;
+        for (x, y, z) in [
+            (b[0], b[1], -h),
+            (b[2], b[1], -h),
+            (b[0], b[3], -h),
+            (b[2], b[3], -h),
+            (b[0], b[1], h),
+            (b[2], b[1], h),
+            (b[0], b[3], h),
+            (b[2], b[3], h),
+        ] {
+            all &= outside_mask(self.clip(x, y, z));
+        }
+        all != 0
+    }
+
+    /// The largest local scale at the corners of the part of the rectangle in front of
+    /// the near plane: `None` if no part is, +inf where a corner has no finite image.
+    fn max_scale(&self, r: [f64; 4]) -> Option<f64> {
+        let near = |x: f64, y: f64| {
+            let c = self.clip(x, y, 0.0);
+            c.z + c.w
+        };
+        let corners = [(r[0], r[1]), (r[2], r[1]), (r[2], r[3]), (r[0], r[3])];
+        let mut best: Option<f64> = None;
+        let mut add = |x: f64, y: f64| {
+            let k = self.scale(x, y).unwrap_or(f64::INFINITY);
+            best = Some(best.map_or(k, |b: f64| b.max(k)));
+        };
+        // Sutherland-Hodgman against one plane: keep the corners in front, add the
+        // crossings of the edges that cross it.
+        for n in 0..4 {
+            let (ax, ay) = corners[n];
+            let (bx, by) = corners[(n + 1) % 4];
+            let (fa, fb) = (near(ax, ay), near(bx, by));
+            if fa >= 0.0 {
+                add(ax, ay);
+            }
+            if (fa >= 0.0) != (fb >= 0.0) {
+                let t = fa / (fa - fb);
+                add(ax + (bx - ax) * t, ay + (by - ay) * t);
+            }
+        }
+        best
+    }
+}
+
+/// The clip planes a clip-space point is outside of, one bit each.
+fn outside_mask(c: DVec4) -> u32 {
+    u32::from(c.x < -c.w)
+        | u32::from(c.x > c.w) << 1
+        | u32::from(c.y < -c.w) << 2
+        | u32::from(c.y > c.w) << 3
+        | u32::from(c.z < -c.w) << 4
+        | u32::from(c.z > c.w) << 5
+}
+
+/// The local scale at the reference point (see the module docs), if it is in view.
+fn reference_scale(screen: &Screen, rect: [f32; 4]) -> Option<f64> {
+    let [x0, y0, x1, y1] = rect.map(f64::from);
+    let inv = screen.m.inverse();
+    let hit = if inv.is_finite() {
+        let a = inv * DVec4::new(0.0, 0.0, -1.0, 1.0);
+        let b = inv * DVec4::new(0.0, 0.0, 1.0, 1.0);
+        let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
+        let t = a.z / (a.z - b.z);
+        let p = a + (b - a) * t;
+        (t.is_finite() && (0.0..=1.0).contains(&t) && p.is_finite())
+            .then(|| (p.x.clamp(x0, x1), p.y.clamp(y0, y1)))
+    } else {
+        None
+    };
+    let centre = ((x0 + x1) * 0.5, (y0 + y1) * 0.5);
+    hit.into_iter()
+        .chain([centre])
+        .filter(|&(x, y)| screen.in_front(x, y))
+        .find_map(|(x, y)| screen.scale(x, y).filter(|k| *k > 0.0))
+}
+
+/// `S0` of the spacing mode (module docs); power-of-two's where there is no reference.
+fn base_spacing(params: &GlyphParams, w: f32, k_ref: Option<f64>) -> f32 {
+    let goal = f64::from(params.goal_spacing);
+    let Some(k) = k_ref else {
+        return w;
+    };
+    let kw = k * f64::from(w);
+    match params.spacing_mode {
+        SpacingMode::PowerOfTwo => w,
+        SpacingMode::Default => {
+            let s = (goal / k) as f32;
+            if s.is_finite() && s > 0.0 { s } else { w }
+        }
+        SpacingMode::WholeFraction => {
+            let off = |n: f64| (kw / n - goal).abs();
+            let lo = (kw / goal).floor().clamp(1.0, 1e12);
+            let n = if off(lo + 1.0) < off(lo) {
+                lo + 1.0
+            } else {
+                lo
+            };
+            let s = w / n as f32;
+            if s.is_finite() && s > 0.0 { s } else { w }
+        }
+    }
+}
+
+/// The lattice levels from the root (depth 0, spacing at least the field's extent) down
+/// [`MAX_DEPTH`] levels, with each level's glyph size and reach.
+struct Levels {
+    spacing: Vec<f32>,
+    size: Vec<f32>,
+    reach: Vec<f64>,
+}
+
+impl Levels {
+    fn new(s0: f32, extent: f32, params: &GlyphParams, max_length: f32) -> Levels {
+        // The coarsest level whose spacing still covers the extent: 2 x 2 root cells
+        // then hold the whole field.
+        let mut e = 0i32;
+        while libm::ldexpf(s0, -e) < extent && e > -200 {
+            e -= 1;
+        }
+        while libm::ldexpf(s0, -(e + 1)) >= extent && e < 200 {
+            e += 1;
+        }
+        let spacing: Vec<f32> = (0..=MAX_DEPTH as i32)
+            .map(|d| libm::ldexpf(s0, -(e + d)))
+            .collect();
+        let size: Vec<f32> = spacing
+            .iter()
+            .map(|s| params.global_scale * s * SIZE_PER_SPACING)
+            .collect();
+        // Reach of a glyph from its centre in any direction: the tail (at most
+        // max_length units) or the head (1 unit ahead), and the head's half-width.
+        let reach = size
+            .iter()
+            .map(|&z| f64::from(z) * (f64::from(max_length).max(1.0) + 1.0) * 1.01)
+            .collect();
+        Levels {
+            spacing,
+            size,
+            reach,
+        }
+    }
+
+    /// The spacing shown where the scale is `k`: the finest level whose spacing on screen
+    /// exceeds the show fraction of the goal.
+    fn spacing_at(&self, k: f64, goal: f64) -> f32 {
+        let show = goal * SHOW_FRACTION;
+        let mut s = self.spacing[0];
+        for &t in &self.spacing {
+            if k * f64::from(t) > show {
+                s = t;
+            }
+        }
+        s
+    }
+}
+
+/// The quadtree walk over the lattice cells, collecting the glyphs.
+struct Walk<'a> {
+    field: &'a Field,
+    screen: &'a Screen,
+    levels: &'a Levels,
+    rect: [f32; 4],
+    show_px: f64,
+    length_scale: f32,
+    max_length: f32,
+    color_channel: Option<&'a [f32]>,
+    instances: Vec<GlyphInstance>,
+}
+
+impl Walk<'_> {
+    /// The lattice point (i, j) of depth `d`, if it is shown (module docs). Each point is
+    /// tried once, at the coarsest depth it belongs to.
+    fn point(&mut self, d: usize, i: u32, j: u32) -> Result<(), PlacementError> {
+        let [x0, y0, x1, y1] = self.rect;
+        let s = self.levels.spacing[d];
+        let x = x0 + i as f32 * s;
+        let y = y0 + j as f32 * s;
+        if x > x1 || y > y1 {
+            return Ok(());
+        }
+        let (xd, yd) = (f64::from(x), f64::from(y));
+        if !self.screen.in_front(xd, yd) {
+            return Ok(());
+        }
+        let Some(k) = self.screen.scale(xd, yd) else {
+            return Ok(());
+        };
+        let size = self.levels.size[d];
+        if !(k * f64::from(s) > self.show_px && 2.0 * f64::from(size) * k >= MIN_HEAD_PX) {
+            return Ok(());
+        }
+        let [dx, dy] = self.field.sample_displacement(x, y);
+        if !(dx.is_finite() && dy.is_finite()) {
+            return Ok(());
+        }
+        let dir_and_scale = scaled(dx, dy, self.length_scale);
+        if self.outside(xd, yd, dir_and_scale, size) {
+            return Ok(());
+        }
+        let color_value = match self.color_channel {
+            Some(c) => self.field.sample(c, x, y),
+            None => length(dx, dy),
+        };
+        if color_value.is_nan() {
+            return Ok(());
+        }
+        if self.instances.len() == MAX_GLYPHS {
+            return Err(PlacementError::TooManyGlyphs { count: MAX_GLYPHS });
+        }
+        self.instances.push(GlyphInstance {
+            center: Vec3::new(x, y, 0.0),
+            dir_and_scale,
+            color_value,
+            size,
+        });
+        Ok(())
+    }
+
+    /// Whether the glyph's box lies wholly outside one clip plane: along its direction
+    /// from the tail's end to the head's tip, a head's width across, a head's height up
+    /// and down, grown by 1% against rounding. Its direction and length are the vertex
+    /// stage's, in f64.
+    fn outside(&self, x: f64, y: f64, d: Vec2, size: f32) -> bool {
+        let (dx, dy) = (f64::from(d.x), f64::from(d.y));
+        let n = (dx * dx + dy * dy).sqrt();
+        let (ux, uy, len) = if n > 0.0 && n.is_finite() {
+            (dx / n, dy / n, n.min(f64::from(self.max_length)))
+        } else if n > 0.0 {
+            let m = dx.abs().max(dy.abs());
+            let (ex, ey) = (dx / m, dy / m);
+            let e = (ex * ex + ey * ey).sqrt();
+            (ex / e, ey / e, f64::from(self.max_length))
+        } else {
+            (0.0, 1.0, 0.0)
+        };
+        let z = f64::from(size) * 1.01;
+        let (back, ahead) = (-len * z, z);
+        let mut all = 63u32;
+        for a in [back, ahead] {
+            for b in [-z, z] {
+                for h in [-z, z] {
+                    let px = x + ux * a - uy * b;
+                    let py = y + uy * a + ux * b;
+                    all &= outside_mask(self.screen.clip(px, py, h));
+                }
+            }
+        }
+        all != 0
+    }
+
+    /// The cell (ci, cj) of depth `d`: its finer points, then its four children.
+    fn cell(&mut self, d: usize, ci: u32, cj: u32) -> Result<(), PlacementError> {
+        if d >= MAX_DEPTH {
+            return Ok(());
+        }
+        let [x0, y0, x1, y1] = self.rect;
+        let s = self.levels.spacing[d];
+        let (cx, cy) = (x0 + ci as f32 * s, y0 + cj as f32 * s);
+        if cx > x1 || cy > y1 {
+            return Ok(());
+        }
+        let b = [
+            f64::from(cx),
+            f64::from(cy),
+            f64::from((cx + s).min(x1)),
+            f64::from((cy + s).min(y1)),
+        ];
+        let r = self.levels.reach[d + 1];
+        let h = f64::from(self.levels.size[d + 1]);
+        if self
+            .screen
+            .box_outside([b[0] - r, b[1] - r, b[2] + r, b[3] + r], h)
+        {
+            return Ok(());
+        }
+        let Some(kmax) = self.screen.max_scale(b) else {
+            return Ok(());
+        };
+        if !(kmax * f64::from(self.levels.spacing[d + 1]) * PRUNE_MARGIN > self.show_px) {
+            return Ok(());
+        }
+        let (i, j) = (2 * ci, 2 * cj);
+        for (a, c) in [(1, 0), (0, 1), (1, 1)] {
+            self.point(d + 1, i + a, j + c)?;
+        }
+        for (a, c) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            self.cell(d + 1, i + a, j + c)?;
+        }
+        Ok(())
+    }
 }
 
 /// |(x, y)| without overflow: the vector is divided by its largest component first.
@@ -209,132 +577,4 @@ fn scaled(dx: f32, dy: f32, scale: f32) -> Vec2 {
     }
     let m = dx.abs().max(dy.abs());
     Vec2::new(dx / m, dy / m) * (f32::MAX / 2.0)
-}
-
-/// Pixels per world unit at the field (see the module docs), or `None` when the field's
-/// centre is not in front of the camera.
-fn pixels_per_unit(field: &Field, view_proj: &Mat4, vp: Vec2) -> Option<f32> {
-    let [x0, y0, x1, y1] = field.rect();
-    let c = Vec2::new((x0 + x1) * 0.5, (y0 + y1) * 0.5);
-    let half = [
-        Vec2::new((x1 - x0) * 0.5, 0.0),
-        Vec2::new(0.0, (y1 - y0) * 0.5),
-    ];
-    let mut best: Option<f32> = None;
-    for h in half {
-        let mut h = h;
-        for _ in 0..32 {
-            if let (Some(a), Some(b)) = (screen(view_proj, vp, c - h), screen(view_proj, vp, c + h))
-            {
-                let k = (b - a).length() / (2.0 * h.length());
-                if k.is_finite() {
-                    best = Some(best.map_or(k, |b: f32| b.max(k)));
-                }
-                break;
-            }
-            h *= 0.5;
-        }
-    }
-    best.filter(|k| *k > 0.0)
-}
-
-/// Window position in pixels of world point (p, 0), if it is in front of the camera.
-fn screen(view_proj: &Mat4, vp: Vec2, p: Vec2) -> Option<Vec2> {
-    let c = *view_proj * Vec4::new(p.x, p.y, 0.0, 1.0);
-    if c.w.is_nan() || c.w <= 1e-6 * c.z.abs().max(1e-6) {
-        return None;
-    }
-    let ndc = Vec2::new(c.x / c.w, c.y / c.w);
-    Some((ndc * 0.5 + 0.5) * vp)
-}
-
-fn world_spacing(field: &Field, params: &GlyphParams, k: f32) -> f32 {
-    let [x0, _, x1, _] = field.rect();
-    let w = x1 - x0;
-    let goal = params.goal_spacing;
-    // Intervals across W that would give exactly the goal.
-    let ideal = (w * k / goal) as f64;
-    let off = |n: f64| (w as f64 * k as f64 / n - goal as f64).abs();
-    let n = match params.spacing_mode {
-        SpacingMode::Default => return goal / k,
-        SpacingMode::PowerOfTwo => {
-            let e = ideal.max(1.0).log2().floor().min(40.0);
-            let lo = 2f64.powi(e as i32);
-            if off(lo * 2.0) < off(lo) {
-                lo * 2.0
-            } else {
-                lo
-            }
-        }
-        SpacingMode::WholeFraction => {
-            let lo = ideal.floor().max(1.0);
-            if off(lo + 1.0) < off(lo) {
-                lo + 1.0
-            } else {
-                lo
-            }
-        }
-    };
-    w / n as f32
-}
-
-/// The world box where the view frustum cuts the slab |z| <= h (the planes z = -h, 0, h),
-/// or `None` if it misses it.
-fn visible_box(view_proj: &Mat4, h: f32) -> Option<[f32; 4]> {
-    let inv = view_proj.inverse();
-    if !inv.is_finite() {
-        return None;
-    }
-    let corner = |i: usize| {
-        let ndc = Vec4::new(
-            if i & 1 == 0 { -1.0 } else { 1.0 },
-            if i & 2 == 0 { -1.0 } else { 1.0 },
-            if i & 4 == 0 { -1.0 } else { 1.0 },
-            1.0,
-        );
-        let p = inv * ndc;
-        p.truncate() / p.w
-    };
-    let c: Vec<Vec3> = (0..8).map(corner).collect();
-    let edges = [
-        (0, 1),
-        (2, 3),
-        (4, 5),
-        (6, 7),
-        (0, 2),
-        (1, 3),
-        (4, 6),
-        (5, 7),
-        (0, 4),
-        (1, 5),
-        (2, 6),
-        (3, 7),
-    ];
-    let mut bb: Option<[f32; 4]> = None;
-    let mut add = |p: Vec3| {
-        if p.is_finite() {
-            let b = bb.get_or_insert([p.x, p.y, p.x, p.y]);
-            *b = [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)];
-        }
-    };
-    for z in [-h, 0.0, h] {
-        for &(a, b) in &edges {
-            let (pa, pb) = (c[a], c[b]);
-            let (da, db) = (pa.z - z, pb.z - z);
-            if da == 0.0 {
-                add(pa);
-            }
-            if (da < 0.0) != (db < 0.0) && db != 0.0 {
-                let t = da / (da - db);
-                add(pa + (pb - pa) * t);
-            }
-        }
-    }
-    // Corners inside the slab count too (a frustum entirely between the planes).
-    for p in &c {
-        if p.z.abs() <= h {
-            add(*p);
-        }
-    }
-    bb
 }

@@ -22,6 +22,9 @@ pub struct GlyphInstance {
     pub dir_and_scale: Vec2,
     /// The scalar mapped to colour (normalised by [`GlyphUniforms::range`]).
     pub color_value: f32,
+    /// World size of one glyph unit: global scale × the glyph's own world spacing ×
+    /// [`super::SIZE_PER_SPACING`] (placement gives each region its own spacing).
+    pub size: f32,
 }
 
 /// The uniforms of one draw: the camera, the scales and the colour range.
@@ -35,9 +38,6 @@ pub struct GlyphUniforms {
     pub viewport: [f32; 2],
     /// Pixels per tessellated edge ([`super::GlyphParams::lod_factor`]).
     pub lod_factor: f32,
-    /// World size of one glyph unit: global scale × world spacing ×
-    /// [`super::SIZE_PER_SPACING`].
-    pub size: f32,
     /// The longest tail in glyph units ([`super::GlyphParams::max_length`]).
     pub max_length: f32,
     /// The colour range.
@@ -55,7 +55,9 @@ pub struct GlyphLayer {
     pub instances: Vec<GlyphInstance>,
     /// The draw's uniforms.
     pub uniforms: GlyphUniforms,
-    /// The world distance between neighbouring glyph centres.
+    /// The world distance between neighbouring glyph centres at the reference point (the
+    /// field point at the image's centre; see [`super::placement`]), 0 where there is
+    /// none in view. Other regions have their own spacing, on each instance's size.
     pub spacing: f32,
 }
 
@@ -96,6 +98,8 @@ pub struct GlyphVertex {
     pub length: f32,
     /// The normalised colour value.
     pub color_t: f32,
+    /// The instance's glyph size (world units per glyph unit).
+    pub size: f32,
     /// `gl_InstanceID + 1` as f32 (exact below 2^24), the id the fragment writes.
     pub id: f32,
 }

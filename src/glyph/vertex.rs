@@ -38,6 +38,7 @@ pub fn vertex(local: Vec3, inst: &GlyphInstance, u: &GlyphUniforms, instance: u3
         dir,
         length,
         color_t,
+        size: inst.size,
         id: (instance + 1) as f32,
     }
 }

@@ -46,8 +46,9 @@ pub const TRANSFORM_GLSL: &str = include_str!("shaders/glyph_transform.glsl");
 /// Tessellated vertices one draw may emit before llvmpipe slows down.
 pub(super) const VERTICES_PER_DRAW: usize = 65_000;
 
-/// Bytes of one instance's attributes: centre (3), dir_and_scale (2), colour value (1).
-const INSTANCE_BYTES: i32 = 24;
+/// Bytes of one instance's attributes: centre (3), dir_and_scale (2), colour value (1),
+/// size (1).
+const INSTANCE_BYTES: i32 = 28;
 
 /// `stage` with `snippet` inserted after its `#version` line: GLSL has no include, and
 /// a helper written once cannot drift between the stages that use it.
@@ -186,6 +187,7 @@ pub(super) unsafe fn bind_layer(
                 g.dir_and_scale.x,
                 g.dir_and_scale.y,
                 g.color_value,
+                g.size,
             ] {
                 inst_bytes.extend_from_slice(&f.to_ne_bytes());
             }
@@ -201,7 +203,7 @@ pub(super) unsafe fn bind_layer(
         }
         gl.bind_buffer(glow::ARRAY_BUFFER, Some(inst));
         gl.buffer_data_u8_slice(glow::ARRAY_BUFFER, &inst_bytes, glow::STATIC_DRAW);
-        for (loc, size, offset) in [(1u32, 3i32, 0i32), (2, 2, 12), (3, 1, 20)] {
+        for (loc, size, offset) in [(1u32, 3i32, 0i32), (2, 2, 12), (3, 1, 20), (5, 1, 24)] {
             gl.enable_vertex_attrib_array(loc);
             gl.vertex_attrib_pointer_f32(loc, size, glow::FLOAT, false, INSTANCE_BYTES, offset);
             gl.vertex_attrib_divisor(loc, 1);
@@ -220,7 +222,6 @@ pub(super) unsafe fn bind_layer(
         gl.uniform_matrix_4_f32_slice(loc("u_proj").as_ref(), false, &u.proj.to_cols_array());
         gl.uniform_2_f32(loc("u_viewport").as_ref(), u.viewport[0], u.viewport[1]);
         gl.uniform_1_f32(loc("u_lod_factor").as_ref(), u.lod_factor);
-        gl.uniform_1_f32(loc("u_size").as_ref(), u.size);
         gl.uniform_1_f32(loc("u_max_length").as_ref(), u.max_length);
         gl.uniform_2_f32(loc("u_range").as_ref(), u.range.min, u.range.max);
         gl.uniform_3_f32_slice(

@@ -10,13 +10,13 @@ uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform vec2 u_viewport;
 uniform float u_lod_factor;
-uniform float u_size;
 
 in vec3 v_local[];
 in vec3 v_center[];
 in vec2 v_dir[];
 in float v_length[];
 in float v_color_t[];
+in float v_size[];
 in float v_id[];
 
 out vec3 c_local[];
@@ -24,6 +24,7 @@ out vec3 c_center[];
 out vec2 c_dir[];
 out float c_length[];
 out float c_color_t[];
+out float c_size[];
 out float c_id[];
 
 #ifdef CAPTURE_STAGES
@@ -92,6 +93,7 @@ void main()
     c_dir[gl_InvocationID] = v_dir[gl_InvocationID];
     c_length[gl_InvocationID] = v_length[gl_InvocationID];
     c_color_t[gl_InvocationID] = v_color_t[gl_InvocationID];
+    c_size[gl_InvocationID] = v_size[gl_InvocationID];
     c_id[gl_InvocationID] = v_id[gl_InvocationID];
     gl_out[gl_InvocationID].gl_Position = gl_in[gl_InvocationID].gl_Position;
     if (gl_InvocationID != 0) {
@@ -104,14 +106,15 @@ void main()
     float len = v_length[0];
     vec2 dir = v_dir[0];
     vec3 center = v_center[0];
+    float size = v_size[0];
 
     bool culled = !head && !(len > 0.0);
     int inside = 63;
     vec3 e[4];
     for (int k = 0; k < 4; k++) {
         vec3 p = v_local[k];
-        vec3 w = to_world(p, head, len, u_size, dir, center);
-        e[k] = to_world(vec3(p.x * 2.0, p.y, p.z * 2.0), head, len, u_size, dir, center);
+        vec3 w = to_world(p, head, len, size, dir, center);
+        e[k] = to_world(vec3(p.x * 2.0, p.y, p.z * 2.0), head, len, size, dir, center);
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(w, 1.0))));
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(e[k], 1.0))));
     }

@@ -9,13 +9,13 @@ layout(quads, equal_spacing, ccw) in;
 
 uniform mat4 u_view;
 uniform mat4 u_proj;
-uniform float u_size;
 
 in vec3 c_local[];
 in vec3 c_center[];
 in vec2 c_dir[];
 in float c_length[];
 in float c_color_t[];
+in float c_size[];
 in float c_id[];
 
 out vec3 e_eye;
@@ -66,7 +66,7 @@ void main()
         n = vec3(proj.x, 0.0, proj.z);
     }
 
-    precise vec3 world = to_world(local, head, c_length[0], u_size, c_dir[0], c_center[0]);
+    precise vec3 world = to_world(local, head, c_length[0], c_size[0], c_dir[0], c_center[0]);
     precise vec3 nw = rotate(n, c_dir[0]);
     precise vec4 eye = mat_vec(u_view, vec4(world, 1.0));
     precise vec3 ne = mat3_vec(u_view, nw);

@@ -12,6 +12,8 @@ layout(location = 3) in float a_color_value;
 // The instance's index in the whole layer: gl_InstanceID restarts at 0 in each batched
 // draw, an attribute with divisor 1 honours the draw's base instance.
 layout(location = 4) in uint a_instance;
+// The glyph's size (world units per glyph unit): placement gives each region its own.
+layout(location = 5) in float a_size;
 
 uniform float u_max_length;
 uniform vec2 u_range;
@@ -21,6 +23,7 @@ out vec3 v_center;
 out vec2 v_dir;
 out float v_length;
 out float v_color_t;
+out float v_size;
 out float v_id;
 
 void main()
@@ -49,6 +52,7 @@ void main()
     v_dir = dir;
     v_length = len;
     v_color_t = t;
+    v_size = a_size;
     v_id = float(a_instance + 1u);
     gl_Position = vec4(a_local, 1.0);
 }
