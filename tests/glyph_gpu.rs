@@ -127,12 +127,15 @@ fn glyph_cpu_and_gpu_renders_agree() {
     };
     let (w, h) = (256, 192);
     // Each scene's least share of glyph pixels of exactly the same colour. Measured on
-    // llvmpipe (Mesa 22.3.6, LLVM 15.0.6): uniform 0.9846, vortex 0.9671, dunes 0.9566;
-    // the bounds sit half a point to a point below. What bounds them is llvmpipe's
+    // llvmpipe (Mesa 22.3.6, LLVM 15.0.6): uniform 0.9763, vortex 0.9687, dunes 0.9565;
+    // the bounds sit half a point to a point below. (Uniform measured 0.9846 with one
+    // world spacing for the view; with the local-scale placement its 29 glyphs are
+    // placed differently, every unequal pixel is 1/255 off and the coverage is equal, so
+    // its bound moved from 0.98 to 0.97, the same margin below the new measurement.) What bounds them is llvmpipe's
     // shading: its JIT evaluates the same f32 expressions with vector instructions and
     // its own inversesqrt, so a lit pixel may come out 1/255 or 2/255 off.
     let scenes = [
-        ("uniform", GlyphParams::default(), 0.98),
+        ("uniform", GlyphParams::default(), 0.97),
         (
             "vortex",
             GlyphParams {

@@ -49,7 +49,7 @@ impl Projector {
     /// Window position of (x, y, 0), if in front of the camera.
     fn screen(&self, x: f64, y: f64) -> Option<DVec2> {
         let c = self.m * DVec4::new(x, y, 0.0, 1.0);
-        if !(c.w > 0.0) {
+        if c.w.is_nan() || c.w <= 0.0 {
             return None;
         }
         Some(DVec2::new(
@@ -270,10 +270,11 @@ fn nearest_neighbours(pr: &Projector, l: &GlyphLayer, goal: f64) -> Vec<f64> {
     let key = |p: DVec2| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
     let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
     for (n, p) in pos.iter().enumerate() {
-        if let Some(p) = p {
-            if p.x.abs() < 1e7 && p.y.abs() < 1e7 {
-                grid.entry(key(*p)).or_default().push(n);
-            }
+        if let Some(p) = p
+            && p.x.abs() < 1e7
+            && p.y.abs() < 1e7
+        {
+            grid.entry(key(*p)).or_default().push(n);
         }
     }
     let mut out = Vec::new();
@@ -423,8 +424,8 @@ fn glyph_count_is_bounded_by_the_visible_screen_area() {
     println!("at most {worst:.2} glyphs per goal^2 of visible field");
 }
 
-/// The spacing of the coarsest power-of-two level holding (x, y), with level 0 the
-/// field's width.
+/// The spacing of the glyph's region, from its size, checking that its centre lies on
+/// that level's lattice to the bit.
 fn own_spacing(w: f32, x: f32, y: f32, size: f32) -> f32 {
     let s = size / SIZE_PER_SPACING;
     // The size says the level; the centre must lie on that level's lattice exactly.
@@ -478,11 +479,14 @@ fn power_of_two_glyphs_stay_bit_for_bit_under_random_zooms_and_pans() {
         for g in &a.instances {
             let (x, y) = (f64::from(g.center.x), f64::from(g.center.y));
             let s = own_spacing(c.w as f32, g.center.x, g.center.y, g.size);
-            // Kept by the second view if well on its screen and its level still shows
-            // there with a margin (the rule is strict at the threshold).
+            // Kept by the second view, with the same size, if well on its screen and its
+            // region keeps its level there, with a margin (the rule is strict at the
+            // threshold).
             let Some(k2) = pr.scale(x, y) else { continue };
-            let keeps = k2 * f64::from(s) > c.goal * SHOW_FRACTION * 1.01
-                && 0.5 * k2 * f64::from(g.size) * 4.0 > 1.01;
+            let show = c.goal * SHOW_FRACTION;
+            let keeps = k2 * f64::from(s) > show * 1.01
+                && k2 * f64::from(s) / 2.0 < show * 0.99
+                && 2.0 * k2 * f64::from(g.size) > 1.01;
             if keeps && pr.on_screen(x, y, c.goal) {
                 checked += 1;
                 assert!(
@@ -590,4 +594,42 @@ fn power_of_two_regions_meet_without_gaps_or_crowding() {
         "{samples} samples, {pairs} pairs"
     );
     println!("{samples} field points and {pairs} close pairs checked");
+}
+
+#[test]
+fn every_head_follows_the_local_spacing_on_screen() {
+    // At global scale 1 a head is half its region's spacing wide, and a region's spacing
+    // is between 2/3 and 4/3 goals at the local scale: so every head is between 1/3 and
+    // 2/3 of a goal wide, a coarse lattice point among finer ones included.
+    let mut checked = 0usize;
+    for (k, c) in cases().iter().enumerate() {
+        let pr = Projector::new(&c.view);
+        for mode in [
+            SpacingMode::PowerOfTwo,
+            SpacingMode::WholeFraction,
+            SpacingMode::Default,
+        ] {
+            let l = place(
+                &c.field,
+                &params(mode, c.goal),
+                c.view.view,
+                c.view.proj,
+                VIEWPORT,
+            )
+            .unwrap();
+            for g in &l.instances {
+                let (x, y) = (f64::from(g.center.x), f64::from(g.center.y));
+                let Some(kp) = pr.scale(x, y) else { continue };
+                let head = 2.0 * f64::from(g.size) * kp / c.goal;
+                checked += 1;
+                assert!(
+                    head > 1.0 / 3.0 * 0.999 && head <= 2.0 / 3.0 * 1.001,
+                    "{mode:?} view {k} ({}): head at ({x}, {y}) is {head:.3} goals wide",
+                    c.view.kind
+                );
+            }
+        }
+    }
+    assert!(checked > 50_000, "only {checked} heads");
+    println!("{checked} heads checked");
 }

@@ -27,8 +27,9 @@
 //!   `Default`, `S0 = goal / k_ref`, exactly the goal at the reference point (it swims).
 //!   The reference point is where the ray through the image's centre meets the field
 //!   plane, clamped into the field, else the field's centre.
-//! - A glyph's size follows its own spacing (`global_scale × s × SIZE_PER_SPACING`), so
-//!   it rides on the instance ([`GlyphInstance::size`]).
+//! - A glyph's size follows the spacing of the finest level shown at its centre (its
+//!   region's level, `global_scale × s × SIZE_PER_SPACING`), so it rides on the instance
+//!   ([`GlyphInstance::size`]). A coarse point among finer ones takes their size.
 //!
 //! Which glyphs are placed at all:
 //! - only centres inside the field rectangle and in front of the near plane;
@@ -235,7 +236,8 @@ impl Screen {
     /// point has no finite image (on or behind the eye plane).
     fn scale(&self, x: f64, y: f64) -> Option<f64> {
         let c = self.clip(x, y, 0.0);
-        if !(c.w > 0.0) {
+        // NaN (a degenerate matrix) has no image either.
+        if c.w.is_nan() || c.w <= 0.0 {
             return None;
         }
         let (cx, cy) = (self.m.x_axis, self.m.y_axis);
@@ -450,8 +452,17 @@ impl Walk<'_> {
         let Some(k) = self.screen.scale(xd, yd) else {
             return Ok(());
         };
-        let size = self.levels.size[d];
-        if !(k * f64::from(s) > self.show_px && 2.0 * f64::from(size) * k >= MIN_HEAD_PX) {
+        if k * f64::from(s) <= self.show_px {
+            return Ok(());
+        }
+        // The glyph takes the size of the finest level shown here, not of its own level:
+        // a coarse point among finer ones is as dense as they are.
+        let mut local = d;
+        while local < MAX_DEPTH && k * f64::from(self.levels.spacing[local + 1]) > self.show_px {
+            local += 1;
+        }
+        let size = self.levels.size[local];
+        if 2.0 * f64::from(size) * k < MIN_HEAD_PX {
             return Ok(());
         }
         let [dx, dy] = self.field.sample_displacement(x, y);
@@ -541,7 +552,7 @@ impl Walk<'_> {
         let Some(kmax) = self.screen.max_scale(b) else {
             return Ok(());
         };
-        if !(kmax * f64::from(self.levels.spacing[d + 1]) * PRUNE_MARGIN > self.show_px) {
+        if kmax * f64::from(self.levels.spacing[d + 1]) * PRUNE_MARGIN <= self.show_px {
             return Ok(());
         }
         let (i, j) = (2 * ci, 2 * cj);

@@ -22,7 +22,7 @@ pub struct GlyphInstance {
     pub dir_and_scale: Vec2,
     /// The scalar mapped to colour (normalised by [`GlyphUniforms::range`]).
     pub color_value: f32,
-    /// World size of one glyph unit: global scale × the glyph's own world spacing ×
+    /// World size of one glyph unit: global scale × the world spacing of its region ×
     /// [`super::SIZE_PER_SPACING`] (placement gives each region its own spacing).
     pub size: f32,
 }
