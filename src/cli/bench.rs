@@ -1,7 +1,9 @@
 //! `dunetess bench`: the oracle and the GPU path on the same scene in one run, with their
 //! frame times and ratio. Frame times are medians of repeated renders, the two paths'
 //! frames interleaved; the GPU frame includes the draw and the read-back (what a check
-//! pays), after one warm-up frame that compiles the shaders.
+//! pays), after one warm-up frame that compiles the shaders. A scene with glyphs also gets
+//! its placement timed alone (the field already loaded), the median of as many placements
+//! as frames; `--placement-only` stops there.
 //!
 //! With `--tolerance-sweep FILE`, the scene's surface is timed at every tolerance of
 //! [`TOLERANCES_PX`] instead, and each row also gets the triangles generated and the
