@@ -23,6 +23,43 @@ struct Node {
     limit: usize,
 }
 
+/// The nodes still to visit in a depth-first walk. Depth is bounded by `MAX_DEPTH` and
+/// each level leaves at most three siblings behind, so a fixed array holds any walk and
+/// a query allocates nothing.
+struct Stack {
+    ids: [u32; 3 * MAX_DEPTH as usize + 8],
+    top: usize,
+}
+
+impl Stack {
+    #[inline]
+    fn root() -> Self {
+        Stack {
+            ids: [0; 3 * MAX_DEPTH as usize + 8],
+            top: 1,
+        }
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if self.top == 0 {
+            return None;
+        }
+        self.top -= 1;
+        Some(self.ids[self.top])
+    }
+    #[inline]
+    fn push(&mut self, id: u32) {
+        self.ids[self.top] = id;
+        self.top += 1;
+    }
+    #[inline]
+    fn push_children(&mut self, first: u32) {
+        for c in first..first + 4 {
+            self.push(c);
+        }
+    }
+}
+
 /// The quadtree. Ids are caller-chosen `u32`s; each id is stored with its rectangle.
 #[derive(Clone, Debug)]
 pub struct RectIndex {
@@ -57,7 +94,7 @@ impl RectIndex {
 
     /// Adds `id` with rectangle `r`.
     pub fn insert(&mut self, id: u32, r: [f64; 4]) {
-        let mut stack = vec![0u32];
+        let mut stack = Stack::root();
         while let Some(ni) = stack.pop() {
             let ni = ni as usize;
             if !meets_closed(&self.nodes[ni].rect, &r) {
@@ -68,8 +105,7 @@ impl RectIndex {
                 continue;
             }
             if self.nodes[ni].child != u32::MAX {
-                let c = self.nodes[ni].child;
-                stack.extend([c, c + 1, c + 2, c + 3]);
+                stack.push_children(self.nodes[ni].child);
                 continue;
             }
             self.nodes[ni].items.push((id, r));
@@ -137,7 +173,7 @@ impl RectIndex {
 
     /// Removes `id`, which must have been inserted with rectangle `r`.
     pub fn remove(&mut self, id: u32, r: [f64; 4]) {
-        let mut stack = vec![0u32];
+        let mut stack = Stack::root();
         while let Some(ni) = stack.pop() {
             let node = &mut self.nodes[ni as usize];
             if !meets_closed(&node.rect, &r) {
@@ -151,8 +187,7 @@ impl RectIndex {
                 node.items.swap_remove(p);
             }
             if node.child != u32::MAX {
-                let c = node.child;
-                stack.extend([c, c + 1, c + 2, c + 3]);
+                stack.push_children(node.child);
             }
         }
     }
@@ -182,30 +217,48 @@ impl RectIndex {
         }
     }
 
+    /// Calls `f(id, rect)` for every item whose closed rectangle meets `q`; an item may be
+    /// reported more than once (it sits in every leaf it meets). Nothing is allocated, so
+    /// callers that only mark or test what they are given pay for the visit alone.
+    #[inline]
+    pub fn for_each_meeting(&self, q: &[f64; 4], mut f: impl FnMut(u32, &[f64; 4])) {
+        if !meets_closed(&self.nodes[0].rect, q) {
+            return;
+        }
+        let mut stack = Stack::root();
+        while let Some(ni) = stack.pop() {
+            let node = &self.nodes[ni as usize];
+            for (id, r) in &node.cover {
+                f(*id, r);
+            }
+            for (id, r) in &node.items {
+                if meets_closed(r, q) {
+                    f(*id, r);
+                }
+            }
+            if node.child != u32::MAX {
+                for c in node.child..node.child + 4 {
+                    if meets_closed(&self.nodes[c as usize].rect, q) {
+                        stack.push(c);
+                    }
+                }
+            }
+        }
+    }
+
     /// The sorted, de-duplicated ids of items whose closed rectangle meets `q`.
     #[must_use]
     pub fn query(&self, q: &[f64; 4]) -> Vec<u32> {
         let mut out = Vec::new();
-        let mut stack = vec![0u32];
-        while let Some(ni) = stack.pop() {
-            let node = &self.nodes[ni as usize];
-            if !meets_closed(&node.rect, q) {
-                continue;
-            }
-            out.extend(node.cover.iter().map(|x| x.0));
-            out.extend(
-                node.items
-                    .iter()
-                    .filter(|x| meets_closed(&x.1, q))
-                    .map(|x| x.0),
-            );
-            if node.child != u32::MAX {
-                let c = node.child;
-                stack.extend([c, c + 1, c + 2, c + 3]);
-            }
-        }
+        self.query_into(q, &mut out);
+        out
+    }
+
+    /// [`Self::query`] into a caller's buffer (cleared first), to reuse its allocation.
+    pub fn query_into(&self, q: &[f64; 4], out: &mut Vec<u32>) {
+        out.clear();
+        self.for_each_meeting(q, |id, _| out.push(id));
         out.sort_unstable();
         out.dedup();
-        out
     }
 }

@@ -129,18 +129,19 @@ impl LrSurface {
         };
         let (start, stop) = (line.start, line.stop);
         let mut new = line;
-        let mut ids: Vec<u32> = self
-            .line_index
-            .query(&line.rect())
-            .into_iter()
-            .filter(|&i| {
-                let m = self.lines[i as usize].expect("indexed");
-                m.const_dir == line.const_dir
-                    && m.value == line.value
-                    && m.start <= stop
-                    && m.stop >= start
-            })
-            .collect();
+        let mut ids: Vec<u32> = Vec::new();
+        self.line_index.for_each_meeting(&line.rect(), |i, _| {
+            let m = self.lines[i as usize].expect("indexed");
+            if m.const_dir == line.const_dir
+                && m.value == line.value
+                && m.start <= stop
+                && m.stop >= start
+            {
+                ids.push(i);
+            }
+        });
+        ids.sort_unstable();
+        ids.dedup();
         ids.sort_by_key(|&i| self.line_seq[i as usize]);
         for i in ids {
             let m = self.lines[i as usize].expect("indexed");
@@ -181,13 +182,14 @@ impl LrSurface {
         self.note_line_ends(&new);
 
         // Elements the line cuts, in index order (each keeps its lower half).
-        let mut cut: Vec<u32> = self
-            .element_index
-            .query(&new.rect())
-            .into_iter()
-            .filter(|&e| new.crosses(&self.elements[e as usize].rect))
-            .collect();
+        let mut cut: Vec<u32> = Vec::new();
+        self.element_index.for_each_meeting(&new.rect(), |e, r| {
+            if new.crosses(r) {
+                cut.push(e);
+            }
+        });
         cut.sort_unstable();
+        cut.dedup();
         for e in cut {
             self.split_element(e, new.const_dir, new.value);
             self.gap_elements.push(e);
@@ -196,15 +198,17 @@ impl LrSurface {
 
         // Functions the new line crosses, then their children against every line.
         let d = new.const_dir.index();
-        let hit: Vec<u32> = self
-            .basis_index
-            .query(&new.rect())
-            .into_iter()
-            .filter(|&b| {
+        let mut hit: Vec<u32> = Vec::new();
+        self.basis_index.for_each_meeting(&new.rect(), |b, sup| {
+            if new.crosses(sup) {
                 let f = self.basis[b as usize].as_ref().expect("indexed");
-                new.crosses(&f.support()) && f.multiplicity(d, new.value) < new.multiplicity
-            })
-            .collect();
+                if f.multiplicity(d, new.value) < new.multiplicity {
+                    hit.push(b);
+                }
+            }
+        });
+        hit.sort_unstable();
+        hit.dedup();
         let mut queue: Vec<BasisFunction> = Vec::new();
         for b in hit {
             let f = self.remove_function(b);
@@ -223,14 +227,19 @@ impl LrSurface {
     /// The first line (by id) that crosses `f`'s support where `f` lacks multiplicity.
     fn crossing_line(&self, f: &BasisFunction) -> Option<(usize, f64)> {
         let s = f.support();
-        self.line_index
-            .query(&s)
-            .into_iter()
-            .filter_map(|i| self.lines[i as usize])
-            .find(|m| {
-                m.crosses(&s) && f.multiplicity(m.const_dir.index(), m.value) < m.multiplicity
-            })
-            .map(|m| (m.const_dir.index(), m.value))
+        let mut first: Option<(u32, MeshLine)> = None;
+        self.line_index.for_each_meeting(&s, |i, _| {
+            if first.is_some_and(|(j, _)| j <= i) {
+                return;
+            }
+            if let Some(m) = self.lines[i as usize]
+                && m.crosses(&s)
+                && f.multiplicity(m.const_dir.index(), m.value) < m.multiplicity
+            {
+                first = Some((i, m));
+            }
+        });
+        first.map(|(_, m)| (m.const_dir.index(), m.value))
     }
 
     fn note_line_ends(&mut self, l: &MeshLine) {
@@ -524,15 +533,10 @@ impl LrSurface {
             let points = std::mem::take(&mut self.gap_points);
             let mut cand = std::mem::take(&mut self.gap_elements);
             for p in points {
-                cand.extend(
-                    self.element_index
-                        .query(&[p[0], p[0], p[1], p[1]])
-                        .into_iter()
-                        .filter(|&e| {
-                            let r = self.elements[e as usize].rect;
-                            r[0] <= p[0] && p[0] <= r[1] && r[2] <= p[1] && p[1] <= r[3]
-                        }),
-                );
+                // The index tests closed rectangles, so every element it reports
+                // contains the point.
+                self.element_index
+                    .for_each_meeting(&[p[0], p[0], p[1], p[1]], |e, _| cand.push(e));
             }
             cand.sort_unstable();
             cand.dedup();
@@ -546,18 +550,24 @@ impl LrSurface {
                             at_stop: bool,
                             at: f64|
                  -> Vec<f64> {
-                    let mut x: Vec<f64> = self
-                        .line_index
-                        .query(&edge)
-                        .into_iter()
-                        .filter_map(|i| self.lines[i as usize])
-                        .filter(|m| {
-                            m.const_dir == dir
-                                && lo < m.value
-                                && m.value < hi
-                                && if at_stop { m.stop == at } else { m.start == at }
-                        })
-                        .map(|m| m.value)
+                    // One value per line (the index may report a line twice; two
+                    // lines may share a value, and then it counts twice).
+                    let mut ids: Vec<u32> = Vec::new();
+                    self.line_index.for_each_meeting(&edge, |i, _| {
+                        if let Some(m) = self.lines[i as usize]
+                            && m.const_dir == dir
+                            && lo < m.value
+                            && m.value < hi
+                            && if at_stop { m.stop == at } else { m.start == at }
+                        {
+                            ids.push(i);
+                        }
+                    });
+                    ids.sort_unstable();
+                    ids.dedup();
+                    let mut x: Vec<f64> = ids
+                        .iter()
+                        .filter_map(|&i| self.lines[i as usize].map(|m| m.value))
                         .collect();
                     x.sort_by(f64::total_cmp);
                     x

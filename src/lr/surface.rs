@@ -144,6 +144,13 @@ pub struct LrSurface {
     /// Elements whose support list must be rebuilt before it is next read.
     pub(crate) dirty: Vec<u32>,
     pub(crate) dirty_flag: Vec<bool>,
+    /// Per function slot, the support refresh during which its function was made
+    /// (`epoch` counts refreshes); `fresh` lists the slots filled since the last one.
+    /// A support list only needs its new functions added: every older function it
+    /// names is unchanged unless its slot is empty or was refilled since.
+    pub(crate) born: Vec<u64>,
+    pub(crate) epoch: u64,
+    pub(crate) fresh: Vec<u32>,
     /// Line ends and elements made since the last gap-closing pass (see `close_gaps`).
     pub(crate) gap_points: Vec<[f64; 2]>,
     pub(crate) gap_elements: Vec<u32>,
@@ -315,6 +322,9 @@ impl LrSurface {
             line_index: RectIndex::new(domain),
             dirty: Vec::new(),
             dirty_flag: Vec::new(),
+            born: Vec::new(),
+            epoch: 0,
+            fresh: Vec::new(),
             gap_points: Vec::new(),
             gap_elements: Vec::new(),
             before: None,
@@ -447,17 +457,23 @@ impl LrSurface {
         let id = match self.free.pop() {
             Some(id) => {
                 self.basis[id as usize] = Some(b);
+                self.born[id as usize] = self.epoch;
                 id
             }
             None => {
                 self.basis.push(Some(b));
+                self.born.push(self.epoch);
                 (self.basis.len() - 1) as u32
             }
         };
+        self.fresh.push(id);
         self.lookup.insert(k, id);
         self.basis_index.insert(id, sup);
         self.n_basis += 1;
-        self.mark_region(&sup);
+        // No elements are marked here. Surfaces are built with their functions before
+        // their elements (each pushed element is marked), and in refinement a new
+        // function is a child of a removed one, inside its support, whose elements
+        // `remove_function` marked already.
         id
     }
 
@@ -506,7 +522,12 @@ impl LrSurface {
         self.elements[e as usize].rect = lo;
         self.element_index.insert(e, lo);
         self.mark(e);
-        self.push_element(hi);
+        // The upper half starts from the lower half's list: a function made before the
+        // last refresh that covers either half covers the whole element (its support
+        // ends on lines that did not cross the element then).
+        let inherited = self.elements[e as usize].support.clone();
+        let hi_id = self.push_element(hi);
+        self.elements[hi_id as usize].support = inherited;
     }
 
     pub(crate) fn push_line(&mut self, l: MeshLine) -> u32 {
@@ -542,33 +563,63 @@ impl LrSurface {
     }
 
     fn mark_region(&mut self, r: &[f64; 4]) {
-        for e in self.element_index.query(r) {
-            if super::element::interiors_meet(&self.elements[e as usize].rect, r) {
-                self.mark(e);
+        let (index, elements) = (&self.element_index, &self.elements);
+        let (flags, dirty) = (&mut self.dirty_flag, &mut self.dirty);
+        index.for_each_meeting(r, |e, _| {
+            if !flags[e as usize] && super::element::interiors_meet(&elements[e as usize].rect, r) {
+                flags[e as usize] = true;
+                dirty.push(e);
             }
-        }
+        });
     }
 
     /// Rebuilds the support lists of the elements touched since the last call.
+    ///
+    /// A touched element keeps the functions of its old list that are unchanged (made
+    /// before the last refresh, still in their slot) and still cover it, and gains the
+    /// functions made since that cover it, found from each new function's support in
+    /// the element index. New functions are few and elements do not overlap, so this
+    /// costs much less than asking the function index, whose supports overlap by the
+    /// order squared, about every touched element.
     pub(crate) fn refresh_supports(&mut self) {
         let dirty = std::mem::take(&mut self.dirty);
-        for e in dirty {
-            self.dirty_flag[e as usize] = false;
+        let epoch = self.epoch;
+        for &e in &dirty {
             let rect = self.elements[e as usize].rect;
-            let mut sup: Vec<u32> = self
-                .basis_index
-                .query(&rect)
-                .into_iter()
-                .filter(|&b| {
-                    contains_rect(
-                        &self.basis[b as usize].as_ref().expect("indexed").support(),
-                        &rect,
-                    )
-                })
-                .collect();
-            sup.sort_unstable();
-            self.elements[e as usize].support = sup;
+            let (basis, born) = (&self.basis, &self.born);
+            self.elements[e as usize].support.retain(|&b| {
+                born[b as usize] < epoch
+                    && basis[b as usize]
+                        .as_ref()
+                        .is_some_and(|f| contains_rect(&f.support(), &rect))
+            });
         }
+        let mut fresh = std::mem::take(&mut self.fresh);
+        fresh.sort_unstable();
+        fresh.dedup();
+        for &b in &fresh {
+            let Some(f) = self.basis[b as usize].as_ref() else {
+                continue;
+            };
+            let sup = f.support();
+            let (elements, flags) = (&mut self.elements, &self.dirty_flag);
+            self.element_index.for_each_meeting(&sup, |e, r| {
+                // Only touched elements are rebuilt: every element under a new function
+                // was touched when the function it came from was removed.
+                if flags[e as usize] && contains_rect(&sup, r) {
+                    elements[e as usize].support.push(b);
+                }
+            });
+        }
+        for &e in &dirty {
+            self.dirty_flag[e as usize] = false;
+            let sup = &mut self.elements[e as usize].support;
+            sup.sort_unstable();
+            sup.dedup();
+        }
+        fresh.clear();
+        self.fresh = fresh;
+        self.epoch += 1;
     }
 
     /// The element containing `(u, v)`: half-open `[min, max)` in each direction, closed
