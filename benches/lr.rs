@@ -5,7 +5,8 @@
 //! as the surface grows.
 //!
 //! `LR_SWEEP_CSV=path cargo bench --bench lr` instead refines from 100 functions to
-//! 20,000 with that shared sequence and writes `functions_before,seconds` per call.
+//! 20,000 (or `LR_SWEEP_TARGET`) with that shared sequence and writes
+//! `functions_before,seconds` per call.
 
 use criterion::{Criterion, criterion_group};
 use dunetess::lr::{Evaluator, LrSurface, RefineOptions};
@@ -114,11 +115,11 @@ fn refine(c: &mut Criterion) {
     }
 }
 
-fn sweep(path: &str) {
+fn sweep(path: &str, target: usize) {
     let mut s = surface(10);
     let mut seed = 4u64;
     let mut csv = String::from("functions_before,seconds\n");
-    while s.num_basis() < 20_000 {
+    while s.num_basis() < target {
         let ids = next_ids(&s, &mut seed);
         let before = s.num_basis();
         let t = Instant::now();
@@ -138,8 +139,12 @@ fn sweep(path: &str) {
 criterion_group!(benches, eval, refine);
 
 fn main() {
+    let target = std::env::var("LR_SWEEP_TARGET")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(20_000);
     if let Ok(path) = std::env::var("LR_SWEEP_CSV") {
-        sweep(&path);
+        sweep(&path, target);
         return;
     }
     benches();

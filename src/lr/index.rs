@@ -135,7 +135,7 @@ impl RectIndex {
             .iter()
             .map(|(_, r)| kids.iter().filter(|k| meets_closed(k, r)).count())
             .sum();
-        if 2 * copies > 5 * n {
+        if 2 * copies > 3 * n {
             // Splitting would copy most items into most children: wait for more items.
             self.nodes[ni].limit = 2 * n;
             return;
