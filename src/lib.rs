@@ -8,6 +8,7 @@ pub mod check;
 pub mod cli;
 pub mod color;
 pub mod compare;
+pub mod correlate;
 pub mod field;
 pub mod figures;
 pub mod glyph;

@@ -1,0 +1,246 @@
+//! Normalised cross-correlation of a plane-removed window of epoch 1 against epoch 2,
+//! at whole-pixel offsets (the cost volume) and at sub-pixel ones (the refinement), and
+//! the least-squares step that ends the refinement.
+//!
+//! Why plane-removed: a seabed window is dominated by its mean depth and its regional
+//! slope, which both epochs share and which say nothing about where the dunes moved;
+//! removing the best-fitting plane leaves the dune shapes to be matched. The window of
+//! epoch 1 is projected once; for epoch 2 the projection is folded into the sums (the
+//! plane basis 1, u, v is orthogonal on a square window), so each candidate costs one
+//! pass over the window.
+
+use super::image::Image;
+
+/// A plane-removed window of epoch 1 centred on a node.
+pub(crate) struct Window {
+    /// Half the side: the window spans `-hw..=hw` in both axes.
+    pub hw: isize,
+    /// The window's values minus their best-fitting plane, row-major.
+    pub a: Vec<f64>,
+    /// `|a|`.
+    pub norm: f64,
+    /// The raw window's mean, subtracted from epoch 2's samples before the sums (their
+    /// heights are tens of metres; the dunes, decimetres).
+    pub mean: f64,
+    /// `sum(u^2)` over the window (the same for v).
+    su2: f64,
+    /// The RMS of `a`: the window's texture, in height units.
+    pub texture: f64,
+}
+
+impl Window {
+    /// The window of side `2 hw + 1` at pixel `(cx, cy)`; `None` where any of it is
+    /// nodata or outside the grid.
+    pub fn at(img: &Image, cx: isize, cy: isize, hw: isize) -> Option<Window> {
+        let side = (2 * hw + 1) as usize;
+        let n = (side * side) as f64;
+        let mut a = Vec::with_capacity(side * side);
+        for v in -hw..=hw {
+            for u in -hw..=hw {
+                let s = img.at(cx + u, cy + v);
+                if s.is_nan() {
+                    return None;
+                }
+                a.push(f64::from(s));
+            }
+        }
+        let mean = a.iter().sum::<f64>() / n;
+        let su2 = su2(hw);
+        let (mut su, mut sv) = (0.0, 0.0);
+        for (k, s) in a.iter_mut().enumerate() {
+            *s -= mean;
+            let (u, v) = uv(k, side, hw);
+            su += *s * u;
+            sv += *s * v;
+        }
+        let (bu, bv) = (su / su2, sv / su2);
+        let mut nn = 0.0;
+        for (k, s) in a.iter_mut().enumerate() {
+            let (u, v) = uv(k, side, hw);
+            *s -= bu * u + bv * v;
+            nn += *s * *s;
+        }
+        Some(Window {
+            hw,
+            a,
+            norm: nn.sqrt(),
+            mean,
+            su2,
+            texture: (nn / n).sqrt(),
+        })
+    }
+
+    fn side(&self) -> usize {
+        (2 * self.hw + 1) as usize
+    }
+
+    /// The NCC against epoch 2's window centred at integer `(cx, cy)`; `None` where it
+    /// touches nodata or the grid's edge.
+    pub fn ncc_whole(&self, b: &Image, cx: isize, cy: isize) -> Option<f64> {
+        let hw = self.hw;
+        let mut s = Sums::default();
+        let mut k = 0;
+        for v in -hw..=hw {
+            for u in -hw..=hw {
+                let x = b.at(cx + u, cy + v);
+                if x.is_nan() {
+                    return None;
+                }
+                s.add(f64::from(x) - self.mean, self.a[k], u as f64, v as f64);
+                k += 1;
+            }
+        }
+        Some(self.finish(&s))
+    }
+
+    /// The NCC against epoch 2 sampled (Catmull-Rom) at the window's positions shifted
+    /// to centre `(x, y)`.
+    pub fn ncc_at(&self, b: &Image, x: f64, y: f64) -> Option<f64> {
+        let hw = self.hw;
+        let mut s = Sums::default();
+        let mut k = 0;
+        for v in -hw..=hw {
+            for u in -hw..=hw {
+                let [val, _, _] = b.cubic(x + u as f64, y + v as f64)?;
+                s.add(val - self.mean, self.a[k], u as f64, v as f64);
+                k += 1;
+            }
+        }
+        Some(self.finish(&s))
+    }
+
+    /// One Gauss-Newton step of the least-squares match at centre `(x, y)`: the shift
+    /// `delta` minimising `|P (a - b(. + delta))|` to first order, P the plane removal
+    /// (so the two windows may differ by a plane, as the NCC allows).
+    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64) -> Option<[f64; 2]> {
+        let hw = self.hw;
+        let side = self.side();
+        let n = (side * side) as f64;
+        let mut samples = Vec::with_capacity(side * side);
+        // Plane fits of the two gradient images.
+        let (mut gxs, mut gxu, mut gxv, mut gys, mut gyu, mut gyv) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for v in -hw..=hw {
+            for u in -hw..=hw {
+                let s = b.cubic(x + u as f64, y + v as f64)?;
+                let (uf, vf) = (u as f64, v as f64);
+                gxs += s[1];
+                gxu += s[1] * uf;
+                gxv += s[1] * vf;
+                gys += s[2];
+                gyu += s[2] * uf;
+                gyv += s[2] * vf;
+                samples.push(s);
+            }
+        }
+        let (gxm, gxbu, gxbv) = (gxs / n, gxu / self.su2, gxv / self.su2);
+        let (gym, gybu, gybv) = (gys / n, gyu / self.su2, gyv / self.su2);
+        let (mut h11, mut h12, mut h22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (k, s) in samples.iter().enumerate() {
+            let (u, v) = uv(k, side, hw);
+            let gx = s[1] - gxm - gxbu * u - gxbv * v;
+            let gy = s[2] - gym - gybu * u - gybv * v;
+            // The projected gradients are orthogonal to the plane, so the raw residual
+            // gives the same right-hand side as the projected one.
+            let e = self.a[k] - (s[0] - self.mean);
+            h11 += gx * gx;
+            h12 += gx * gy;
+            h22 += gy * gy;
+            r1 += gx * e;
+            r2 += gy * e;
+        }
+        let det = h11 * h22 - h12 * h12;
+        if !(det > 1e-12 * (h11 * h22).max(1e-300)) {
+            return None;
+        }
+        Some([(h22 * r1 - h12 * r2) / det, (h11 * r2 - h12 * r1) / det])
+    }
+
+    fn finish(&self, s: &Sums) -> f64 {
+        let n = (self.side() * self.side()) as f64;
+        let var = s.bb - s.b * s.b / n - (s.bu * s.bu + s.bv * s.bv) / self.su2;
+        if !(var > 0.0) || !(self.norm > 0.0) {
+            return 0.0;
+        }
+        (s.ab / (self.norm * var.sqrt())).clamp(-1.0, 1.0)
+    }
+}
+
+/// The sums that make the NCC of a plane-removed `a` against `b` with `b`'s plane
+/// removed: `a` is orthogonal to the plane, so `sum(a b)` needs no projection of `b`.
+#[derive(Default)]
+struct Sums {
+    b: f64,
+    bu: f64,
+    bv: f64,
+    bb: f64,
+    ab: f64,
+}
+
+impl Sums {
+    #[inline]
+    fn add(&mut self, b: f64, a: f64, u: f64, v: f64) {
+        self.b += b;
+        self.bu += b * u;
+        self.bv += b * v;
+        self.bb += b * b;
+        self.ab += a * b;
+    }
+}
+
+/// `sum(u^2)` for `u` in `-hw..=hw`, over the square window.
+fn su2(hw: isize) -> f64 {
+    let side = (2 * hw + 1) as f64;
+    let s: f64 = (-hw..=hw).map(|u| (u * u) as f64).sum();
+    s * side
+}
+
+#[inline]
+fn uv(k: usize, side: usize, hw: isize) -> (f64, f64) {
+    ((k % side) as f64 - hw as f64, (k / side) as f64 - hw as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(w: usize, h: usize, f: impl Fn(f64, f64) -> f64) -> Image {
+        let mut v = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                v.push(f(x as f64, y as f64) as f32);
+            }
+        }
+        Image { w, h, v }
+    }
+
+    fn bumps(x: f64, y: f64) -> f64 {
+        libm::sin(0.7 * x) * libm::cos(0.45 * y) + 0.3 * libm::sin(0.3 * x + 0.9 * y)
+    }
+
+    #[test]
+    fn a_plane_added_to_epoch_two_leaves_the_correlation_at_one() {
+        let a = image(40, 40, bumps);
+        let b = image(40, 40, |x, y| bumps(x, y) + 30.0 + 0.2 * x - 0.1 * y);
+        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let c = w.ncc_whole(&b, 20, 20).unwrap();
+        assert!((c - 1.0).abs() < 1e-9, "{c}");
+        assert!(w.ncc_whole(&b, 22, 20).unwrap() < 0.9);
+    }
+
+    #[test]
+    fn least_squares_finds_a_sub_pixel_shift() {
+        let a = image(40, 40, bumps);
+        let b = image(40, 40, |x, y| bumps(x - 0.37, y + 0.21));
+        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let (mut x, mut y) = (20.0, 20.0);
+        for _ in 0..6 {
+            let [dx, dy] = w.least_squares_step(&b, x, y).unwrap();
+            x += dx;
+            y += dy;
+        }
+        assert!(
+            (x - 20.37).abs() < 0.01 && (y - 19.79).abs() < 0.01,
+            "{x} {y}"
+        );
+    }
+}

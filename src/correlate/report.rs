@@ -1,0 +1,155 @@
+//! The figures of a correlation a user reads first (`--report r.json`): the typical
+//! displacement and its spread over the valid nodes, how many nodes are valid, why the
+//! others are not, and what each pyramid level cost.
+
+use serde::{Deserialize, Serialize};
+
+use super::{CorrelateOptions, Reason};
+
+/// Counts of invalid nodes per [`Reason`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InvalidCounts {
+    /// [`Reason::LowCorrelation`].
+    pub low_correlation: usize,
+    /// [`Reason::SearchBorder`].
+    pub search_border: usize,
+    /// [`Reason::LowTexture`].
+    pub low_texture: usize,
+    /// [`Reason::Ambiguous`].
+    pub ambiguous: usize,
+    /// [`Reason::Nodata`].
+    pub nodata: usize,
+}
+
+/// One pyramid level's size and time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LevelReport {
+    /// 0 is the finest (epoch 1's own grid); level `l` has cells `2^l` times larger.
+    pub level: usize,
+    /// Nodes across and down.
+    pub nodes: [usize; 2],
+    /// Share of the level's nodes that are valid.
+    pub valid_fraction: f64,
+    /// Wall-clock seconds the level took (the only figure that varies between runs).
+    pub seconds: f64,
+}
+
+/// The summary of a [`super::Displacement`]. Displacements are in epoch 1's pixels
+/// (`dx` along columns, `dy` along rows) and metres (`east`, `north`); every statistic
+/// is over the valid nodes and `None` (JSON `null`) when there are none.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// Nodes in the grid.
+    pub nodes: usize,
+    /// Valid nodes.
+    pub valid: usize,
+    /// `valid / nodes`.
+    pub valid_fraction: f64,
+    /// Median of `dx`.
+    pub median_dx_px: Option<f64>,
+    /// Median of `dy`.
+    pub median_dy_px: Option<f64>,
+    /// 5th percentile of `dx`.
+    pub p5_dx_px: Option<f64>,
+    /// 95th percentile of `dx`.
+    pub p95_dx_px: Option<f64>,
+    /// 5th percentile of `dy`.
+    pub p5_dy_px: Option<f64>,
+    /// 95th percentile of `dy`.
+    pub p95_dy_px: Option<f64>,
+    /// Median of `east`.
+    pub median_east_m: Option<f64>,
+    /// Median of `north`.
+    pub median_north_m: Option<f64>,
+    /// Median correlation of the valid nodes.
+    pub median_correlation: Option<f64>,
+    /// Invalid nodes by reason.
+    pub invalid: InvalidCounts,
+    /// The levels run, coarsest first.
+    pub levels: Vec<LevelReport>,
+    /// The options the run used.
+    pub options: CorrelateOptions,
+}
+
+impl Report {
+    /// The statistics of the channels of a level (row-major, same length each).
+    pub(crate) fn of(
+        dx: &[f32],
+        dy: &[f32],
+        east: &[f32],
+        north: &[f32],
+        corr: &[f32],
+        valid: &[Reason],
+        options: &CorrelateOptions,
+    ) -> Report {
+        let pick = |c: &[f32]| -> Vec<f64> {
+            c.iter()
+                .zip(valid)
+                .filter(|(_, r)| **r == Reason::Valid)
+                .map(|(v, _)| f64::from(*v))
+                .collect()
+        };
+        let (mut x, mut y) = (pick(dx), pick(dy));
+        let (mut e, mut n, mut c) = (pick(east), pick(north), pick(corr));
+        let mut invalid = InvalidCounts::default();
+        for r in valid {
+            match r {
+                Reason::Valid => {}
+                Reason::LowCorrelation => invalid.low_correlation += 1,
+                Reason::SearchBorder => invalid.search_border += 1,
+                Reason::LowTexture => invalid.low_texture += 1,
+                Reason::Ambiguous => invalid.ambiguous += 1,
+                Reason::Nodata => invalid.nodata += 1,
+            }
+        }
+        let nodes = valid.len();
+        Report {
+            nodes,
+            valid: x.len(),
+            valid_fraction: if nodes == 0 {
+                0.0
+            } else {
+                x.len() as f64 / nodes as f64
+            },
+            p5_dx_px: percentile(&mut x, 0.05),
+            p95_dx_px: percentile(&mut x, 0.95),
+            median_dx_px: percentile(&mut x, 0.5),
+            p5_dy_px: percentile(&mut y, 0.05),
+            p95_dy_px: percentile(&mut y, 0.95),
+            median_dy_px: percentile(&mut y, 0.5),
+            median_east_m: percentile(&mut e, 0.5),
+            median_north_m: percentile(&mut n, 0.5),
+            median_correlation: percentile(&mut c, 0.5),
+            invalid,
+            levels: Vec::new(),
+            options: options.clone(),
+        }
+    }
+}
+
+/// The `q` quantile of `v` (sorted in place), linear between order statistics; `None`
+/// when empty.
+pub(crate) fn percentile(v: &mut [f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let t = q * (v.len() - 1) as f64;
+    let i = libm::floor(t) as usize;
+    let j = (i + 1).min(v.len() - 1);
+    let f = t - i as f64;
+    Some(v[i] + (v[j] - v[i]) * f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_interpolate_between_order_statistics() {
+        let mut v = vec![4.0, 1.0, 3.0, 2.0, 5.0];
+        assert_eq!(percentile(&mut v, 0.5), Some(3.0));
+        assert_eq!(percentile(&mut v, 0.05), Some(1.2));
+        assert_eq!(percentile(&mut [], 0.5), None);
+    }
+}

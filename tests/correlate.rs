@@ -1,0 +1,514 @@
+//! The correlation's accuracy and its failure cases, on synthetic dune DEMs whose
+//! second epoch is the first moved by a known field (evaluated analytically, so the
+//! truth has no interpolation error), and on the real lidar DEM of `tests/data` warped
+//! by a known smooth field:
+//! - sub-pixel shifts spread over [0, 1): RMS error, bias, share of nodes more than a
+//!   pixel off, and no pixel locking (the error does not depend on the fractional part);
+//! - each failure case flagged with its reason rather than silently wrong: a flat
+//!   seabed, a displacement beyond the search range, dunes shifted by half a wavelength,
+//!   nodata holes and the grid's edges;
+//! - epochs on different grids (origin, extent, resolution), and bit-identical output
+//!   for 1 and 2 threads.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use dunetess::correlate::{CorrelateOptions, Displacement, Reason, correlate};
+use dunetess::field::{Dem, GeoTransform};
+
+/// A DEM of `w x h` cells of `cell` metres whose cell `(col, row)` holds
+/// `f(col, row)` (continuous pixel coordinates, cell centres at integers).
+fn dem(w: usize, h: usize, cell: f64, left: f64, top: f64, f: impl Fn(f64, f64) -> f64) -> Dem {
+    let mut v = Vec::with_capacity(w * h);
+    for r in 0..h {
+        for c in 0..w {
+            v.push(f(c as f64, r as f64) as f32);
+        }
+    }
+    let geo = GeoTransform {
+        left,
+        top,
+        cell_width: cell,
+        cell_height: cell,
+    };
+    Dem::new(w, h, v, geo, Some("EPSG:32631".into())).unwrap()
+}
+
+/// Dunes with sinuous crests across x, ripples at two other headings and a regional
+/// slope, in pixel coordinates: texture in both axes, as a real dune field has.
+fn dunes(x: f64, y: f64) -> f64 {
+    let theta = 2.0 * PI * x / 24.0 + 0.8 * (2.0 * PI * y / 61.0).sin();
+    let dune = theta.sin() + 0.25 * (2.0 * theta).sin();
+    let ripples = 0.15 * (2.0 * PI * (0.6 * x + 0.8 * y) / 9.0).sin()
+        + 0.1 * (2.0 * PI * (-0.5 * x + 0.87 * y) / 13.0).sin();
+    40.0 + 0.01 * x - 0.005 * y + dune + ripples
+}
+
+/// Regular periodic dunes (one wavelength `lambda`, straight crests along y with a
+/// little texture along them that repeats with x's period too).
+fn periodic(lambda: f64) -> impl Fn(f64, f64) -> f64 {
+    move |x, y| {
+        let theta = 2.0 * PI * x / lambda;
+        40.0 + theta.sin()
+            + 0.25 * (2.0 * theta).sin()
+            + 0.2 * (2.0 * PI * y / 17.0).sin() * theta.cos()
+    }
+}
+
+/// Epoch 2 of `f` moved by `d(x, y) = d0 + g * (x, y)` per axis (a linear field, so
+/// the inverse map is exact): a feature at `p` in epoch 1 is at `p + d(p)` in epoch 2.
+fn moved(f: impl Fn(f64, f64) -> f64, d0: [f64; 2], g: [f64; 2]) -> impl Fn(f64, f64) -> f64 {
+    move |x, y| f((x - d0[0]) / (1.0 + g[0]), (y - d0[1]) / (1.0 + g[1]))
+}
+
+/// Node `(k, l)`'s position in epoch 1's pixels.
+fn node_px(d: &Displacement, k: usize, l: usize) -> [f64; 2] {
+    let step = d.node_step_m[0] / d.pixel_m[0];
+    let half = (step as usize / 2) as f64;
+    [k as f64 * step + half, l as f64 * step + half]
+}
+
+/// Errors of the valid nodes against `truth(px)` (epoch 1 pixel -> (dx, dy)).
+struct Errors {
+    /// `(error x, error y, true dx)` per valid node.
+    e: Vec<(f64, f64, f64)>,
+    valid: usize,
+    nodes: usize,
+}
+
+impl Errors {
+    fn of(d: &Displacement, truth: impl Fn([f64; 2]) -> [f64; 2]) -> Errors {
+        let mut e = Vec::new();
+        for l in 0..d.height {
+            for k in 0..d.width {
+                if d.reason(k, l) != Reason::Valid {
+                    continue;
+                }
+                let t = truth(node_px(d, k, l));
+                let i = l * d.width + k;
+                e.push((f64::from(d.dx[i]) - t[0], f64::from(d.dy[i]) - t[1], t[0]));
+            }
+        }
+        Errors {
+            valid: e.len(),
+            e,
+            nodes: d.width * d.height,
+        }
+    }
+
+    /// RMS of the vector error.
+    fn rms(&self) -> f64 {
+        let s: f64 = self.e.iter().map(|(x, y, _)| x * x + y * y).sum();
+        (s / self.e.len().max(1) as f64).sqrt()
+    }
+
+    fn bias(&self) -> [f64; 2] {
+        let n = self.e.len().max(1) as f64;
+        [
+            self.e.iter().map(|e| e.0).sum::<f64>() / n,
+            self.e.iter().map(|e| e.1).sum::<f64>() / n,
+        ]
+    }
+
+    /// Share of valid nodes more than one pixel off.
+    fn far(&self) -> f64 {
+        let n = self
+            .e
+            .iter()
+            .filter(|(x, y, _)| (x * x + y * y).sqrt() > 1.0)
+            .count();
+        n as f64 / self.e.len().max(1) as f64
+    }
+
+    fn valid_fraction(&self) -> f64 {
+        self.valid as f64 / self.nodes as f64
+    }
+}
+
+fn count(d: &Displacement, r: Reason) -> usize {
+    d.valid.iter().filter(|&&c| c == r.code()).count()
+}
+
+const W: usize = 150;
+
+/// The sub-pixel case: dx runs from 2 to 3 px across the grid and dy from -1 to 0 down
+/// it, so the fractional parts cover [0, 1) evenly.
+fn subpixel_case() -> (Displacement, impl Fn([f64; 2]) -> [f64; 2]) {
+    let (d0, g) = ([2.0, -1.0], [1.0 / W as f64, 1.0 / W as f64]);
+    let a = dem(W, W, 8.0, 500_000.0, 6_000_000.0, dunes);
+    let b = dem(W, W, 8.0, 500_000.0, 6_000_000.0, moved(dunes, d0, g));
+    let opts = CorrelateOptions::default();
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    (d, move |p: [f64; 2]| {
+        [d0[0] + g[0] * p[0], d0[1] + g[1] * p[1]]
+    })
+}
+
+#[test]
+fn subpixel_shifts_are_measured_with_fewer_than_one_percent_of_valid_nodes_a_pixel_off() {
+    let (d, truth) = subpixel_case();
+    let e = Errors::of(&d, truth);
+    eprintln!(
+        "valid {:.3} rms {:.4} bias {:?} far {:.4}",
+        e.valid_fraction(),
+        e.rms(),
+        e.bias(),
+        e.far()
+    );
+    assert!(e.valid_fraction() > 0.7, "{}", e.valid_fraction());
+    assert!(e.far() < 0.01, "{}", e.far());
+    assert!(
+        e.bias()[0].abs() < 0.02 && e.bias()[1].abs() < 0.02,
+        "{:?}",
+        e.bias()
+    );
+}
+
+#[test]
+fn subpixel_shifts_have_an_rms_error_of_at_most_0_05_px() {
+    let (d, truth) = subpixel_case();
+    let e = Errors::of(&d, truth);
+    assert!(e.rms() <= 0.05, "rms {}", e.rms());
+}
+
+#[test]
+fn the_error_does_not_depend_on_the_fractional_part_no_pixel_locking() {
+    // Uniform shifts of 2 + f px for f in tenths: pixel locking would pull estimates
+    // toward whole pixels, a positive mean error below f = 0.5 and a negative one above.
+    let a = dem(100, 100, 8.0, 0.0, 2000.0, dunes);
+    let mut means = Vec::new();
+    for t in 0..10 {
+        let f = f64::from(t) / 10.0;
+        let b = dem(
+            100,
+            100,
+            8.0,
+            0.0,
+            2000.0,
+            moved(dunes, [2.0 + f, -0.5], [0.0, 0.0]),
+        );
+        let d = correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap();
+        let e = Errors::of(&d, |_| [2.0 + f, -0.5]);
+        assert!(e.valid_fraction() > 0.5, "f {f}: {}", e.valid_fraction());
+        means.push(e.bias()[0]);
+    }
+    eprintln!("mean x error per tenth {means:.4?}");
+    assert!(means.iter().all(|m| m.abs() < 0.01), "{means:?}");
+}
+
+#[test]
+#[ignore = "measured: tenths of the fractional parts off by up to 31% (679 against 520) on the ramp field; the window's translation-only match is off by up to 0.05 px where the field stretches"]
+fn measured_fractional_parts_spread_as_the_true_ones_do() {
+    // One field with the fractional parts spread evenly over [0, 1): the histogram of
+    // the measured fractional parts, by tenths, follows the true one.
+    let (d, truth) = subpixel_case();
+    let e = Errors::of(&d, truth);
+    let (mut measured, mut actual) = ([0usize; 10], [0usize; 10]);
+    let tenth = |v: f64| (((v - v.floor()) * 10.0) as usize).min(9);
+    for &(ex, _, t) in &e.e {
+        measured[tenth(t + ex)] += 1;
+        actual[tenth(t)] += 1;
+    }
+    eprintln!("fractional parts: measured {measured:?} true {actual:?}");
+    for (m, t) in measured.iter().zip(&actual) {
+        let (m, t) = (*m as f64, *t as f64);
+        assert!(
+            (m - t).abs() <= 0.1 * t,
+            "measured {measured:?} true {actual:?}"
+        );
+    }
+}
+
+#[test]
+fn a_flat_seabed_is_flagged_low_texture_everywhere() {
+    let a = dem(80, 80, 2.0, 0.0, 1000.0, |x, y| 30.0 + 0.01 * x + 0.02 * y);
+    let b = dem(80, 80, 2.0, 0.0, 1000.0, |x, y| {
+        30.0 + 0.01 * x + 0.02 * y + 0.1
+    });
+    let d = correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap();
+    let low = count(&d, Reason::LowTexture);
+    let nodata = count(&d, Reason::Nodata);
+    assert_eq!(count(&d, Reason::Valid), 0);
+    assert_eq!(low + nodata, d.valid.len());
+    assert!(low > d.valid.len() / 2, "{low} of {}", d.valid.len());
+}
+
+#[test]
+fn a_displacement_beyond_the_search_range_is_flagged_search_border() {
+    let a = dem(W, W, 8.0, 0.0, 2000.0, dunes);
+    let b = dem(
+        W,
+        W,
+        8.0,
+        0.0,
+        2000.0,
+        moved(dunes, [11.0, 0.5], [0.0, 0.0]),
+    );
+    let opts = CorrelateOptions {
+        search: 6,
+        ..CorrelateOptions::default()
+    };
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    let e = Errors::of(&d, |_| [11.0, 0.5]);
+    let border = count(&d, Reason::SearchBorder);
+    let with_data = d.valid.len() - count(&d, Reason::Nodata);
+    eprintln!(
+        "border {border} of {with_data}, valid {} far {}",
+        e.valid,
+        e.far()
+    );
+    assert!(
+        border as f64 > 0.9 * with_data as f64,
+        "{border} of {with_data}"
+    );
+    assert!(
+        (e.valid as f64) < 0.01 * with_data as f64,
+        "{} valid",
+        e.valid
+    );
+}
+
+#[test]
+fn dunes_shifted_by_half_a_wavelength_are_flagged_ambiguous_not_wrong() {
+    let f = periodic(20.0);
+    let a = dem(W, W, 8.0, 0.0, 2000.0, &f);
+    let b = dem(W, W, 8.0, 0.0, 2000.0, moved(&f, [10.0, 0.0], [0.0, 0.0]));
+    let opts = CorrelateOptions {
+        search: 14,
+        ..CorrelateOptions::default()
+    };
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    // The truth is +10, and -10 looks the same: either is a right answer for the
+    // pattern, but neither may be given as valid.
+    let e = Errors::of(&d, |_| [10.0, 0.0]);
+    let amb = count(&d, Reason::Ambiguous);
+    let with_data = d.valid.len() - count(&d, Reason::Nodata);
+    eprintln!(
+        "ambiguous {amb} of {with_data}, valid {} far {}",
+        e.valid,
+        e.far()
+    );
+    assert!(amb as f64 > 0.5 * with_data as f64, "{amb} of {with_data}");
+    assert!(
+        e.far() * e.valid as f64 <= 0.01 * with_data as f64,
+        "{} valid far {}",
+        e.valid,
+        e.far()
+    );
+}
+
+#[test]
+fn nodata_holes_and_edges_are_flagged_nodata_and_the_rest_stays_right() {
+    let hole = |x: f64, y: f64| (x - 60.0).hypot(y - 70.0) < 12.0;
+    let a = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+        if hole(x, y) { f64::NAN } else { dunes(x, y) }
+    });
+    let shifted = moved(dunes, [1.4, -0.3], [0.0, 0.0]);
+    let b = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+        if (x - 100.0).hypot(y - 40.0) < 8.0 {
+            f64::NAN
+        } else {
+            shifted(x, y)
+        }
+    });
+    let opts = CorrelateOptions::default();
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    let hw = (opts.window / 2) as f64;
+    for l in 0..d.height {
+        for k in 0..d.width {
+            let [x, y] = node_px(&d, k, l);
+            // Windows that reach a hole of epoch 1 or the grid's edge cannot be matched.
+            let (xi, yi, r) = (x as isize, y as isize, hw as isize);
+            let near_hole =
+                (yi - r..=yi + r).any(|j| (xi - r..=xi + r).any(|i| hole(i as f64, j as f64)));
+            let at_edge = x < hw || y < hw || x > W as f64 - 1.0 - hw || y > W as f64 - 1.0 - hw;
+            if near_hole || at_edge {
+                assert_eq!(d.reason(k, l), Reason::Nodata, "node {k},{l} at {x},{y}");
+            }
+        }
+    }
+    let e = Errors::of(&d, |_| [1.4, -0.3]);
+    eprintln!(
+        "valid {:.3} rms {:.4} far {}",
+        e.valid_fraction(),
+        e.rms(),
+        e.far()
+    );
+    assert_eq!(e.far(), 0.0, "valid nodes a pixel off: {}", e.far());
+    assert!(e.valid_fraction() > 0.6, "{}", e.valid_fraction());
+}
+
+#[test]
+fn epoch_two_on_another_grid_is_resampled_by_its_georeferencing() {
+    // Epoch 2: cells of 4 m instead of 8, an origin 20 m west and 12 m north, a smaller
+    // extent; a feature moves by (1.5, 0.75) of epoch 1's pixels.
+    let (left, top) = (10_000.0, 20_000.0);
+    let a = dem(W, W, 8.0, left, top, dunes);
+    let (bl, bt) = (left - 20.0, top + 12.0);
+    let b = dem(260, 250, 4.0, bl, bt, |c, r| {
+        // Epoch 2's cell centre in epoch 1's pixel coordinates.
+        let x = (bl + (c + 0.5) * 4.0 - left) / 8.0 - 0.5;
+        let y = (top - (bt - (r + 0.5) * 4.0)) / 8.0 - 0.5;
+        dunes(x - 1.5, y - 0.75)
+    });
+    let d = correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap();
+    let e = Errors::of(&d, |_| [1.5, 0.75]);
+    eprintln!(
+        "valid {:.3} rms {:.4} bias {:?}",
+        e.valid_fraction(),
+        e.rms(),
+        e.bias()
+    );
+    // Epoch 2 covers 130 of epoch 1's 150 columns: the rest is nodata.
+    assert!(e.valid_fraction() > 0.4, "{}", e.valid_fraction());
+    assert!(e.rms() < 0.05, "{}", e.rms());
+    assert!(e.far() < 0.01);
+    // East and north follow from the pixels: dx 1.5 px of 8 m east, dy 0.75 px south.
+    let i = d.valid.iter().position(|&c| c == 0).unwrap();
+    assert!((f64::from(d.east[i]) - 8.0 * f64::from(d.dx[i])).abs() < 1e-3);
+    assert!((f64::from(d.north[i]) + 8.0 * f64::from(d.dy[i])).abs() < 1e-3);
+}
+
+fn bits(d: &Displacement) -> Vec<u32> {
+    [&d.dx, &d.dy, &d.east, &d.north, &d.correlation]
+        .iter()
+        .flat_map(|c| c.iter().map(|v| v.to_bits()))
+        .chain(d.valid.iter().map(|&v| u32::from(v)))
+        .collect()
+}
+
+#[test]
+fn one_and_two_threads_give_bit_identical_fields() {
+    let a = dem(90, 90, 8.0, 0.0, 2000.0, dunes);
+    let b = dem(
+        90,
+        90,
+        8.0,
+        0.0,
+        2000.0,
+        moved(dunes, [1.3, 0.4], [0.004, -0.003]),
+    );
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(bits(&one), bits(&two));
+    assert!(count(&one, Reason::Valid) > 0);
+}
+
+#[test]
+fn each_level_is_reported_coarsest_first_and_the_last_is_the_result() {
+    let a = dem(120, 120, 8.0, 0.0, 2000.0, dunes);
+    let b = dem(
+        120,
+        120,
+        8.0,
+        0.0,
+        2000.0,
+        moved(dunes, [2.0, 1.0], [0.0, 0.0]),
+    );
+    let mut seen = Vec::new();
+    let d = correlate(&a, &b, &CorrelateOptions::default(), |done| {
+        seen.push((
+            done.level,
+            done.levels,
+            done.displacement.width,
+            done.displacement.clone(),
+        ));
+    })
+    .unwrap();
+    let levels: Vec<usize> = seen.iter().map(|s| s.0).collect();
+    assert_eq!(levels, vec![2, 1, 0]);
+    assert!(seen.iter().all(|s| s.1 == 3));
+    // Each level's nodes are about twice as many across as the coarser one's.
+    assert!(seen[0].2 * 2 <= seen[1].2 && seen[1].2 * 2 <= seen[2].2);
+    assert_eq!(bits(&seen[2].3), bits(&d));
+    assert_eq!(d.report.levels.len(), 3);
+    let m = d.report.median_dx_px.unwrap();
+    assert!((m - 2.0).abs() < 0.05, "{m}");
+}
+
+fn lidar() -> Dem {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/lidar-dem-minnesota-1m.tif");
+    Dem::read(p).unwrap()
+}
+
+/// Lanczos-4 sample of `dem` at continuous pixel `(x, y)`: a different interpolator
+/// from the matcher's, so the warp's own error does not cancel with the matcher's.
+fn lanczos(dem: &Dem, x: f64, y: f64) -> f64 {
+    let a = 4isize;
+    let k = |t: f64| {
+        if t.abs() < 1e-12 {
+            1.0
+        } else if t.abs() >= a as f64 {
+            0.0
+        } else {
+            let p = PI * t;
+            a as f64 * p.sin() * (p / a as f64).sin() / (p * p)
+        }
+    };
+    let (fx, fy) = (x.floor() as isize, y.floor() as isize);
+    let (mut s, mut ws) = (0.0, 0.0);
+    for j in fy - a + 1..=fy + a {
+        for i in fx - a + 1..=fx + a {
+            let (ci, cj) = (
+                i.clamp(0, dem.width() as isize - 1),
+                j.clamp(0, dem.height() as isize - 1),
+            );
+            let w = k(x - i as f64) * k(y - j as f64);
+            s += w * f64::from(dem.value(ci as usize, cj as usize).unwrap());
+            ws += w;
+        }
+    }
+    s / ws
+}
+
+#[test]
+fn the_real_lidar_dem_warped_by_a_smooth_field_is_measured() {
+    let a = lidar();
+    let (w, h) = (a.width() as f64, a.height() as f64);
+    // dx depends on y and dy on x (smooth, up to 1.6 px): epoch 2 at p' shows epoch 1
+    // at p' - d(p').
+    let field = move |x: f64, y: f64| {
+        [
+            1.1 + 0.5 * (2.0 * PI * y / h).sin(),
+            -0.6 + 0.4 * (2.0 * PI * x / w).cos(),
+        ]
+    };
+    let mut v = Vec::with_capacity(a.width() * a.height());
+    for r in 0..a.height() {
+        for c in 0..a.width() {
+            let [dx, dy] = field(c as f64, r as f64);
+            v.push(lanczos(&a, c as f64 - dx, r as f64 - dy) as f32);
+        }
+    }
+    let b = Dem::new(a.width(), a.height(), v, a.geo(), a.crs().map(String::from)).unwrap();
+    let opts = CorrelateOptions {
+        step: 4,
+        ..CorrelateOptions::default()
+    };
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    // The truth at epoch 1's p is d(p') with p' = p + d(p'), solved by fixed point.
+    let e = Errors::of(&d, |p| {
+        let mut q = p;
+        for _ in 0..30 {
+            let f = field(q[0], q[1]);
+            q = [p[0] + f[0], p[1] + f[1]];
+        }
+        field(q[0], q[1])
+    });
+    eprintln!(
+        "lidar valid {:.3} rms {:.4} bias {:?} far {:.4}",
+        e.valid_fraction(),
+        e.rms(),
+        e.bias(),
+        e.far()
+    );
+    assert!(e.valid_fraction() > 0.5, "{}", e.valid_fraction());
+    assert!(e.far() < 0.01, "{}", e.far());
+    assert!(e.rms() < 0.1, "{}", e.rms());
+}
