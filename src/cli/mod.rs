@@ -4,6 +4,7 @@
 mod bench;
 mod check;
 pub mod compare;
+mod correlate;
 mod demo;
 mod figures;
 mod fit;
@@ -86,6 +87,10 @@ enum Command {
     /// gaps) as GeoJSON.
     #[command(after_help = trim::EXAMPLES)]
     Trim(trim::TrimArgs),
+    /// The displacement between two DEMs (epoch 2 minus epoch 1) as an EXR field, each
+    /// pyramid level written as it is done.
+    #[command(after_help = correlate::EXAMPLES)]
+    Correlate(correlate::CorrelateArgs),
     /// Sample a fitted surface to a DEM (GeoTIFF or EXR) on a grid aligned to the
     /// resolution, nodata outside the surface and the trim extent.
     #[command(after_help = grid::EXAMPLES)]
@@ -165,6 +170,9 @@ pub enum CliError {
     /// The `grid` subcommand failed.
     #[error("{0}")]
     Grid(#[from] grid::GridCliError),
+    /// The `correlate` subcommand failed.
+    #[error("{0}")]
+    Correlate(#[from] correlate::CorrelateCliError),
     /// `bench --terrain-models` failed.
     #[error("{0}")]
     TerrainModels(#[from] terrain_models::TerrainModelsError),
@@ -187,6 +195,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Synth(args) => synth::run(args),
         Command::Trim(args) => Ok(trim::run(args)?),
         Command::Grid(args) => Ok(grid::run(args)?),
+        Command::Correlate(args) => correlate::run(args),
     }
 }
 

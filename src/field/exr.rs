@@ -157,18 +157,22 @@ pub fn write(path: &Path, field: &FieldChannels) -> Result<(), ExrFieldError> {
     // Parallel compression writes blocks in the order they finish (the default line order
     // is "unspecified"), so the bytes would depend on scheduling; one thread keeps files
     // byte-identical from run to run.
-    image
-        .write()
-        .non_parallel()
-        .to_file(&tmp)
-        .map_err(|source| ExrFieldError::Write {
+    // A failed write or rename leaves no temporary file behind (best effort: the error
+    // that matters is the one reported).
+    if let Err(source) = image.write().non_parallel().to_file(&tmp) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(ExrFieldError::Write {
             path: path.into(),
             source,
-        })?;
-    std::fs::rename(&tmp, path).map_err(|source| ExrFieldError::Rename {
-        path: path.into(),
-        tmp,
-        source,
+        });
+    }
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        ExrFieldError::Rename {
+            path: path.into(),
+            tmp,
+            source,
+        }
     })
 }
 
