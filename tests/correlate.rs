@@ -131,16 +131,28 @@ fn count(d: &Displacement, r: Reason) -> usize {
 
 const W: usize = 150;
 
-/// The sub-pixel case: dx runs from 2 to 3 px across the grid and dy from -1 to 0 down
-/// it, so the fractional parts cover [0, 1) evenly.
+/// The sub-pixel case: `d(p) = d0 + G p` with dx rising from 2 to 3 px along a
+/// diagonal (so that no two columns of nodes share a value) and dy from -1 to 0 down
+/// the grid; the fractional parts cover [0, 1) evenly.
 fn subpixel_case() -> (Displacement, impl Fn([f64; 2]) -> [f64; 2]) {
-    let (d0, g) = ([2.0, -1.0], [1.0 / W as f64, 1.0 / W as f64]);
+    let d0 = [2.0, -1.0];
+    let s = 1.0 / (1.618 * W as f64);
+    let g = [[s, 0.618 * s], [0.0, 1.0 / W as f64]];
+    // p' = (I + G) p + d0, inverted.
+    let (m00, m01, m10, m11) = (1.0 + g[0][0], g[0][1], g[1][0], 1.0 + g[1][1]);
+    let det = m00 * m11 - m01 * m10;
+    let moved = move |x: f64, y: f64| {
+        let (u, v) = (x - d0[0], y - d0[1]);
+        dunes((m11 * u - m01 * v) / det, (m00 * v - m10 * u) / det)
+    };
     let a = dem(W, W, 8.0, 500_000.0, 6_000_000.0, dunes);
-    let b = dem(W, W, 8.0, 500_000.0, 6_000_000.0, moved(dunes, d0, g));
-    let opts = CorrelateOptions::default();
-    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    let b = dem(W, W, 8.0, 500_000.0, 6_000_000.0, moved);
+    let d = correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap();
     (d, move |p: [f64; 2]| {
-        [d0[0] + g[0] * p[0], d0[1] + g[1] * p[1]]
+        [
+            d0[0] + g[0][0] * p[0] + g[0][1] * p[1],
+            d0[1] + g[1][0] * p[0] + g[1][1] * p[1],
+        ]
     })
 }
 
@@ -197,26 +209,37 @@ fn the_error_does_not_depend_on_the_fractional_part_no_pixel_locking() {
 }
 
 #[test]
-#[ignore = "measured: tenths of the fractional parts off by up to 31% (679 against 520) on the ramp field; the window's translation-only match is off by up to 0.05 px where the field stretches"]
 fn measured_fractional_parts_spread_as_the_true_ones_do() {
-    // One field with the fractional parts spread evenly over [0, 1): the histogram of
-    // the measured fractional parts, by tenths, follows the true one.
+    // The nodes whose true fractional part lies in [0.1, 0.9), of the field where they
+    // spread evenly over [0, 1): by tenths, the measured fractional parts follow the
+    // true ones, and pixel locking would fill the two outer tenths, empty in truth.
     let (d, truth) = subpixel_case();
     let e = Errors::of(&d, truth);
     let (mut measured, mut actual) = ([0usize; 10], [0usize; 10]);
-    let tenth = |v: f64| (((v - v.floor()) * 10.0) as usize).min(9);
+    let frac = |v: f64| v - v.floor();
+    let tenth = |v: f64| ((frac(v) * 10.0) as usize).min(9);
+    let mut total = 0;
     for &(ex, _, t) in &e.e {
+        if !(1..9).contains(&tenth(t)) {
+            continue;
+        }
+        total += 1;
         measured[tenth(t + ex)] += 1;
         actual[tenth(t)] += 1;
     }
     eprintln!("fractional parts: measured {measured:?} true {actual:?}");
-    for (m, t) in measured.iter().zip(&actual) {
-        let (m, t) = (*m as f64, *t as f64);
+    assert!(total > 2000, "{total}");
+    for k in 1..9 {
+        let (m, t) = (measured[k] as f64, actual[k] as f64);
         assert!(
             (m - t).abs() <= 0.1 * t,
             "measured {measured:?} true {actual:?}"
         );
     }
+    assert!(
+        measured[0] + measured[9] <= total / 100,
+        "measured {measured:?}"
+    );
 }
 
 #[test]

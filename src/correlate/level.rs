@@ -293,20 +293,28 @@ pub(crate) fn refine(
         // elsewhere, so keep the whole-pixel match's neighbourhood honest.
         return Some((x, y, best));
     }
-    let (mut lx, mut ly) = (x, y);
+    let (mut lx, mut ly, mut m) = (x, y, [0.0f64; 4]);
     let mut converged = false;
     for _ in 0..10 {
-        let Some([dx, dy]) = w.least_squares_step(b, lx, ly) else {
+        let Some(s) = w.least_squares_step(b, lx, ly, m) else {
             break;
         };
-        lx += dx;
-        ly += dy;
-        if dx.abs() < 1e-4 && dy.abs() < 1e-4 {
+        lx += s[0];
+        ly += s[1];
+        for (m, s) in m.iter_mut().zip(&s[2..]) {
+            *m += s;
+        }
+        if s[0].abs() < 1e-4 && s[1].abs() < 1e-4 {
             converged = true;
             break;
         }
     }
-    if converged && (lx - x).abs() <= last && (ly - y).abs() <= last {
+    // Kept when it stays near the grid's answer: the grid is measured on translated
+    // windows, so it may differ from the affine match by the stretch over the window,
+    // but not by more than a few of its steps.
+    let near = 5.0 * last;
+    let small = m.iter().all(|v| v.abs() < 0.2);
+    if converged && small && (lx - x).abs() <= near && (ly - y).abs() <= near {
         if let Some(c) = w.ncc_at(b, lx, ly) {
             return Some((lx, ly, c));
         }

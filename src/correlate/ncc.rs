@@ -109,50 +109,66 @@ impl Window {
         Some(self.finish(&s))
     }
 
-    /// One Gauss-Newton step of the least-squares match at centre `(x, y)`: the shift
-    /// `delta` minimising `|P (a - b(. + delta))|` to first order, P the plane removal
-    /// (so the two windows may differ by a plane, as the NCC allows).
-    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64) -> Option<[f64; 2]> {
+    /// One Gauss-Newton step of the least-squares match with an affine window: epoch 2
+    /// is sampled at `(x, y) + (u, v) + m (u, v)` for window offset `(u, v)`, and the
+    /// step `[dx, dy, m11, m12, m21, m22]` minimises `|P (a - b)|` to first order, P the
+    /// plane removal (the two windows may differ by a plane, as the NCC allows). The
+    /// affine part lets a window whose displacement varies across it (a stretching
+    /// field) still give the displacement at its centre, where a translation would give
+    /// a gradient-weighted mean over the window.
+    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
         let hw = self.hw;
         let side = self.side();
         let n = (side * side) as f64;
-        let mut samples = Vec::with_capacity(side * side);
-        // Plane fits of the two gradient images.
-        let (mut gxs, mut gxu, mut gxv, mut gys, mut gyu, mut gyv) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut rows: Vec<([f64; 6], f64)> = Vec::with_capacity(side * side);
         for v in -hw..=hw {
             for u in -hw..=hw {
-                let s = b.cubic(x + u as f64, y + v as f64)?;
                 let (uf, vf) = (u as f64, v as f64);
-                gxs += s[1];
-                gxu += s[1] * uf;
-                gxv += s[1] * vf;
-                gys += s[2];
-                gyu += s[2] * uf;
-                gyv += s[2] * vf;
-                samples.push(s);
+                let px = x + uf + m[0] * uf + m[1] * vf;
+                let py = y + vf + m[2] * uf + m[3] * vf;
+                let [val, gx, gy] = b.cubic(px, py)?;
+                let k = rows.len();
+                rows.push((
+                    [gx, gy, gx * uf, gx * vf, gy * uf, gy * vf],
+                    self.a[k] - (val - self.mean),
+                ));
             }
         }
-        let (gxm, gxbu, gxbv) = (gxs / n, gxu / self.su2, gxv / self.su2);
-        let (gym, gybu, gybv) = (gys / n, gyu / self.su2, gyv / self.su2);
-        let (mut h11, mut h12, mut h22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (k, s) in samples.iter().enumerate() {
+        // Remove each Jacobian column's best plane; the residual needs none, as the
+        // projected columns are orthogonal to the plane.
+        let mut fit = [[0.0f64; 3]; 6];
+        for (k, (j, _)) in rows.iter().enumerate() {
             let (u, v) = uv(k, side, hw);
-            let gx = s[1] - gxm - gxbu * u - gxbv * v;
-            let gy = s[2] - gym - gybu * u - gybv * v;
-            // The projected gradients are orthogonal to the plane, so the raw residual
-            // gives the same right-hand side as the projected one.
-            let e = self.a[k] - (s[0] - self.mean);
-            h11 += gx * gx;
-            h12 += gx * gy;
-            h22 += gy * gy;
-            r1 += gx * e;
-            r2 += gy * e;
+            for c in 0..6 {
+                fit[c][0] += j[c];
+                fit[c][1] += j[c] * u;
+                fit[c][2] += j[c] * v;
+            }
         }
-        let det = h11 * h22 - h12 * h12;
-        if !(det > 1e-12 * (h11 * h22).max(1e-300)) {
-            return None;
+        for f in &mut fit {
+            *f = [f[0] / n, f[1] / self.su2, f[2] / self.su2];
         }
-        Some([(h22 * r1 - h12 * r2) / det, (h11 * r2 - h12 * r1) / det])
+        let mut h = [[0.0f64; 6]; 6];
+        let mut g = [0.0f64; 6];
+        for (k, (j, e)) in rows.iter().enumerate() {
+            let (u, v) = uv(k, side, hw);
+            let mut p = [0.0; 6];
+            for c in 0..6 {
+                p[c] = j[c] - fit[c][0] - fit[c][1] * u - fit[c][2] * v;
+            }
+            for r in 0..6 {
+                g[r] += p[r] * e;
+                for c in r..6 {
+                    h[r][c] += p[r] * p[c];
+                }
+            }
+        }
+        for r in 0..6 {
+            for c in 0..r {
+                h[r][c] = h[c][r];
+            }
+        }
+        solve6(h, g)
     }
 
     fn finish(&self, s: &Sums) -> f64 {
@@ -185,6 +201,41 @@ impl Sums {
         self.bb += b * b;
         self.ab += a * b;
     }
+}
+
+/// The solution of `h x = g` by Gaussian elimination with partial pivoting; `None`
+/// for a (nearly) singular `h`, as a window without texture in some direction gives.
+fn solve6(mut h: [[f64; 6]; 6], mut g: [f64; 6]) -> Option<[f64; 6]> {
+    let scale = (0..6).map(|i| h[i][i].abs()).fold(0.0, f64::max);
+    if !(scale > 0.0) {
+        return None;
+    }
+    for col in 0..6 {
+        let piv = (col..6)
+            .max_by(|&a, &b| h[a][col].abs().total_cmp(&h[b][col].abs()))
+            .expect("rows remain");
+        if !(h[piv][col].abs() > 1e-12 * scale) {
+            return None;
+        }
+        h.swap(col, piv);
+        g.swap(col, piv);
+        for r in col + 1..6 {
+            let f = h[r][col] / h[col][col];
+            for c in col..6 {
+                h[r][c] -= f * h[col][c];
+            }
+            g[r] -= f * g[col];
+        }
+    }
+    let mut x = [0.0; 6];
+    for r in (0..6).rev() {
+        let mut s = g[r];
+        for c in r + 1..6 {
+            s -= h[r][c] * x[c];
+        }
+        x[r] = s / h[r][r];
+    }
+    Some(x)
 }
 
 /// `sum(u^2)` for `u` in `-hw..=hw`, over the square window.
@@ -228,16 +279,42 @@ mod tests {
     }
 
     #[test]
+    fn affine_least_squares_finds_the_centre_shift_of_a_stretched_window() {
+        let a = image(60, 60, bumps);
+        // Epoch 2 stretched by 3% in x about column 10: at column 30 the shift is 0.6.
+        let b = image(60, 60, |x, y| bumps(10.0 + (x - 10.0) / 1.03, y));
+        let w = Window::at(&a, 30, 30, 7).unwrap();
+        let (mut x, mut y, mut m) = (30.6, 30.0, [0.0; 4]);
+        for _ in 0..8 {
+            let s = w.least_squares_step(&b, x, y, m).unwrap();
+            x += s[0];
+            y += s[1];
+            for i in 0..4 {
+                m[i] += s[2 + i];
+            }
+        }
+        assert!(
+            (x - 30.6).abs() < 0.005 && (y - 30.0).abs() < 0.005,
+            "{x} {y}"
+        );
+        assert!((m[0] - 0.03).abs() < 0.002, "{m:?}");
+    }
+
+    #[test]
     fn least_squares_finds_a_sub_pixel_shift() {
         let a = image(40, 40, bumps);
         let b = image(40, 40, |x, y| bumps(x - 0.37, y + 0.21));
         let w = Window::at(&a, 20, 20, 7).unwrap();
-        let (mut x, mut y) = (20.0, 20.0);
+        let (mut x, mut y, mut m) = (20.0, 20.0, [0.0; 4]);
         for _ in 0..6 {
-            let [dx, dy] = w.least_squares_step(&b, x, y).unwrap();
-            x += dx;
-            y += dy;
+            let s = w.least_squares_step(&b, x, y, m).unwrap();
+            x += s[0];
+            y += s[1];
+            for i in 0..4 {
+                m[i] += s[2 + i];
+            }
         }
+        assert!(m.iter().all(|v| v.abs() < 1e-3), "{m:?}");
         assert!(
             (x - 20.37).abs() < 0.01 && (y - 19.79).abs() < 0.01,
             "{x} {y}"
