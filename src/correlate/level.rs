@@ -314,10 +314,13 @@ pub(crate) fn refine(
     // but not by more than a few of its steps.
     let near = 5.0 * last;
     let small = m.iter().all(|v| v.abs() < 0.2);
-    if converged && small && (lx - x).abs() <= near && (ly - y).abs() <= near {
-        if let Some(c) = w.ncc_at(b, lx, ly) {
-            return Some((lx, ly, c));
-        }
+    if converged
+        && small
+        && (lx - x).abs() <= near
+        && (ly - y).abs() <= near
+        && let Some(c) = w.ncc_at(b, lx, ly)
+    {
+        return Some((lx, ly, c));
     }
     Some((x, y, best))
 }

@@ -267,7 +267,7 @@ impl CorrelateOptions {
                 expected,
             })
         };
-        if self.window < 3 || self.window % 2 == 0 || self.window > 255 {
+        if self.window < 3 || self.window.is_multiple_of(2) || self.window > 255 {
             return bad(
                 "window",
                 self.window.to_string(),

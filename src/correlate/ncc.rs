@@ -116,6 +116,7 @@ impl Window {
     /// affine part lets a window whose displacement varies across it (a stretching
     /// field) still give the displacement at its centre, where a translation would give
     /// a gradient-weighted mean over the window.
+    #[allow(clippy::needless_range_loop)]
     pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
         let hw = self.hw;
         let side = self.side();
@@ -171,6 +172,8 @@ impl Window {
         solve6(h, g)
     }
 
+    // NaN (an overflowed sum) must fail the tests too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn finish(&self, s: &Sums) -> f64 {
         let n = (self.side() * self.side()) as f64;
         let var = s.bb - s.b * s.b / n - (s.bu * s.bu + s.bv * s.bv) / self.su2;
@@ -205,6 +208,9 @@ impl Sums {
 
 /// The solution of `h x = g` by Gaussian elimination with partial pivoting; `None`
 /// for a (nearly) singular `h`, as a window without texture in some direction gives.
+// The indices are the matrix's: row and column loops read as the textbook does, and a
+// NaN pivot must fail the test.
+#[allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 fn solve6(mut h: [[f64; 6]; 6], mut g: [f64; 6]) -> Option<[f64; 6]> {
     let scale = (0..6).map(|i| h[i][i].abs()).fold(0.0, f64::max);
     if !(scale > 0.0) {
