@@ -14,7 +14,7 @@ use std::sync::OnceLock;
 use dunetess::check::{self, surface_stages::compare_surface_stages};
 use dunetess::compare::DiffStyle;
 use dunetess::gpu::context_or_skip;
-use dunetess::gpu::surface::batches;
+use dunetess::gpu::surface::{PATCHES_PER_DRAW, batches};
 use dunetess::gpu::surface_stages::{SurfaceStages, capture_surface_stages};
 use dunetess::layers;
 use dunetess::lr::{LrSurface, RefineOptions};
@@ -424,6 +424,54 @@ fn ids_and_levels_hold_across_batched_draws() {
         swapped.unequal <= SWAPPED_IDS_MAX && swapped.not_neighbours == 0,
         "{}: {swapped:?}",
         outcome.ids
+    );
+    let gpu = dunetess::gpu::scene::render(&ctx, &scene, prepared.layers()).unwrap();
+    let last = SURFACE_IDS + b.last().unwrap().start as u32;
+    assert!(
+        gpu.ids().iter().any(|&id| id >= last),
+        "no id from the last batch on screen"
+    );
+}
+
+/// A surface of 3,500 patches with few vertices each, so only the patch cap splits the
+/// draws: llvmpipe numbers `gl_PrimitiveID` from 0 again every 4,096 patch vertices of
+/// one draw, and without the cap the later patches took the levels and ids of earlier
+/// ones. Every patch's levels and every vertex must be bit-exact, and the ids on screen
+/// must reach the last batch.
+#[test]
+fn ids_and_levels_hold_for_thousands_of_patches() {
+    let Some(ctx) = context_or_skip("surface_gpu::ids_and_levels_hold_for_thousands_of_patches")
+    else {
+        return;
+    };
+    let (dir, names) = surface_files();
+    let text = format!(
+        "[image]\nwidth = 400\nheight = 300\n\n[camera]\neye = [20.0, -6.0, 40.0]\n\
+         target = [20.0, 15.0, 0.0]\n\n[surface]\nlr = \"{}\"\ntolerance_px = 4.0\n\
+         patches = [70, 50]\n",
+        names[0]
+    );
+    let scene = Scene::parse(&text, &dir.join("many-patches.toml")).unwrap();
+    let prepared = layers::prepare(&scene).unwrap();
+    let layer = prepared.surface.as_ref().unwrap();
+    assert_eq!(layer.num_patches(), 3500);
+    let b = batches(layer);
+    assert!(b.len() >= 4, "{} batches", b.len());
+    assert!(
+        b.iter().all(|r| r.len() <= PATCHES_PER_DRAW),
+        "a batch of more than {PATCHES_PER_DRAW} patches: {b:?}"
+    );
+    let capture = capture_surface_stages(&ctx, layer).expect("the capture runs");
+    let s = compare_surface_stages(layer, &capture);
+    assert_eq!(s.edges.mismatched, 0, "{s}");
+    assert_eq!(s.levels.mismatched, 0, "{s}");
+    assert_eq!(s.vertices.stray, 0, "{s}");
+    assert_eq!(s.vertices.exact, s.vertices.vertices, "{s}");
+    assert!(s.vertices.vertices > 3500, "{s}");
+    let swapped = swapped_ids(&ctx, &scene);
+    assert!(
+        swapped.unequal <= SWAPPED_IDS_MAX && swapped.not_neighbours == 0,
+        "{swapped:?}"
     );
     let gpu = dunetess::gpu::scene::render(&ctx, &scene, prepared.layers()).unwrap();
     let last = SURFACE_IDS + b.last().unwrap().start as u32;

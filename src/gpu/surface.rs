@@ -36,6 +36,11 @@
 //! first patch is a uniform that the control and evaluation stages add, and the
 //! fragment stage's id comes from the evaluation stage as a flat varying. Batching
 //! changes no pixel: draws are ordered.
+//!
+//! llvmpipe also restarts `gl_PrimitiveID` every 4,096 vertices of one draw (Mesa 22.3.6:
+//! its tessellation runs the draw in chunks of that many vertices, four per patch), so in
+//! a draw of more than 1,024 patches the later ones read the levels and ids of earlier
+//! ones. A batch therefore holds at most [`PATCHES_PER_DRAW`] patches as well.
 
 use std::ops::Range;
 
@@ -478,9 +483,14 @@ fn estimated_vertices(outer: [f32; 4], inner: [f32; 2]) -> usize {
     i0 * i1 + ring as usize
 }
 
+/// The most patches of one draw: 4,096 patch vertices, past which llvmpipe numbers
+/// `gl_PrimitiveID` from 0 again (see the module docs).
+pub const PATCHES_PER_DRAW: usize = 1024;
+
 /// The layer's patches cut into consecutive ranges of at most 65,000 estimated
-/// tessellated vertices (at least one patch each), from the CPU twins' edge pass and
-/// control stage: the same levels the GPU computes, so the estimate is close.
+/// tessellated vertices (at least one patch each) and at most [`PATCHES_PER_DRAW`]
+/// patches, from the CPU twins' edge pass and control stage: the same levels the GPU
+/// computes, so the estimate is close.
 #[must_use]
 pub fn batches(layer: &SurfaceLayer) -> Vec<Range<usize>> {
     let levels = edge_pass::run(&layer.grid.edges, &layer.uniforms);
@@ -493,7 +503,7 @@ pub fn batches(layer: &SurfaceLayer) -> Vec<Range<usize>> {
             std::array::from_fn(|k| vertex((4 * p + k) as u32, &layer.grid, n));
         let c = control(&corners, p as u32, &layer.grid, &levels, &layer.uniforms);
         let v = estimated_vertices(c.outer, c.inner);
-        if p > start && verts + v > VERTICES_PER_DRAW {
+        if p > start && (verts + v > VERTICES_PER_DRAW || p - start == PATCHES_PER_DRAW) {
             out.push(start..p);
             (start, verts) = (p, 0);
         }
