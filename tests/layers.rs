@@ -29,6 +29,9 @@ const LAYERS: &[(&str, u8)] = &[
     ("check", 5),
     ("figures", 5),
     ("cli", 5),
+    // src/workflow/: the whole survey-to-displacement run (`dunetess pipeline`, the
+    // demo); it runs check, figures and the layers below, and `cli` only parses for it.
+    ("workflow", 5),
 ];
 
 /// Pairs on one layer that must not import each other: the two paths differ only in

@@ -191,7 +191,7 @@ fn write_outputs(
     let report = args.report.as_ref().map(|_| {
         serde_json::to_string_pretty(&fitted.report).expect("the report is plain data") + "\n"
     });
-    let errors = args.errors.as_ref().map(|_| errors_xyz(cloud, fitted));
+    let errors = args.errors.as_ref().map(|_| fitted.errors_xyz(cloud, 0.0));
     write_atomically(&args.output, lr.as_bytes())?;
     if let (Some(p), Some(t)) = (&args.report, &report) {
         write_atomically(p, t.as_bytes())?;
@@ -200,17 +200,4 @@ fn write_outputs(
         write_atomically(p, t.as_bytes())?;
     }
     Ok(())
-}
-
-fn errors_xyz(cloud: &crate::terrain::PointCloud, fitted: &Fitted) -> String {
-    use std::fmt::Write as _;
-    let mut s = String::from(
-        "# x y z error: the fitted points in the CRS's coordinates, error = surface - z\n",
-    );
-    for (p, e) in cloud.absolute_points().zip(&fitted.errors) {
-        if e.is_finite() {
-            let _ = writeln!(s, "{} {} {} {}", p[0], p[1], p[2], e);
-        }
-    }
-    s
 }

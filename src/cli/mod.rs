@@ -11,6 +11,7 @@ mod grid;
 mod levels;
 mod lr;
 mod pick;
+mod pipeline;
 mod render;
 mod synth;
 mod terrain_models;
@@ -32,9 +33,14 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run the main job on the embedded default data and write its figures to out/.
+    /// Run the whole workflow on the embedded synthetic survey (known migration) and
+    /// write its figures and report to out/.
     #[command(after_help = "Example:\n  dunetess demo\n  dunetess demo --out /tmp/dunetess-demo")]
     Demo(demo::DemoArgs),
+    /// Surveys to DEMs, displacement fields and the scenes that show them, in one
+    /// folder; stages whose inputs are unchanged are kept.
+    #[command(after_help = pipeline::EXAMPLES)]
+    Pipeline(pipeline::PipelineArgs),
     /// Fit a survey's points with an LR B-spline surface to a tolerance.
     #[command(after_help = fit::EXAMPLES)]
     Fit(fit::FitArgs),
@@ -138,6 +144,12 @@ pub enum CliError {
         /// rayon's error.
         source: rayon::ThreadPoolBuildError,
     },
+    /// The demo failed.
+    #[error(transparent)]
+    Demo(#[from] crate::workflow::demo::DemoError),
+    /// A pipeline run failed.
+    #[error(transparent)]
+    Workflow(#[from] crate::workflow::WorkflowError),
     /// Two images could not be read or compared.
     #[error("{0}")]
     Image(#[from] crate::compare::CompareError),
@@ -187,26 +199,14 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Synth(args) => synth::run(args),
         Command::Trim(args) => Ok(trim::run(args)?),
         Command::Grid(args) => Ok(grid::run(args)?),
+        Command::Pipeline(args) => pipeline::run_cli(args),
     }
 }
 
 /// Writes `bytes` to `path` through a temporary file beside it and a rename, so that a
-/// failed run leaves no partial file.
+/// failed run leaves no partial file ([`crate::workflow::write_atomically`]).
 fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {
-    let name = path
-        .file_name()
-        .map_or("output".into(), |n| n.to_string_lossy());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|source| {
-            // Best effort: the error that matters is the one reported.
-            let _ = std::fs::remove_file(&tmp);
-            CliError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        })
+    Ok(crate::workflow::write_atomically(path, bytes)?)
 }
 
 /// Writes a command's output to stdout. A closed pipe (`dunetess tess ... | head`) is the

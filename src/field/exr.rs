@@ -229,6 +229,16 @@ pub enum ExrFieldFileError {
     /// The file could not be read as a displacement field's channels.
     #[error(transparent)]
     Exr(#[from] ExrFieldError),
+    /// A channel named as the vector is not in the file.
+    #[error("{}: no channel '{name}' for the vector (found: {})", path.display(), found.join(", "))]
+    VectorChannel {
+        /// The file.
+        path: PathBuf,
+        /// The channel asked for.
+        name: String,
+        /// The channels the file has, in its order.
+        found: Vec<String>,
+    },
     /// The channels do not make a field over `rect`.
     #[error("{path}: {source}")]
     Field {
@@ -242,11 +252,48 @@ pub enum ExrFieldFileError {
 /// The displacement field of an EXR file (`dx`, `dy` and any other channels) over the
 /// world rectangle `rect`.
 pub fn read_field(path: &Path, rect: [f32; 4]) -> Result<super::Field, ExrFieldFileError> {
+    read_field_vector(path, rect, None)
+}
+
+/// [`read_field`] with the vector taken from two other named channels (`["east",
+/// "north"]` of a correlation's output, say) instead of `dx` and `dy`. The field's `dx`
+/// and `dy` are then those channels; the file's own `dx` and `dy` are dropped, so a
+/// channel name means one thing, and every other channel is kept.
+pub fn read_field_vector(
+    path: &Path,
+    rect: [f32; 4],
+    vector: Option<&[String; 2]>,
+) -> Result<super::Field, ExrFieldFileError> {
     let ch = read(path)?;
+    let (width, height) = (ch.width, ch.height);
     let mut it = ch.channels.into_iter();
-    let (_, dx) = it.next().expect("read() puts dx first");
-    let (_, dy) = it.next().expect("read() puts dy second");
-    super::Field::new(ch.width, ch.height, rect, dx, dy, it.collect()).map_err(|source| {
+    let (_, mut dx) = it.next().expect("read() puts dx first");
+    let (_, mut dy) = it.next().expect("read() puts dy second");
+    let mut rest: Vec<(String, Vec<f32>)> = it.collect();
+    if let Some(names) = vector {
+        let found: Vec<String> = ["dx", "dy"]
+            .into_iter()
+            .map(String::from)
+            .chain(rest.iter().map(|(n, _)| n.clone()))
+            .collect();
+        let pick = |name: &String, rest: &mut Vec<(String, Vec<f32>)>| match name.as_str() {
+            "dx" => Ok(dx.clone()),
+            "dy" => Ok(dy.clone()),
+            _ => rest
+                .iter()
+                .position(|(n, _)| n == name)
+                .map(|i| rest.remove(i).1)
+                .ok_or_else(|| ExrFieldFileError::VectorChannel {
+                    path: path.into(),
+                    name: name.clone(),
+                    found: found.clone(),
+                }),
+        };
+        let x = pick(&names[0], &mut rest)?;
+        let y = pick(&names[1], &mut rest)?;
+        (dx, dy) = (x, y);
+    }
+    super::Field::new(width, height, rect, dx, dy, rest).map_err(|source| {
         ExrFieldFileError::Field {
             path: path.into(),
             source,

@@ -22,9 +22,12 @@
 //! - [`terrain_models::write_terrain_models`]: regular DEMs, a TIN and LR surfaces by
 //!   held-out error against size and fitting time (`terrain-models.png`), from the CSV
 //!   of `dunetess bench --terrain-models`.
+//! - [`crests::write_crest_chart`]: a pipeline run's dune crests per epoch on one map
+//!   (`crests.png`; drawn by the workflow from its DEMs, not by `write_all`).
 //! - [`write_all`]: all of them.
 
 pub mod chart;
+pub mod crests;
 mod draw;
 pub mod glyphs;
 pub mod lod;

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::{GlyphLayer, GlyphParams, PlacementError, place};
-use crate::field::exr::{ExrFieldFileError, read_field};
+use crate::field::exr::{ExrFieldFileError, read_field_vector};
 use crate::field::{Field, FieldError};
 use crate::scene::Scene;
 
@@ -34,6 +34,10 @@ pub enum FieldSource {
         exr: PathBuf,
         /// x0, y0, x1, y1 in world units.
         rect: [f32; 4],
+        /// The two channels that make the vector, such as `["east", "north"]` of a
+        /// correlation's output; default `["dx", "dy"]`.
+        #[serde(default)]
+        vector: Option<[String; 2]>,
     },
 }
 
@@ -148,11 +152,13 @@ impl GlyphSettings {
                     source,
                 }
             })?,
-            FieldSource::Exr { exr, rect } => {
+            FieldSource::Exr { exr, rect, vector } => {
                 let file = path.parent().unwrap_or(Path::new(".")).join(exr);
-                read_field(&file, *rect).map_err(|source| GlyphLayerError::Exr {
-                    path: path_buf(),
-                    source,
+                read_field_vector(&file, *rect, vector.as_ref()).map_err(|source| {
+                    GlyphLayerError::Exr {
+                        path: path_buf(),
+                        source,
+                    }
                 })?
             }
         };

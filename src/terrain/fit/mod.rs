@@ -150,6 +150,26 @@ pub struct Fitted {
     pub spike: Vec<bool>,
 }
 
+impl Fitted {
+    /// The fitted points of `cloud` (the cloud this was fitted to) whose |error| is at
+    /// least `min_error`, as `x y z error` lines in the CRS's coordinates after one
+    /// comment line: what `dunetess fit --errors` writes (with 0), and the points a
+    /// surface scene draws beyond a threshold.
+    #[must_use]
+    pub fn errors_xyz(&self, cloud: &super::PointCloud, min_error: f64) -> String {
+        use std::fmt::Write as _;
+        let mut s = String::from(
+            "# x y z error: the fitted points in the CRS's coordinates, error = surface - z\n",
+        );
+        for (p, e) in cloud.absolute_points().zip(&self.errors) {
+            if e.is_finite() && e.abs() >= min_error {
+                let _ = writeln!(s, "{} {} {} {}", p[0], p[1], p[2], e);
+            }
+        }
+        s
+    }
+}
+
 /// Why a cloud cannot be fitted.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum FitError {

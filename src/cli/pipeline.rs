@@ -1,0 +1,60 @@
+//! `dunetess pipeline`: N surveys to DEMs, displacement fields and the scenes that show
+//! them, in one folder, stages with unchanged inputs kept (see [`crate::workflow`]).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::CliError;
+use crate::workflow::{PipelineOptions, run};
+
+pub const EXAMPLES: &str = "Examples:
+  dunetess synth -o survey --points 60000 --extent 600x400
+  dunetess pipeline survey/epoch-1.laz survey/epoch-2.laz --resolution 2 -o run/
+  dunetess pipeline e1.laz e2.laz e3.laz --resolution 1 --against-first -o run/";
+
+#[derive(Debug, clap::Args)]
+pub struct PipelineArgs {
+    /// The surveys, epoch 1 first: XYZ (.xyz/.txt/.csv) or LAS/LAZ, two or more.
+    #[arg(required = true, num_args = 2..)]
+    pub surveys: Vec<PathBuf>,
+    /// The DEMs' cell size, metres.
+    #[arg(long, allow_negative_numbers = true)]
+    pub resolution: f64,
+    /// The output folder (created if missing); a later run in it reruns only the stages
+    /// whose inputs changed.
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+    /// Also correlate every epoch against the first.
+    #[arg(long)]
+    pub against_first: bool,
+    /// The fit's tolerance, metres.
+    #[arg(long, default_value_t = crate::terrain::fit::FitOptions::default().tolerance)]
+    pub tolerance: f64,
+    /// The correlation window, pixels (odd).
+    #[arg(long, default_value_t = crate::workflow::stages::default_correlate().window)]
+    pub window: usize,
+    /// The correlation's search range, pixels.
+    #[arg(long, default_value_t = crate::workflow::stages::default_correlate().search)]
+    pub search: usize,
+    /// Pixels between displacement nodes.
+    #[arg(long, default_value_t = crate::workflow::stages::default_correlate().step)]
+    pub step: usize,
+}
+
+pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
+    let mut opts = PipelineOptions::new(args.surveys, args.resolution, args.output);
+    opts.tolerance = args.tolerance;
+    opts.against_first = args.against_first;
+    opts.correlate.window = args.window;
+    opts.correlate.search = args.search;
+    opts.correlate.step = args.step;
+    let summary = run(&opts, &mut |line| eprintln!("{line}"))?;
+    let ran = summary.ran().len();
+    println!(
+        "{}: {} stages, {ran} run, {} kept",
+        summary.report.display(),
+        summary.stages.len(),
+        summary.stages.len() - ran
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,445 @@
+//! `dunetess demo`: the whole workflow on an embedded synthetic survey with a known
+//! migration, so every figure can be checked against the truth.
+//!
+//! 1. `terrain::synth` makes three epochs of a 600 x 400 m multibeam survey of migrating
+//!    dunes from the embedded spec ([`SPEC`], about 60,000 soundings an epoch) and writes
+//!    them with their truth into `OUT/survey/`.
+//! 2. The pipeline runs on them into `OUT/pipeline/`: fits to 10 cm, a 2 m DEM, each
+//!    consecutive pair and each epoch against the first.
+//! 3. Each displacement is compared with the synth's truth at its nodes: the truth is
+//!    the migration of the large dunes ([`crate::terrain::synth::Truth::displacement`]),
+//!    and the spec has no small dunes riding on them, so the pattern a correlation window
+//!    sees moves as the truth says (small dunes migrate faster than their hosts, and
+//!    with them the truth would not be what a window measures).
+//! 4. Where OpenGL opens, every result scene is drawn on the GPU path too and checked
+//!    against the oracle stage by stage and by image (`check::run`); the images go to
+//!    `OUT/gpu/`.
+//! 5. `OUT/report.md` states the fit errors, the displacement error against the truth,
+//!    the two paths' agreement and each stage's time.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use super::{PipelineOptions, Summary, WorkflowError, write_atomically};
+use crate::field::Field;
+use crate::scene::Scene;
+use crate::terrain::synth::{
+    Format, Survey, SynthSpec, displacement_field, generate, write_survey,
+};
+
+/// The embedded survey spec (JSON of [`SynthSpec`]).
+pub const SPEC: &str = include_str!("demo-spec.json");
+
+/// The DEM resolution of the demo, metres.
+pub const RESOLUTION: f64 = 2.0;
+
+/// The fit's tolerance in the demo, metres: about the survey's noise (5 cm at nadir,
+/// more at the swath's edges and in deeper water), so the error points of the surface
+/// scenes (beyond twice this) are the soundings that stand out, not the noise.
+pub const TOLERANCE: f64 = 0.1;
+
+/// Why the demo failed.
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    /// The embedded spec does not parse (a build with a broken spec).
+    #[error("the embedded survey spec: {0}")]
+    Spec(String),
+    /// The survey could not be made or written.
+    #[error(transparent)]
+    Synth(#[from] crate::terrain::synth::SynthError),
+    /// The pipeline failed.
+    #[error(transparent)]
+    Workflow(#[from] WorkflowError),
+    /// A result scene could not be read back.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// The GPU comparison failed to run.
+    #[error(transparent)]
+    Check(#[from] crate::check::CheckError),
+    /// A comparison image could not be written.
+    #[error(transparent)]
+    Image(#[from] crate::compare::CompareError),
+    /// A displacement or truth field could not be read.
+    #[error("{0}")]
+    Field(String),
+}
+
+/// The displacement of one interval against the truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TruthError {
+    /// The interval, 1-based epochs.
+    pub interval: (usize, usize),
+    /// Nodes where the truth is defined (dunes there).
+    pub truth_nodes: usize,
+    /// Of those, the nodes the correlation kept as valid.
+    pub valid: usize,
+    /// RMS of the vector error over those, metres.
+    pub rms_m: f64,
+    /// Its mean east and north components (the bias), metres.
+    pub bias_m: [f64; 2],
+    /// Share of them more than one DEM cell off.
+    pub beyond_1px: f64,
+    /// The truth's median length there, metres.
+    pub truth_median_m: f64,
+}
+
+/// One scene on both paths.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathAgreement {
+    /// The scene's name.
+    pub scene: String,
+    /// Levels: patches (surface and glyph parts) with every level bit-identical, of all.
+    pub levels: (usize, usize),
+    /// Vertices bit-identical, of all.
+    pub vertices: (usize, usize),
+    /// Pixels whose ids differ, of all.
+    pub ids: (usize, usize),
+    /// Share of exactly equal pixels.
+    pub exact_share: f64,
+    /// FLIP mean.
+    pub flip_mean: f32,
+    /// Pixels the position-tolerant comparison leaves unmatched (the larger way).
+    pub tolerant_unmatched: u64,
+    /// Seconds both paths and the comparison took.
+    pub time_s: f64,
+}
+
+/// What the demo found.
+#[derive(Clone, Debug)]
+pub struct DemoOutcome {
+    /// The pipeline's run.
+    pub pipeline: Summary,
+    /// Each interval against the truth.
+    pub truth: Vec<TruthError>,
+    /// Each scene on both paths; `Err` with why where OpenGL is missing.
+    pub gpu: Result<(String, Vec<PathAgreement>), String>,
+    /// The report's path.
+    pub report: PathBuf,
+}
+
+/// The embedded spec.
+pub fn spec() -> Result<SynthSpec, DemoError> {
+    serde_json::from_str(SPEC).map_err(|e| DemoError::Spec(e.to_string()))
+}
+
+/// Runs the demo into `out`; `log` gets a line per step.
+pub fn run(out: &Path, log: &mut dyn FnMut(&str)) -> Result<DemoOutcome, DemoError> {
+    let started = Instant::now();
+    let spec = spec()?;
+    let survey = generate(&spec)?;
+    let survey_dir = out.join("survey");
+    let files = write_survey(&survey, &survey_dir, Format::Laz)?;
+    let synth_s = started.elapsed().as_secs_f64();
+    log(&format!(
+        "synth: {} epochs of {} x {} m in {synth_s:.2} s",
+        survey.epochs.len(),
+        spec.extent[0],
+        spec.extent[1]
+    ));
+    let surveys: Vec<PathBuf> = files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "laz"))
+        .cloned()
+        .collect();
+    let mut opts = PipelineOptions::new(surveys, RESOLUTION, out.join("pipeline"));
+    opts.against_first = true;
+    opts.tolerance = TOLERANCE;
+    let summary = super::run(&opts, log)?;
+    let truth = opts
+        .intervals()
+        .into_iter()
+        .map(|(k, l)| against_truth(&survey, &opts, &summary, k, l))
+        .collect::<Result<Vec<_>, _>>()?;
+    let gpu = match crate::gpu::GlContext::new() {
+        Ok(ctx) => {
+            let mut rows = Vec::new();
+            for name in scene_names(&opts) {
+                let row = both_paths(&ctx, &opts.out, &out.join("gpu"), &name)?;
+                log(&format!(
+                    "{name}: both paths, {:.2}% of pixels identical",
+                    100.0 * row.exact_share
+                ));
+                rows.push(row);
+            }
+            Ok((ctx.renderer().to_string(), rows))
+        }
+        Err(e) => {
+            log(&format!(
+                "no OpenGL here ({e}): the GPU comparison is skipped"
+            ));
+            Err(e.to_string())
+        }
+    };
+    let total_s = started.elapsed().as_secs_f64();
+    let outcome = DemoOutcome {
+        pipeline: summary,
+        truth,
+        gpu,
+        report: out.join("report.md"),
+    };
+    let text = report(&spec, &opts, &outcome, synth_s, total_s);
+    write_atomically(&outcome.report, text.as_bytes())?;
+    Ok(outcome)
+}
+
+fn scene_names(opts: &PipelineOptions) -> Vec<String> {
+    let mut names: Vec<String> = (1..=opts.surveys.len())
+        .map(|k| format!("surface-{k}"))
+        .collect();
+    names.extend(
+        opts.intervals()
+            .iter()
+            .map(|(k, l)| format!("glyphs-{k}-{l}")),
+    );
+    names
+}
+
+/// The displacement of `(k, l)` against the truth at its nodes.
+fn against_truth(
+    survey: &Survey,
+    opts: &PipelineOptions,
+    summary: &Summary,
+    k: usize,
+    l: usize,
+) -> Result<TruthError, DemoError> {
+    let field_err = |e: String| DemoError::Field(e);
+    let truth: Field = displacement_field(&survey.truth, k - 1, l - 1, survey.spec.truth_cell)
+        .map_err(|e| field_err(e.to_string()))?;
+    let path = opts.out.join(format!("disp-{k}-{l}.exr"));
+    let ch = crate::field::exr::read(&path).map_err(|e| field_err(e.to_string()))?;
+    let get = |n: &str| {
+        ch.channels
+            .iter()
+            .find(|(c, _)| c == n)
+            .map(|(_, v)| v)
+            .ok_or_else(|| field_err(format!("{}: no channel {n}", path.display())))
+    };
+    let (east, north) = (get("east")?, get("north")?);
+    let rect: [f64; 4] = summary
+        .record(&format!("correlate-{k}-{l}"))
+        .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok())
+        .ok_or_else(|| field_err(format!("correlate-{k}-{l}: no rect_world")))?;
+    let [ox, oy] = survey.spec.origin;
+    let (w, h) = (ch.width, ch.height);
+    let (mut n_truth, mut n_valid, mut beyond) = (0usize, 0usize, 0usize);
+    let (mut sq, mut be, mut bn) = (0.0f64, 0.0f64, 0.0f64);
+    let mut lengths = Vec::new();
+    for j in 0..h {
+        for i in 0..w {
+            // FieldChannels rows run bottom-up.
+            let x = rect[0] + (i as f64 + 0.5) * (rect[2] - rect[0]) / w as f64 - ox;
+            let y = rect[1] + (j as f64 + 0.5) * (rect[3] - rect[1]) / h as f64 - oy;
+            let tx = f64::from(truth.sample(truth.dx(), x as f32, y as f32));
+            let ty = f64::from(truth.sample(truth.dy(), x as f32, y as f32));
+            if !(tx.is_finite() && ty.is_finite()) {
+                continue;
+            }
+            n_truth += 1;
+            let (e, n) = (f64::from(east[j * w + i]), f64::from(north[j * w + i]));
+            if !(e.is_finite() && n.is_finite()) {
+                continue;
+            }
+            n_valid += 1;
+            let (de, dn) = (e - tx, n - ty);
+            sq += de * de + dn * dn;
+            be += de;
+            bn += dn;
+            beyond += usize::from((de * de + dn * dn).sqrt() > opts.resolution);
+            lengths.push(tx.hypot(ty));
+        }
+    }
+    lengths.sort_by(f64::total_cmp);
+    let nv = n_valid.max(1) as f64;
+    Ok(TruthError {
+        interval: (k, l),
+        truth_nodes: n_truth,
+        valid: n_valid,
+        rms_m: (sq / nv).sqrt(),
+        bias_m: [be / nv, bn / nv],
+        beyond_1px: beyond as f64 / nv,
+        truth_median_m: lengths.get(lengths.len() / 2).copied().unwrap_or(f64::NAN),
+    })
+}
+
+/// Scene `name` of `dir` on both paths; the GPU's image, the difference and the FLIP map
+/// go to `gpu_dir`.
+fn both_paths(
+    ctx: &crate::gpu::GlContext,
+    dir: &Path,
+    gpu_dir: &Path,
+    name: &str,
+) -> Result<PathAgreement, DemoError> {
+    let started = Instant::now();
+    let scene = Scene::load(&dir.join(format!("{name}.toml")))?;
+    let outcome = crate::check::run(ctx, &scene, true)?;
+    std::fs::create_dir_all(gpu_dir)
+        .map_err(|e| DemoError::Field(format!("{}: {e}", gpu_dir.display())))?;
+    outcome.comparison.write_images(
+        &gpu_dir.join(format!("{name}.gpu.png")),
+        &outcome.cpu,
+        &outcome.gpu,
+        crate::compare::DiffStyle::default(),
+    )?;
+    let (mut lv, mut lt, mut vx, mut vt) = (0, 0, 0, 0);
+    if let Some(s) = &outcome.surface_stages {
+        lv += s.levels.patches - s.levels.mismatched;
+        lt += s.levels.patches;
+        vx += s.vertices.exact;
+        vt += s.vertices.vertices;
+    }
+    if let Some(s) = &outcome.stages {
+        lv += s.levels.patches - s.levels.mismatched;
+        lt += s.levels.patches;
+        vx += s.vertices.exact;
+        vt += s.vertices.vertices;
+    }
+    let r = &outcome.comparison.report;
+    Ok(PathAgreement {
+        scene: name.into(),
+        levels: (lv, lt),
+        vertices: (vx, vt),
+        ids: (outcome.ids.mismatched, outcome.ids.pixels),
+        exact_share: r.exact.share(),
+        flip_mean: r.flip.as_ref().map_or(f32::NAN, |f| f.mean),
+        tolerant_unmatched: r.tolerant.a_unmatched.max(r.tolerant.b_unmatched),
+        time_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn report(
+    spec: &SynthSpec,
+    opts: &PipelineOptions,
+    o: &DemoOutcome,
+    synth_s: f64,
+    total_s: f64,
+) -> String {
+    let mut s = String::from("# dunetess demo\n\n");
+    let _ = writeln!(
+        s,
+        "The whole workflow on a synthetic multibeam survey with a known migration: {} epochs \
+         of a {} x {} m dune field (seed {}, about {} soundings an epoch, {} large dune \
+         trains, no small dunes), fitted to {} m, gridded at {} m, correlated pair by pair \
+         and against the first epoch, drawn by the oracle{}. The pipeline's own report, with \
+         every stage's figures, is [pipeline/report.md](pipeline/report.md).\n",
+        spec.epochs,
+        spec.extent[0],
+        spec.extent[1],
+        spec.seed,
+        spec.points,
+        spec.large_trains,
+        opts.tolerance,
+        opts.resolution,
+        if o.gpu.is_ok() {
+            " and by the GPU path"
+        } else {
+            ""
+        },
+    );
+    let rec = |n: &str| o.pipeline.record(n);
+    s.push_str("## Fit errors\n\n| epoch | points | functions | RMS (m) | max (m) | within tolerance | beyond 2x tolerance |\n| ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+    for k in 1..=opts.surveys.len() {
+        if let Some(r) = rec(&format!("fit-{k}")) {
+            let f = &r.figures;
+            let _ = writeln!(
+                s,
+                "| {k} | {} | {} | {:.4} | {:.4} | {:.1}% | {} |",
+                f["points"],
+                f["functions"],
+                f["rms_m"].as_f64().unwrap_or(f64::NAN),
+                f["max_m"].as_f64().unwrap_or(f64::NAN),
+                100.0 * f["within_tolerance"].as_f64().unwrap_or(f64::NAN),
+                f["beyond_2x_tolerance"],
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n## Displacement against the known migration\n\n\
+         At every node of each displacement field, the synth's truth (the large dunes' \
+         migration, energy-weighted where two trains overlap) sampled bilinearly from its \
+         {} m grid, against the correlation's `east`/`north`. Only nodes where the truth is \
+         defined (the summed dune amplitude is at least 1 m) count; \"valid\" is the share of \
+         them the correlation kept. One pixel is {} m.\n\n\
+         | epochs | truth nodes | valid | truth median (m) | RMS error (m) | RMS error (px) | bias east, north (m) | more than 1 px off |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+        spec.truth_cell, opts.resolution
+    );
+    for t in &o.truth {
+        let _ = writeln!(
+            s,
+            "| {} to {} | {} | {:.1}% | {:.2} | {:.3} | {:.3} | {:.3}, {:.3} | {:.2}% |",
+            t.interval.0,
+            t.interval.1,
+            t.truth_nodes,
+            100.0 * t.valid as f64 / t.truth_nodes.max(1) as f64,
+            t.truth_median_m,
+            t.rms_m,
+            t.rms_m / opts.resolution,
+            t.bias_m[0],
+            t.bias_m[1],
+            100.0 * t.beyond_1px,
+        );
+    }
+    s.push_str("\n## The two paths\n\n");
+    match &o.gpu {
+        Ok((renderer, rows)) => {
+            let _ = writeln!(
+                s,
+                "Every scene drawn by the oracle and by the GLSL twins on {renderer}, compared \
+                 stage by stage (the control stage's levels and the evaluation stage's \
+                 vertices, bit for bit) and then by ids and image; the GPU images and the \
+                 difference images are in `gpu/`.\n\n\
+                 | scene | levels bit-exact | vertices bit-exact | ids unequal | pixels identical | position-tolerant unmatched | FLIP mean | time (s) |\n\
+                 | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+            );
+            for r in rows {
+                let _ = writeln!(
+                    s,
+                    "| [{}](pipeline/{}.png) | {} of {} | {} of {} | {} of {} | {:.2}% | {} | {:.5} | {:.2} |",
+                    r.scene,
+                    r.scene,
+                    r.levels.0,
+                    r.levels.1,
+                    r.vertices.0,
+                    r.vertices.1,
+                    r.ids.0,
+                    r.ids.1,
+                    100.0 * r.exact_share,
+                    r.tolerant_unmatched,
+                    r.flip_mean,
+                    r.time_s
+                );
+            }
+        }
+        Err(why) => {
+            let _ = writeln!(s, "Not compared: no OpenGL here ({why}).");
+        }
+    }
+    s.push_str("\n## Figures\n\n");
+    for name in scene_names(opts) {
+        let _ = writeln!(s, "- [{name}](pipeline/{name}.png)");
+    }
+    s.push_str("- [crests](pipeline/crests.png): the dune crests of every epoch on one map\n");
+    s.push_str("\n## Time\n\n| step | time (s) |\n| --- | ---: |\n");
+    let _ = writeln!(s, "| synth (write the survey) | {synth_s:.2} |");
+    for st in &o.pipeline.stages {
+        let _ = writeln!(
+            s,
+            "| {}{} | {:.2} |",
+            st.name,
+            if st.ran {
+                ""
+            } else {
+                " (kept from an earlier run)"
+            },
+            st.record.time_s
+        );
+    }
+    if let Ok((_, rows)) = &o.gpu {
+        let gpu: f64 = rows.iter().map(|r| r.time_s).sum();
+        let _ = writeln!(s, "| both paths, every scene | {gpu:.2} |");
+    }
+    let _ = writeln!(s, "| the whole demo | {total_s:.2} |");
+    s
+}

@@ -1,0 +1,181 @@
+//! The scene files of a pipeline's results, written beside the files they draw so that
+//! `dunetess render`, `gpu` and `check` take them as they are.
+//!
+//! - `surface-K`: the fitted surface of epoch K in perspective from the south, coloured
+//!   by height, with the survey points more than twice the tolerance off it drawn by
+//!   their error (diverging colours, ± 2.5 times the threshold).
+//! - `glyphs-K-L`: the displacement from epoch K to L seen from straight above: glyphs
+//!   of the `east`/`north` channels, coloured by correlation, over the seabed of epoch K
+//!   in grey by slope (the dunes' lee faces stand out). The glyph layer draws on the
+//!   plane z = 0, so the scene's surface is the fit lowered below that plane
+//!   (`glyphs-K-L.lr`, every coefficient less a constant, which moves a B-spline surface
+//!   rigidly down); seen from straight above it is the picture of the glyphs on the
+//!   seabed.
+
+use std::fmt::Write as _;
+
+use super::WorkflowError;
+use crate::field::{Dem, FieldChannels};
+use crate::lr::LrSurface;
+use crate::terrain::Georef;
+
+/// Version of the surface scene's layout, part of its stage's key.
+pub const SURFACE_VERSION: u32 = 1;
+/// Version of the glyph scene's layout, part of its stage's key.
+pub const GLYPHS_VERSION: u32 = 1;
+
+/// Image width of every result scene, pixels.
+pub const WIDTH: u32 = 960;
+
+/// The height range of a DEM's valid cells, in the local frame of `georef`.
+fn local_heights(dem: &Dem, georef: &Georef) -> [f64; 2] {
+    let (lo, hi) = dem
+        .values()
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(f64::from(v)), hi.max(f64::from(v)))
+        });
+    if lo.is_finite() {
+        [lo - georef.origin[2], hi - georef.origin[2]]
+    } else {
+        [0.0, 1.0]
+    }
+}
+
+/// A TOML float (always with a decimal point or an exponent).
+fn f(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// The `surface-K` scene.
+#[must_use]
+pub fn surface_scene(
+    k: usize,
+    surface: &LrSurface,
+    georef: &Georef,
+    dem: &Dem,
+    threshold: f64,
+) -> String {
+    let [u0, u1, v0, v1] = surface.domain();
+    let [z0, z1] = local_heights(dem, georef);
+    let (cx, cy, cz) = (0.5 * (u0 + u1), 0.5 * (v0 + v1), 0.5 * (z0 + z1));
+    let d = (u1 - u0).max(v1 - v0);
+    let [ox, oy, oz] = georef.origin;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Epoch {k}: the fitted surface, and the survey points more than {threshold} m off it\n\
+         # (written by dunetess pipeline)\n\n\
+         [image]\nwidth = {WIDTH}\nheight = 600\n\n\
+         [camera]\neye = [{}, {}, {}]\ntarget = [{}, {}, {}]\nfov_y = 40.0\nnear = {}\nfar = {}\n\n\
+         [surface]\nlr = \"fit-{k}.lr\"\ntolerance_px = 0.5\ncolor_by = \"height\"\n\
+         color_map = \"viridis\"\n\n\
+         [points]\nfile = \"errors-{k}.xyz\"\norigin = [{}, {}, {}]\nsize_px = 3\n\
+         threshold = {}\ncolor_map = \"coolwarm\"\nrange = {}",
+        f(cx),
+        f(cy - 0.95 * d),
+        f(cz + 0.75 * d),
+        f(cx),
+        f(cy + 0.05 * d),
+        f(cz),
+        f(0.01 * d),
+        f(4.0 * d),
+        f(ox),
+        f(oy),
+        f(oz),
+        f(threshold),
+        f(2.5 * threshold),
+    );
+    s
+}
+
+/// `surface` moved rigidly below the plane z = 0 by more than a glyph's height: its
+/// highest coefficient (a B-spline surface lies within its coefficients' range) ends a
+/// quarter of the DEM's width under the plane.
+pub fn lowered(surface: &LrSurface, dem: &Dem) -> Result<LrSurface, WorkflowError> {
+    let top = surface
+        .basis()
+        .map(|(_, b)| b.coef[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let shift = top + 0.25 * dem.local_size()[0];
+    let mut below = surface.clone();
+    below
+        .set_coefficients(1, |b| vec![b.coef[0] - shift])
+        .map_err(WorkflowError::Lowered)?;
+    Ok(below)
+}
+
+/// The median length of the finite `(east, north)` vectors, metres (1 if none).
+fn median_length(channels: &FieldChannels) -> f64 {
+    let get = |n: &str| {
+        channels
+            .channels
+            .iter()
+            .find(|(c, _)| c == n)
+            .map(|(_, v)| v)
+    };
+    let (Some(e), Some(n)) = (get("east"), get("north")) else {
+        return 1.0;
+    };
+    let mut len: Vec<f64> = e
+        .iter()
+        .zip(n)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| f64::from(a.hypot(*b)))
+        .collect();
+    if len.is_empty() {
+        return 1.0;
+    }
+    len.sort_by(f64::total_cmp);
+    len[len.len() / 2].max(1e-3)
+}
+
+/// The `glyphs-K-L` scene over `dem` (epoch K's), the field covering `rect_world`.
+pub fn glyph_scene(
+    k: usize,
+    l: usize,
+    dem: &Dem,
+    channels: &FieldChannels,
+    georef: &Georef,
+    rect_world: [f64; 4],
+) -> Result<String, WorkflowError> {
+    let [ox, oy, _] = georef.origin;
+    let [x0, y0, x1, y1] = dem.extent();
+    let (lx0, ly0, lx1, ly1) = (x0 - ox, y0 - oy, x1 - ox, y1 - oy);
+    let (cx, cy) = (0.5 * (lx0 + lx1), 0.5 * (ly0 + ly1));
+    let (w, h) = (lx1 - lx0, ly1 - ly0);
+    let height_px = ((f64::from(WIDTH) * h / w).round() as u32).clamp(64, 4096);
+    let [r0, r1, r2, r3] = rect_world;
+    let rect = [r0 - ox, r1 - oy, r2 - ox, r3 - oy];
+    // Tails of about 2.5 head heights for the median vector.
+    let length_scale = 2.5 / median_length(channels);
+    let top = 0.25 * w;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# The displacement from epoch {k} to {l}: east/north glyphs coloured by correlation,\n\
+         # over epoch {k}'s seabed lowered below the glyphs' plane (written by dunetess pipeline)\n\n\
+         [image]\nwidth = {WIDTH}\nheight = {height_px}\n\n\
+         [camera]\nprojection = \"orthographic\"\neye = [{}, {}, {}]\ntarget = [{}, {}, 0.0]\n\
+         up = [0.0, 1.0, 0.0]\nheight = {}\nnear = 1.0\nfar = {}\n\n\
+         [surface]\nlr = \"glyphs-{k}-{l}.lr\"\ntolerance_px = 1.0\ncolor_by = \"slope\"\n\
+         color_map = \"grey\"\n\n\
+         [glyphs]\nfield = {{ exr = \"disp-{k}-{l}.exr\", rect = [{}, {}, {}, {}], vector = [\"east\", \"north\"] }}\n\
+         spacing_mode = \"power_of_two\"\ngoal_spacing = 28.0\nlength_scale = {}\n\
+         color_source = {{ channel = \"correlation\" }}\ncolor_map = \"magma\"\nrange = [0.5, 1.0]",
+        f(cx),
+        f(cy),
+        f(top),
+        f(cx),
+        f(cy),
+        f(h),
+        f(top + 2.0 * w),
+        f(rect[0]),
+        f(rect[1]),
+        f(rect[2]),
+        f(rect[3]),
+        f(length_scale),
+    );
+    Ok(s)
+}

@@ -1,0 +1,361 @@
+//! The stages of a pipeline run, in the order they run, each a call of the module that
+//! does the work: `terrain::fit`, `terrain::trim`, `terrain::grid`, `correlate`, the
+//! oracle (`render`) and the crest chart.
+//!
+//! | stage | inputs | outputs |
+//! | --- | --- | --- |
+//! | `fit-K` | survey K | `fit-K.lr`, `fit-K.json` (the fit's report), `errors-K.xyz` (points beyond 2x the tolerance) |
+//! | `trim-K` | survey K | `extent-K.geojson` |
+//! | `grid-K` | `fit-K.lr`, `extent-K.geojson` | `dem-K.tif` |
+//! | `correlate-K-L` | `dem-K.tif`, `dem-L.tif` | `disp-K-L.exr`, `disp-K-L.json` |
+//! | `surface-K` | `fit-K.lr`, `errors-K.xyz`, `dem-K.tif` | `surface-K.toml`, `surface-K.png` |
+//! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.lr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
+//! | `crests` | every `dem-K.tif` | `crests.png`, `crests.json` |
+
+use std::path::PathBuf;
+
+use serde_json::json;
+
+use super::{PipelineOptions, Runner, WorkflowError, crests, scenes};
+use crate::correlate::{CorrelateOptions, correlate};
+use crate::field::Dem;
+use crate::layers;
+use crate::scene::Scene;
+use crate::terrain::fit::{FitOptions, fit};
+use crate::terrain::georef::{read_lr, write_lr};
+use crate::terrain::{Extent, read_points, trim};
+
+/// The correlation's settings for the pipeline.
+pub type CorrelateSettings = CorrelateOptions;
+
+/// The correlation settings the pipeline uses unless told otherwise: windows of 31
+/// pixels (62 m at a 2 m DEM), a quarter of the shortest wavelength the synthetic large
+/// dunes have, so a window sees a dune's flank and not a plane; a search of 12 pixels
+/// (24 m at 2 m, two intervals of the fastest synthetic large dunes); and a node every
+/// 4 pixels. The rest is [`CorrelateOptions::default`].
+#[must_use]
+pub fn default_correlate() -> CorrelateOptions {
+    CorrelateOptions {
+        window: 31,
+        search: 12,
+        step: 4,
+        ..CorrelateOptions::default()
+    }
+}
+
+/// Points at least this many tolerances off the surface are the error points of
+/// `surface-K`.
+pub const ERROR_POINTS_TOLERANCES: f64 = 2.0;
+
+fn lr_of(path: &PathBuf) -> Result<(crate::lr::LrSurface, crate::terrain::Georef), WorkflowError> {
+    let text = std::fs::read_to_string(path).map_err(|source| WorkflowError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    read_lr(&text).map_err(|source| WorkflowError::Surface {
+        path: path.clone(),
+        source,
+    })
+}
+
+/// Every stage of `opts` on `runner`'s folder, in order.
+pub fn run_all(opts: &PipelineOptions, runner: &mut Runner) -> Result<(), WorkflowError> {
+    let n = opts.surveys.len();
+    for (i, survey) in opts.surveys.iter().enumerate() {
+        let k = i + 1;
+        fit_stage(opts, runner, k, survey)?;
+        trim_stage(runner, k, survey)?;
+        grid_stage(opts, runner, k)?;
+    }
+    let intervals = opts.intervals();
+    for &(k, l) in &intervals {
+        correlate_stage(opts, runner, k, l)?;
+    }
+    for k in 1..=n {
+        surface_stage(opts, runner, k)?;
+    }
+    for &(k, l) in &intervals {
+        glyphs_stage(runner, k, l)?;
+    }
+    crests_stage(runner, n)
+}
+
+fn fit_stage(
+    opts: &PipelineOptions,
+    runner: &mut Runner,
+    k: usize,
+    survey: &PathBuf,
+) -> Result<(), WorkflowError> {
+    let fit_opts = FitOptions {
+        tolerance: opts.tolerance,
+        ..FitOptions::default()
+    };
+    let params = json!({ "tolerance": opts.tolerance });
+    let [lr, report, errors] = [
+        format!("fit-{k}.lr"),
+        format!("fit-{k}.json"),
+        format!("errors-{k}.xyz"),
+    ];
+    let outputs = [lr.clone(), report.clone(), errors.clone()];
+    runner.stage(
+        &format!("fit-{k}"),
+        &[survey.clone()],
+        params,
+        &outputs,
+        |out| {
+            let cloud = read_points(survey, None)?;
+            let fitted = fit(&cloud, &fit_opts, |_| {}).map_err(|source| WorkflowError::Fit {
+                path: survey.clone(),
+                source,
+            })?;
+            let threshold = ERROR_POINTS_TOLERANCES * opts.tolerance;
+            let errors_text = fitted.errors_xyz(&cloud, threshold);
+            out.write(&lr, write_lr(&fitted.surface, &fitted.georef).as_bytes())?;
+            let report_text =
+                serde_json::to_string_pretty(&fitted.report).expect("plain data") + "\n";
+            out.write(&report, report_text.as_bytes())?;
+            out.write(&errors, errors_text.as_bytes())?;
+            let last = fitted.report.iterations.last().expect("one solve at least");
+            let beyond = errors_text.lines().count() - 1;
+            Ok(json!({
+                "points": fitted.report.points,
+                "spikes": fitted.report.spikes,
+                "iterations": last.iteration + 1,
+                "functions": last.functions,
+                "elements": last.elements,
+                "rms_m": last.rms_error,
+                "max_m": last.max_error,
+                "within_tolerance": last.within_tolerance,
+                "beyond_2x_tolerance": beyond,
+                "stopped_by": fitted.report.stopped_by,
+            }))
+        },
+    )?;
+    Ok(())
+}
+
+fn trim_stage(runner: &mut Runner, k: usize, survey: &PathBuf) -> Result<(), WorkflowError> {
+    let name = format!("extent-{k}.geojson");
+    let outputs = [name.clone()];
+    runner.stage(
+        &format!("trim-{k}"),
+        &[survey.clone()],
+        json!({}),
+        &outputs,
+        |out| {
+            let cloud = read_points(survey, None)?;
+            let extent = trim(&cloud, None).map_err(|source| WorkflowError::Trim {
+                path: survey.clone(),
+                source,
+            })?;
+            extent.write_geojson(&out.path(&name))?;
+            let holes: usize = extent.polygons().iter().map(|p| p.holes.len()).sum();
+            Ok(json!({
+                "polygons": extent.polygons().len(),
+                "holes": holes,
+                "area_m2": extent.area(),
+                "max_edge_m": extent.max_edge(),
+            }))
+        },
+    )?;
+    Ok(())
+}
+
+fn grid_stage(opts: &PipelineOptions, runner: &mut Runner, k: usize) -> Result<(), WorkflowError> {
+    let (lr, extent) = (
+        runner.path(&format!("fit-{k}.lr")),
+        runner.path(&format!("extent-{k}.geojson")),
+    );
+    let name = format!("dem-{k}.tif");
+    let outputs = [name.clone()];
+    let resolution = opts.resolution;
+    runner.stage(
+        &format!("grid-{k}"),
+        &[lr.clone(), extent.clone()],
+        json!({ "resolution": resolution }),
+        &outputs,
+        |out| {
+            let (surface, georef) = lr_of(&lr)?;
+            let extent = Extent::read_geojson(&extent)?;
+            let dem = crate::terrain::grid::sample(&surface, &georef, resolution, Some(&extent))
+                .map_err(|source| WorkflowError::Grid {
+                    path: lr.clone(),
+                    source,
+                })?;
+            dem.write(out.path(&name))?;
+            let (lo, hi) = dem
+                .values()
+                .iter()
+                .filter(|v| v.is_finite())
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            Ok(json!({
+                "width": dem.width(),
+                "height": dem.height(),
+                "nodata_share": dem.nodata_count() as f64 / dem.values().len() as f64,
+                "min_m": lo,
+                "max_m": hi,
+            }))
+        },
+    )?;
+    Ok(())
+}
+
+fn correlate_stage(
+    opts: &PipelineOptions,
+    runner: &mut Runner,
+    k: usize,
+    l: usize,
+) -> Result<(), WorkflowError> {
+    let (a, b) = (
+        runner.path(&format!("dem-{k}.tif")),
+        runner.path(&format!("dem-{l}.tif")),
+    );
+    let (exr, report) = (format!("disp-{k}-{l}.exr"), format!("disp-{k}-{l}.json"));
+    let outputs = [exr.clone(), report.clone()];
+    let params = serde_json::to_value(&opts.correlate).expect("plain data");
+    runner.stage(
+        &format!("correlate-{k}-{l}"),
+        &[a.clone(), b.clone()],
+        params,
+        &outputs,
+        |out| {
+            let (da, db) = (Dem::read(&a)?, Dem::read(&b)?);
+            let disp = correlate(&da, &db, &opts.correlate, |_| {}).map_err(|e| {
+                WorkflowError::Correlate {
+                    path: a.clone(),
+                    what: e.to_string(),
+                }
+            })?;
+            disp.write_exr(&out.path(&exr))?;
+            // The report's times vary from run to run; they stay in the JSON file and
+            // the stage's own time, not in the figures compared across runs.
+            let text = serde_json::to_string_pretty(&disp.report).expect("plain data") + "\n";
+            out.write(&report, text.as_bytes())?;
+            let r = &disp.report;
+            Ok(json!({
+                "nodes": r.nodes,
+                "valid_fraction": r.valid_fraction,
+                "median_east_m": r.median_east_m,
+                "median_north_m": r.median_north_m,
+                "median_dx_px": r.median_dx_px,
+                "median_dy_px": r.median_dy_px,
+                "median_correlation": r.median_correlation,
+                "invalid": r.invalid,
+                "rect_world": disp.rect_world(),
+            }))
+        },
+    )?;
+    Ok(())
+}
+
+fn surface_stage(
+    opts: &PipelineOptions,
+    runner: &mut Runner,
+    k: usize,
+) -> Result<(), WorkflowError> {
+    let lr = runner.path(&format!("fit-{k}.lr"));
+    let errors = runner.path(&format!("errors-{k}.xyz"));
+    let dem = runner.path(&format!("dem-{k}.tif"));
+    let (toml, png) = (format!("surface-{k}.toml"), format!("surface-{k}.png"));
+    let outputs = [toml.clone(), png.clone()];
+    let threshold = ERROR_POINTS_TOLERANCES * opts.tolerance;
+    let dir = runner.dir().to_path_buf();
+    runner.stage(
+        &format!("surface-{k}"),
+        &[lr.clone(), errors.clone(), dem.clone()],
+        json!({ "threshold": threshold, "scene": scenes::SURFACE_VERSION }),
+        &outputs,
+        |out| {
+            let (surface, georef) = lr_of(&lr)?;
+            let dem = Dem::read(&dem)?;
+            let text = scenes::surface_scene(k, &surface, &georef, &dem, threshold);
+            out.write(&toml, text.as_bytes())?;
+            // The scene names its files relative to the folder they end up in.
+            let scene = Scene::parse(&text, &dir.join(&toml))?;
+            render_to(&scene, &out.path(&png))
+        },
+    )?;
+    Ok(())
+}
+
+fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowError> {
+    let lr = runner.path(&format!("fit-{k}.lr"));
+    let dem = runner.path(&format!("dem-{k}.tif"));
+    let disp = runner.path(&format!("disp-{k}-{l}.exr"));
+    let stem = format!("glyphs-{k}-{l}");
+    let (lowered, toml, png) = (
+        format!("{stem}.lr"),
+        format!("{stem}.toml"),
+        format!("{stem}.png"),
+    );
+    let outputs = [lowered.clone(), toml.clone(), png.clone()];
+    let dir = runner.dir().to_path_buf();
+    let correlated = format!("correlate-{k}-{l}");
+    let rect: Option<[f64; 4]> = runner
+        .record(&correlated)
+        .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok());
+    let rect = rect.ok_or_else(|| WorkflowError::NoRect {
+        path: dir.join(super::cache::FILE),
+        stage: correlated,
+    })?;
+    runner.stage(
+        &stem,
+        &[lr.clone(), dem.clone(), disp.clone()],
+        json!({ "scene": scenes::GLYPHS_VERSION, "rect_world": rect }),
+        &outputs,
+        |out| {
+            let (surface, georef) = lr_of(&lr)?;
+            let dem = Dem::read(&dem)?;
+            let channels = crate::field::exr::read(&disp)?;
+            let below = scenes::lowered(&surface, &dem)?;
+            out.write(&lowered, write_lr(&below, &georef).as_bytes())?;
+            let text = scenes::glyph_scene(k, l, &dem, &channels, &georef, rect)?;
+            out.write(&toml, text.as_bytes())?;
+            // The scene reads its `.lr` file from where it ends up: render from the
+            // staged copy's text, naming the staged file.
+            let staged = text.replace(&format!("\"{lowered}\""), &format!("\".stage-{lowered}\""));
+            let scene = Scene::parse(&staged, &dir.join(&toml))?;
+            render_to(&scene, &out.path(&png))
+        },
+    )?;
+    Ok(())
+}
+
+fn crests_stage(runner: &mut Runner, n: usize) -> Result<(), WorkflowError> {
+    let dems: Vec<PathBuf> = (1..=n)
+        .map(|k| runner.path(&format!("dem-{k}.tif")))
+        .collect();
+    let (png, json_name) = ("crests.png".to_string(), "crests.json".to_string());
+    let outputs = [png.clone(), json_name.clone()];
+    runner.stage(
+        "crests",
+        &dems,
+        json!({ "crests": crests::VERSION }),
+        &outputs,
+        |out| {
+            let dems = dems.iter().map(Dem::read).collect::<Result<Vec<_>, _>>()?;
+            let lines: Vec<Vec<[f64; 2]>> = dems.iter().map(crests::extract).collect();
+            crate::figures::crests::write_crest_chart(&out.path(&png), &dems[0], &lines)?;
+            let summary = crests::summary(&lines);
+            let text = serde_json::to_string_pretty(&summary).expect("plain data") + "\n";
+            out.write(&json_name, text.as_bytes())?;
+            Ok(summary)
+        },
+    )?;
+    Ok(())
+}
+
+/// Renders `scene` on the oracle into `path` (PNG) and says what it drew.
+fn render_to(scene: &Scene, path: &std::path::Path) -> Result<serde_json::Value, WorkflowError> {
+    let prepared = layers::prepare(scene)?;
+    let frame = crate::render::render(scene, prepared.layers());
+    frame.framebuffer.write_png(path)?;
+    Ok(json!({
+        "glyphs": prepared.glyphs.as_ref().map_or(0, |g| g.instances.len()),
+        "points": prepared.points.as_ref().map_or(0, |p| p.points.len()),
+        "patches": prepared.surface.as_ref().map_or(0, |s| s.num_patches()),
+        "triangles": frame.stats.triangles_in,
+    }))
+}

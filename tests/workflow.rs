@@ -1,0 +1,334 @@
+//! `dunetess pipeline` (`workflow::run`) on small synthetic surveys: every stage runs and
+//! writes its outputs; a second run runs nothing and leaves every output byte-identical;
+//! replacing one epoch reruns exactly the stages that depend on it; bad input is an
+//! error naming it, with nothing written.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use dunetess::terrain::synth::{Format, SynthSpec, generate, write_survey};
+use dunetess::workflow::{PipelineOptions, WorkflowError, run};
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("workflow")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// A small survey of migrating dunes: 300 x 200 m, two large trains of 250 m and more,
+/// about 8,000 soundings an epoch, three epochs, no holes in the coverage (on a grid of
+/// 75 x 50 cells, a hole and the windows around it would leave little to correlate).
+fn spec(seed: u64) -> SynthSpec {
+    serde_json::from_str(&format!(
+        r#"{{"seed": {seed}, "extent": [300.0, 200.0], "points": 8000, "epochs": 3,
+            "migration": [3.0, 8.0], "large_trains": 2, "small_trains": 0,
+            "gaps": {{"missing_lines": 0, "partial_lines": 0, "holes": 0}}}}"#
+    ))
+    .unwrap()
+}
+
+/// The surveys of seed 9 (written once) and, for the replacement test, epoch 2 of
+/// seed 10.
+fn surveys() -> &'static (Vec<PathBuf>, PathBuf) {
+    static WRITTEN: OnceLock<(Vec<PathBuf>, PathBuf)> = OnceLock::new();
+    WRITTEN.get_or_init(|| {
+        let base = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("workflow-surveys");
+        let _ = std::fs::remove_dir_all(&base);
+        let a = write_survey(&generate(&spec(9)).unwrap(), &base.join("a"), Format::Laz).unwrap();
+        let b = write_survey(&generate(&spec(10)).unwrap(), &base.join("b"), Format::Laz).unwrap();
+        let laz = |files: Vec<PathBuf>| -> Vec<PathBuf> {
+            files
+                .into_iter()
+                .filter(|p| p.extension().is_some_and(|e| e == "laz"))
+                .collect()
+        };
+        (laz(a), laz(b)[1].clone())
+    })
+}
+
+fn options(surveys: Vec<PathBuf>, out: PathBuf) -> PipelineOptions {
+    let mut o = PipelineOptions::new(surveys, 4.0, out);
+    o.tolerance = 0.1;
+    // A 4 m DEM of 300 x 200 m is 75 x 50 cells: windows of 11 cells (44 m) and a
+    // search of 4 (16 m) leave room for two levels.
+    o.correlate.window = 11;
+    o.correlate.search = 4;
+    o.correlate.step = 2;
+    o.correlate.levels = 2;
+    o
+}
+
+/// Every file of `dir` with its bytes.
+fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn quiet() -> impl FnMut(&str) {
+    |_| {}
+}
+
+#[test]
+fn a_second_run_runs_nothing_and_leaves_every_output_byte_identical() {
+    let (s, _) = surveys();
+    let out = out_dir("second-run");
+    let opts = options(s[..2].to_vec(), out.clone());
+    let first = run(&opts, &mut quiet()).unwrap();
+    let expected = [
+        "fit-1",
+        "trim-1",
+        "grid-1",
+        "fit-2",
+        "trim-2",
+        "grid-2",
+        "correlate-1-2",
+        "surface-1",
+        "surface-2",
+        "glyphs-1-2",
+        "crests",
+    ];
+    assert_eq!(first.ran(), expected);
+    let before = files_of(&out);
+    for name in [
+        "fit-1.lr",
+        "fit-1.json",
+        "errors-1.xyz",
+        "extent-1.geojson",
+        "dem-1.tif",
+        "dem-2.tif",
+        "disp-1-2.exr",
+        "disp-1-2.json",
+        "surface-1.toml",
+        "surface-1.png",
+        "surface-2.png",
+        "glyphs-1-2.toml",
+        "glyphs-1-2.lr",
+        "glyphs-1-2.png",
+        "crests.png",
+        "crests.json",
+        "stages.json",
+        "report.md",
+    ] {
+        assert!(
+            before.contains_key(name),
+            "{name} missing: {:?}",
+            before.keys()
+        );
+    }
+    assert!(
+        !before.keys().any(|n| n.starts_with('.')),
+        "temporary files left: {:?}",
+        before.keys()
+    );
+    let second = run(&opts, &mut quiet()).unwrap();
+    assert!(second.ran().is_empty(), "ran again: {:?}", second.ran());
+    assert_eq!(second.stages.len(), expected.len());
+    let after = files_of(&out);
+    assert_eq!(
+        before.keys().collect::<Vec<_>>(),
+        after.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &before {
+        assert!(
+            after[name] == *bytes,
+            "{name} changed on a run that ran nothing"
+        );
+    }
+    // The report holds each stage's figures: the fit's RMS and the correlation's valid
+    // share appear as the records say.
+    let report = String::from_utf8(after["report.md"].clone()).unwrap();
+    let fit = second.record("fit-1").unwrap();
+    let rms = fit.figures["rms_m"].as_f64().unwrap();
+    assert!(report.contains(&format!("{rms:.4}")), "{report}");
+    assert!(rms > 0.0 && rms < 0.5, "fit RMS {rms}");
+    // The glyph scene drew glyphs of the measured field.
+    let glyphs = second.record("glyphs-1-2").unwrap().figures["glyphs"].as_u64().unwrap();
+    assert!(glyphs > 0, "no glyph drawn");
+}
+
+#[test]
+fn replacing_epoch_2_reruns_exactly_the_stages_that_depend_on_it() {
+    let (s, other) = surveys();
+    let out = out_dir("replace");
+    let opts = options(s.clone(), out.clone());
+    let first = run(&opts, &mut quiet()).unwrap();
+    assert_eq!(first.stages.len(), first.ran().len());
+    let before = files_of(&out);
+    let mut replaced = s.clone();
+    replaced[1] = other.clone();
+    let second = run(&options(replaced, out.clone()), &mut quiet()).unwrap();
+    assert_eq!(
+        second.ran(),
+        [
+            "fit-2",
+            "trim-2",
+            "grid-2",
+            "correlate-1-2",
+            "correlate-2-3",
+            "surface-2",
+            "glyphs-1-2",
+            "glyphs-2-3",
+            "crests"
+        ]
+    );
+    let after = files_of(&out);
+    // What epoch 2 does not reach is untouched; what it reaches is new.
+    for name in [
+        "fit-1.lr",
+        "dem-1.tif",
+        "dem-3.tif",
+        "surface-1.png",
+        "surface-3.png",
+    ] {
+        assert!(after[name] == before[name], "{name} changed");
+    }
+    for name in [
+        "fit-2.lr",
+        "dem-2.tif",
+        "disp-1-2.exr",
+        "disp-2-3.exr",
+        "surface-2.png",
+    ] {
+        assert!(after[name] != before[name], "{name} did not change");
+    }
+}
+
+#[test]
+fn against_first_adds_the_intervals_from_epoch_1() {
+    let (s, _) = surveys();
+    let out = out_dir("against-first");
+    let mut opts = options(s.clone(), out.clone());
+    opts.against_first = true;
+    assert_eq!(opts.intervals(), [(1, 2), (2, 3), (1, 3)]);
+    let summary = run(&opts, &mut quiet()).unwrap();
+    for name in ["correlate-1-3", "glyphs-1-3"] {
+        assert!(summary.ran().contains(&name), "{:?}", summary.ran());
+    }
+    // One crest record per epoch; a displacement field per interval.
+    let crests = summary.record("crests").unwrap();
+    assert_eq!(crests.figures["epochs"].as_array().unwrap().len(), 3);
+    for f in ["disp-1-2.exr", "disp-2-3.exr", "disp-1-3.exr"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn bad_input_is_an_error_naming_it_with_nothing_written() {
+    let (s, _) = surveys();
+    let missing = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("no-such-survey.laz");
+    let tif = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("a-survey.tif");
+    std::fs::write(&tif, b"not points").unwrap();
+    let cases: Vec<(PipelineOptions, &str)> = vec![
+        (
+            options(vec![s[0].clone(), missing.clone()], out_dir("bad-missing")),
+            "no-such-survey.laz",
+        ),
+        (
+            {
+                let mut o = options(s[..2].to_vec(), out_dir("bad-resolution"));
+                o.resolution = -2.0;
+                o
+            },
+            "--resolution -2",
+        ),
+        (
+            {
+                let mut o = options(s[..2].to_vec(), out_dir("bad-zero"));
+                o.resolution = 0.0;
+                o
+            },
+            "--resolution 0",
+        ),
+        (
+            options(vec![s[0].clone()], out_dir("bad-one")),
+            "1 survey(s)",
+        ),
+        (
+            options(vec![s[0].clone(), tif.clone()], out_dir("bad-ext")),
+            "unknown point-cloud extension",
+        ),
+    ];
+    for (opts, expected) in cases {
+        let err: WorkflowError = run(&opts, &mut quiet()).unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains(expected), "{text:?} should name {expected:?}");
+        assert!(
+            !opts.out.exists(),
+            "{} was created for {text}",
+            opts.out.display()
+        );
+    }
+}
+
+#[test]
+fn a_failing_stage_leaves_nothing_of_itself_and_keeps_the_stages_before_it() {
+    let (s, _) = surveys();
+    let out = out_dir("failing-stage");
+    let garbage = out.with_extension("garbage.laz");
+    std::fs::create_dir_all(garbage.parent().unwrap()).unwrap();
+    std::fs::write(&garbage, b"LASF but not really a LAS file").unwrap();
+    let opts = options(vec![s[0].clone(), garbage.clone()], out.clone());
+    let err = run(&opts, &mut quiet()).unwrap_err().to_string();
+    assert!(err.contains("garbage.laz"), "{err}");
+    let files = files_of(&out);
+    assert!(files.contains_key("fit-1.lr") && files.contains_key("dem-1.tif"));
+    assert!(
+        !files
+            .keys()
+            .any(|n| n.starts_with('.') || n.contains("-2.")),
+        "{:?}",
+        files.keys()
+    );
+    // The next run with a good epoch 2 keeps epoch 1's stages.
+    let summary = run(&options(s[..2].to_vec(), out), &mut quiet()).unwrap();
+    assert!(!summary.ran().contains(&"fit-1"), "{:?}", summary.ran());
+    assert!(summary.ran().contains(&"fit-2"));
+}
+
+/// The glyph scenes take the vector from the correlation's `east`/`north` channels
+/// (metres, north up), not its `dx`/`dy` (pixels, rows running south).
+#[test]
+fn a_glyph_field_takes_its_vector_from_the_named_channels() {
+    use dunetess::field::FieldChannels;
+    use dunetess::field::exr::{read_field_vector, write};
+    let dir = out_dir("vector");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("disp.exr");
+    let field = FieldChannels {
+        width: 2,
+        height: 1,
+        channels: vec![
+            ("dx".into(), vec![1.0, 2.0]),
+            ("dy".into(), vec![-3.0, -4.0]),
+            ("east".into(), vec![2.0, 4.0]),
+            ("north".into(), vec![6.0, 8.0]),
+            ("correlation".into(), vec![0.9, 0.8]),
+        ],
+    };
+    write(&path, &field).unwrap();
+    let names = ["east".to_string(), "north".to_string()];
+    let f = read_field_vector(&path, [0.0, 0.0, 2.0, 1.0], Some(&names)).unwrap();
+    assert_eq!(f.dx(), [2.0, 4.0]);
+    assert_eq!(f.dy(), [6.0, 8.0]);
+    assert_eq!(f.channel("correlation").unwrap(), [0.9, 0.8]);
+    assert!(f.channel("east").is_none() && f.channel("north").is_none());
+    let plain = read_field_vector(&path, [0.0, 0.0, 2.0, 1.0], None).unwrap();
+    assert_eq!(plain.dx(), [1.0, 2.0]);
+    let bad = ["east".to_string(), "up".to_string()];
+    let err = read_field_vector(&path, [0.0, 0.0, 2.0, 1.0], Some(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no channel 'up'") && err.contains("disp.exr"), "{err}");
+}
