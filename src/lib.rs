@@ -21,5 +21,5 @@ pub mod render;
 pub mod scene;
 pub mod surface;
 pub mod terrain;
-pub mod workflow;
 pub mod tess;
+pub mod workflow;

@@ -154,7 +154,9 @@ fn a_second_run_runs_nothing_and_leaves_every_output_byte_identical() {
     assert!(report.contains(&format!("{rms:.4}")), "{report}");
     assert!(rms > 0.0 && rms < 0.5, "fit RMS {rms}");
     // The glyph scene drew glyphs of the measured field.
-    let glyphs = second.record("glyphs-1-2").unwrap().figures["glyphs"].as_u64().unwrap();
+    let glyphs = second.record("glyphs-1-2").unwrap().figures["glyphs"]
+        .as_u64()
+        .unwrap();
     assert!(glyphs > 0, "no glyph drawn");
 }
 
@@ -330,5 +332,8 @@ fn a_glyph_field_takes_its_vector_from_the_named_channels() {
     let err = read_field_vector(&path, [0.0, 0.0, 2.0, 1.0], Some(&bad))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("no channel 'up'") && err.contains("disp.exr"), "{err}");
+    assert!(
+        err.contains("no channel 'up'") && err.contains("disp.exr"),
+        "{err}"
+    );
 }

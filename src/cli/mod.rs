@@ -144,12 +144,13 @@ pub enum CliError {
         /// rayon's error.
         source: rayon::ThreadPoolBuildError,
     },
-    /// The demo failed.
+    /// The demo failed (boxed: the workflow's errors are large, and every command
+    /// returns this type).
     #[error(transparent)]
-    Demo(#[from] crate::workflow::demo::DemoError),
-    /// A pipeline run failed.
+    Demo(Box<crate::workflow::demo::DemoError>),
+    /// A pipeline run failed (boxed, as `Demo`).
     #[error(transparent)]
-    Workflow(#[from] crate::workflow::WorkflowError),
+    Workflow(Box<crate::workflow::WorkflowError>),
     /// Two images could not be read or compared.
     #[error("{0}")]
     Image(#[from] crate::compare::CompareError),
@@ -200,6 +201,18 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Trim(args) => Ok(trim::run(args)?),
         Command::Grid(args) => Ok(grid::run(args)?),
         Command::Pipeline(args) => pipeline::run_cli(args),
+    }
+}
+
+impl From<crate::workflow::demo::DemoError> for CliError {
+    fn from(e: crate::workflow::demo::DemoError) -> CliError {
+        CliError::Demo(Box::new(e))
+    }
+}
+
+impl From<crate::workflow::WorkflowError> for CliError {
+    fn from(e: crate::workflow::WorkflowError) -> CliError {
+        CliError::Workflow(Box::new(e))
     }
 }
 

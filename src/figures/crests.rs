@@ -100,8 +100,7 @@ pub fn write_crest_chart(
         10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0,
     ]
     .into_iter()
-    .filter(|&b| b <= target)
-    .last()
+    .rfind(|&b| b <= target)
     .unwrap_or(target);
     let bar_px = bar as f32 * scale;
     let bx = MAP_W + MARGIN - bar_px;

@@ -50,7 +50,8 @@ pub fn extract(dem: &Dem) -> Vec<[f64; 2]> {
     for row in 0..h as isize {
         for col in 0..w as isize {
             let v = at(col, row);
-            if !(v > MIN_RELIEF * rms) {
+            // NaN (nodata) fails the test too.
+            if v.is_nan() || v <= MIN_RELIEF * rms {
                 continue;
             }
             let maxima = [(1, 0), (0, 1), (1, 1), (1, -1)]

@@ -12,13 +12,13 @@
 //! It is layer 5 (it runs `terrain`, `correlate`, the render path and `figures`); the
 //! commands in `src/cli/` only parse arguments and print.
 //!
-//! - [`cache`]: `stages.json`, the keys that let a stage whose inputs are unchanged be
+//! - [`cache`][]: `stages.json`, the keys that let a stage whose inputs are unchanged be
 //!   skipped.
-//! - [`stages`]: the stages themselves.
-//! - [`scenes`]: the scene files of the results.
-//! - [`crests`]: crest lines of a DEM.
-//! - [`report`]: `report.md`.
-//! - [`demo`]: `dunetess demo`, the pipeline on an embedded synthetic survey checked
+//! - [`stages`][]: the stages themselves.
+//! - [`scenes`][]: the scene files of the results.
+//! - [`crests`][]: crest lines of a DEM.
+//! - [`report`][]: `report.md`.
+//! - [`demo`][]: `dunetess demo`, the pipeline on an embedded synthetic survey checked
 //!   against its truth and on both render paths.
 //!
 //! Outputs: every stage writes its files under temporary names and renames them into

@@ -12,7 +12,7 @@
 //! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.lr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
 //! | `crests` | every `dem-K.tif` | `crests.png`, `crests.json` |
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
@@ -84,7 +84,7 @@ fn fit_stage(
     opts: &PipelineOptions,
     runner: &mut Runner,
     k: usize,
-    survey: &PathBuf,
+    survey: &Path,
 ) -> Result<(), WorkflowError> {
     let fit_opts = FitOptions {
         tolerance: opts.tolerance,
@@ -99,13 +99,13 @@ fn fit_stage(
     let outputs = [lr.clone(), report.clone(), errors.clone()];
     runner.stage(
         &format!("fit-{k}"),
-        &[survey.clone()],
+        &[survey.to_path_buf()],
         params,
         &outputs,
         |out| {
             let cloud = read_points(survey, None)?;
             let fitted = fit(&cloud, &fit_opts, |_| {}).map_err(|source| WorkflowError::Fit {
-                path: survey.clone(),
+                path: survey.to_path_buf(),
                 source,
             })?;
             let threshold = ERROR_POINTS_TOLERANCES * opts.tolerance;
@@ -134,18 +134,18 @@ fn fit_stage(
     Ok(())
 }
 
-fn trim_stage(runner: &mut Runner, k: usize, survey: &PathBuf) -> Result<(), WorkflowError> {
+fn trim_stage(runner: &mut Runner, k: usize, survey: &Path) -> Result<(), WorkflowError> {
     let name = format!("extent-{k}.geojson");
     let outputs = [name.clone()];
     runner.stage(
         &format!("trim-{k}"),
-        &[survey.clone()],
+        &[survey.to_path_buf()],
         json!({}),
         &outputs,
         |out| {
             let cloud = read_points(survey, None)?;
             let extent = trim(&cloud, None).map_err(|source| WorkflowError::Trim {
-                path: survey.clone(),
+                path: survey.to_path_buf(),
                 source,
             })?;
             extent.write_geojson(&out.path(&name))?;
@@ -348,7 +348,7 @@ fn crests_stage(runner: &mut Runner, n: usize) -> Result<(), WorkflowError> {
 }
 
 /// Renders `scene` on the oracle into `path` (PNG) and says what it drew.
-fn render_to(scene: &Scene, path: &std::path::Path) -> Result<serde_json::Value, WorkflowError> {
+fn render_to(scene: &Scene, path: &Path) -> Result<serde_json::Value, WorkflowError> {
     let prepared = layers::prepare(scene)?;
     let frame = crate::render::render(scene, prepared.layers());
     frame.framebuffer.write_png(path)?;
