@@ -158,7 +158,9 @@ mod tests {
     use crate::field::dem::GeoTransform;
 
     /// Straight crests every 100 m along x on a tilted floor: every crest cell found
-    /// lies within a cell of a true crest, and every true crest line is found.
+    /// lies within half the probe distance of a true crest (cells nearer the crest
+    /// than that are as high as the probes either side: the line is a few cells wide),
+    /// and every true crest line is found.
     #[test]
     fn straight_crests_are_found_where_they_are() {
         let (w, h, res) = (200usize, 100usize, 2.0);
@@ -181,7 +183,7 @@ mod tests {
         assert!(!cells.is_empty());
         for p in &cells {
             let off = (p[0] / 100.0).round() * 100.0 - p[0];
-            assert!(off.abs() <= res, "crest cell at x = {}", p[0]);
+            assert!(off.abs() <= PROBE_M / 2.0, "crest cell at x = {}", p[0]);
         }
         for crest in [100.0, 200.0, 300.0] {
             assert!(
