@@ -22,3 +22,4 @@ pub mod scene;
 pub mod surface;
 pub mod terrain;
 pub mod tess;
+pub mod workflow;

@@ -12,6 +12,7 @@ mod grid;
 mod levels;
 mod lr;
 mod pick;
+mod pipeline;
 mod render;
 mod synth;
 mod terrain_models;
@@ -33,9 +34,14 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run the main job on the embedded default data and write its figures to out/.
+    /// Run the whole workflow on the embedded synthetic survey (known migration) and
+    /// write its figures and report to out/.
     #[command(after_help = "Example:\n  dunetess demo\n  dunetess demo --out /tmp/dunetess-demo")]
     Demo(demo::DemoArgs),
+    /// Surveys to DEMs, displacement fields and the scenes that show them, in one
+    /// folder; stages whose inputs are unchanged are kept.
+    #[command(after_help = pipeline::EXAMPLES)]
+    Pipeline(pipeline::PipelineArgs),
     /// Fit a survey's points with an LR B-spline surface to a tolerance.
     #[command(after_help = fit::EXAMPLES)]
     Fit(fit::FitArgs),
@@ -143,6 +149,13 @@ pub enum CliError {
         /// rayon's error.
         source: rayon::ThreadPoolBuildError,
     },
+    /// The demo failed (boxed: the workflow's errors are large, and every command
+    /// returns this type).
+    #[error(transparent)]
+    Demo(Box<crate::workflow::demo::DemoError>),
+    /// A pipeline run failed (boxed, as `Demo`).
+    #[error(transparent)]
+    Workflow(Box<crate::workflow::WorkflowError>),
     /// Two images could not be read or compared.
     #[error("{0}")]
     Image(#[from] crate::compare::CompareError),
@@ -196,26 +209,26 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Trim(args) => Ok(trim::run(args)?),
         Command::Grid(args) => Ok(grid::run(args)?),
         Command::Correlate(args) => correlate::run(args),
+        Command::Pipeline(args) => pipeline::run_cli(args),
+    }
+}
+
+impl From<crate::workflow::demo::DemoError> for CliError {
+    fn from(e: crate::workflow::demo::DemoError) -> CliError {
+        CliError::Demo(Box::new(e))
+    }
+}
+
+impl From<crate::workflow::WorkflowError> for CliError {
+    fn from(e: crate::workflow::WorkflowError) -> CliError {
+        CliError::Workflow(Box::new(e))
     }
 }
 
 /// Writes `bytes` to `path` through a temporary file beside it and a rename, so that a
-/// failed run leaves no partial file.
+/// failed run leaves no partial file ([`crate::workflow::write_atomically`]).
 fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {
-    let name = path
-        .file_name()
-        .map_or("output".into(), |n| n.to_string_lossy());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|source| {
-            // Best effort: the error that matters is the one reported.
-            let _ = std::fs::remove_file(&tmp);
-            CliError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        })
+    Ok(crate::workflow::write_atomically(path, bytes)?)
 }
 
 /// Writes a command's output to stdout. A closed pipe (`dunetess tess ... | head`) is the
