@@ -419,6 +419,17 @@ impl Dem {
         self.values.iter().filter(|v| v.is_nan()).count()
     }
 
+    /// The least and greatest finite height, `(inf, -inf)` where every cell is nodata.
+    #[must_use]
+    pub fn finite_range(&self) -> (f32, f32) {
+        self.values
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+    }
+
     /// Bilinear sample at local `(x, y)` between the four nearest cell centres. The
     /// border rule is [`super::Field::sample`]'s: in the outer half cell between the hull
     /// of the centres and the extent's edge the position is clamped onto the hull;

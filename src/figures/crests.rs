@@ -45,13 +45,7 @@ pub fn write_crest_chart(
         width: w as u32,
         height: h as u32,
     })?;
-    let (lo, hi) = dem
-        .values()
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
+    let (lo, hi) = dem.finite_range();
     let span = (hi - lo).max(1e-6);
     let cell = [
         dem.geo().cell_width as f32 * scale,

@@ -183,13 +183,7 @@ fn grid_stage(opts: &PipelineOptions, runner: &mut Runner, k: usize) -> Result<(
                     source,
                 })?;
             dem.write(out.path(&name))?;
-            let (lo, hi) = dem
-                .values()
-                .iter()
-                .filter(|v| v.is_finite())
-                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-                    (lo.min(v), hi.max(v))
-                });
+            let (lo, hi) = dem.finite_range();
             Ok(json!({
                 "width": dem.width(),
                 "height": dem.height(),
