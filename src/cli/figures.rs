@@ -15,7 +15,8 @@ pub struct FiguresArgs {
     out: PathBuf,
     /// Folder with the benchmarks' CSV files that the charts of timings are drawn from
     /// (glyph-lod-tradeoff.csv, lr-refine-sweep.csv, surface-tradeoff.csv,
-    /// surface-tradeoff-lidar.csv, terrain-models.csv); a chart whose file is missing is left out.
+    /// surface-tradeoff-lidar.csv, terrain-models.csv,
+    /// correlation-compare.csv); a chart whose file is missing is left out.
     #[arg(long, default_value = "docs")]
     data: PathBuf,
 }

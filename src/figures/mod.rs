@@ -22,15 +22,20 @@
 //! - [`terrain_models::write_terrain_models`]: regular DEMs, a TIN and LR surfaces by
 //!   held-out error against size and fitting time (`terrain-models.png`), from the CSV
 //!   of `dunetess bench --terrain-models`.
+//! - [`correlation::write_correlation_compare`]: `dunetess correlate` against OpenPIV and
+//!   scikit-image by RMS error against time (`correlation-compare.png`), from the CSV of
+//!   `benches/correlation_compare.py`.
 //! - [`crests::write_crest_chart`]: a pipeline run's dune crests per epoch on one map
 //!   (`crests.png`; drawn by the workflow from its DEMs, not by `write_all`).
 //! - [`write_all`]: all of them.
 
 pub mod chart;
+pub mod correlation;
 pub mod crests;
 mod draw;
 pub mod glyphs;
 pub mod lod;
+mod loglog;
 pub mod lr;
 pub mod surface;
 pub mod terrain_models;
@@ -45,7 +50,7 @@ pub use tess::write_tessellation_figures;
 
 /// The CSV files in the data folder that charts are drawn from, each with its chart and
 /// the command that writes it.
-pub const CHART_SOURCES: [ChartSource; 5] = [
+pub const CHART_SOURCES: [ChartSource; 6] = [
     ChartSource {
         csv: lod::CSV_NAME,
         chart: chart::CHART_NAME,
@@ -71,6 +76,11 @@ pub const CHART_SOURCES: [ChartSource; 5] = [
         chart: terrain_models::CHART_NAME,
         command: "dunetess bench --terrain-models docs/terrain-models.csv",
     },
+    ChartSource {
+        csv: correlation::CSV_NAME,
+        chart: correlation::CHART_NAME,
+        command: "python3 benches/correlation_compare.py --dunetess target/release/dunetess --csv docs/correlation-compare.csv",
+    },
 ];
 
 /// A chart drawn from a benchmark's CSV file.
@@ -85,9 +95,9 @@ pub struct ChartSource {
 }
 
 /// Writes every figure into `dir`: the tessellation figures, the glyph figures, the LOD
-/// chart, the LR figures, the surface figures, the surface's charts and the terrain
-/// models' chart, and returns the written paths in that order. The charts
-/// are drawn from the CSV files of [`CHART_SOURCES`] in `data` (`docs/` in a checkout);
+/// chart, the LR figures, the surface figures, the surface's charts, the terrain
+/// models' chart and the correlation comparison's chart, and returns the written paths
+/// in that order. The charts are drawn from the CSV files of [`CHART_SOURCES`] in `data` (`docs/` in a checkout);
 /// a chart whose file is missing is left out.
 pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = write_tessellation_figures(dir)?;
@@ -97,6 +107,7 @@ pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     written.extend(surface::write_surface_figures(dir)?);
     written.extend(surface::tradeoff_chart::write_surface_tradeoff(dir, data)?);
     written.extend(terrain_models::write_terrain_models(dir, data)?);
+    written.extend(correlation::write_correlation_compare(dir, data)?);
     Ok(written)
 }
 
@@ -180,6 +191,14 @@ pub enum FigureError {
         path: PathBuf,
         /// What is wrong, and where.
         source: crate::terrain::compare::ModelCsvError,
+    },
+    /// The correlation comparison's CSV does not parse.
+    #[error("{}: {source}", .path.display())]
+    CompareCsv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        source: correlation::CompareCsvError,
     },
     /// A surface sweep's CSV does not parse.
     #[error("{}: {source}", .path.display())]
