@@ -178,7 +178,7 @@ pub fn write_chart(dir: &Path, rows: &[CompareRow]) -> Result<PathBuf, FigureErr
         MARGIN,
         MARGIN,
         TEXT,
-        "displacement rms error against run time, per method and pair",
+        "rms error against time, per method and pair",
         INK,
     );
     let methods = palette(rows);

@@ -97,8 +97,8 @@ pub struct ChartSource {
 /// Writes every figure into `dir`: the tessellation figures, the glyph figures, the LOD
 /// chart, the LR figures, the surface figures, the surface's charts, the terrain
 /// models' chart and the correlation comparison's chart, and returns the written paths
-/// in that order. The charts are drawn from the CSV files of [`CHART_SOURCES`] in `data` (`docs/` in a checkout);
-/// a chart whose file is missing is left out.
+/// in that order. The charts are drawn from the CSV files of [`CHART_SOURCES`] in `data`
+/// (`docs/` in a checkout); a chart whose file is missing is left out.
 pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = write_tessellation_figures(dir)?;
     written.extend(write_glyph_figures(dir)?);
