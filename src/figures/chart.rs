@@ -112,6 +112,28 @@ pub(super) struct Area {
     pub(super) h: f32,
 }
 
+/// The outline of a plot's data area and its x-axis label centred under the tick
+/// labels: the frame every chart of the figures shares.
+pub(super) fn frame(c: &mut Canvas, a: Area, x_label: &str) {
+    c.outline(
+        &[
+            (a.x, a.y),
+            (a.x + a.w, a.y),
+            (a.x + a.w, a.y + a.h),
+            (a.x, a.y + a.h),
+        ],
+        GREY,
+        1.0,
+    );
+    c.text(
+        a.x + (a.w - text_width(x_label, TEXT)) * 0.5,
+        a.y + a.h + 10.0 + TEXT_LINE,
+        TEXT,
+        x_label,
+        INK,
+    );
+}
+
 /// One polyline of a plot. Points whose value is not finite (not measured) are left
 /// out, and so are the segments to them.
 pub(super) struct Series<'a> {
@@ -227,23 +249,7 @@ pub(super) fn plot(
             INK,
         );
     }
-    c.outline(
-        &[
-            (a.x, a.y),
-            (a.x + a.w, a.y),
-            (a.x + a.w, a.y + a.h),
-            (a.x, a.y + a.h),
-        ],
-        GREY,
-        1.0,
-    );
-    c.text(
-        a.x + (a.w - text_width(x_label, TEXT)) * 0.5,
-        a.y + a.h + 10.0 + TEXT_LINE,
-        TEXT,
-        x_label,
-        INK,
-    );
+    frame(c, a, x_label);
     if diagonal {
         let (d0, d1) = (f64::from(x_lo), f64::from(x_hi));
         c.line((px(x_lo), py(d0)), (px(x_hi), py(d1)), GREY, 1.5);

@@ -2,7 +2,8 @@
 //! model size or time): whole-decade axes, their grid and labels, and the polylines
 //! drawn over them. One frame for every such chart keeps them alike.
 
-use super::draw::{Canvas, GREY, INK, Rgba, text_width};
+use super::chart::{self, Area};
+use super::draw::{Canvas, INK, Rgba, text_width};
 use super::glyphs::{TEXT, TEXT_LINE};
 
 /// A log-log plot's data area over `[10^x0, 10^x1] x [10^y0, 10^y1]`.
@@ -96,22 +97,12 @@ pub(super) fn frame(c: &mut Canvas, a: Axes, x_label: &str, y_label: &str) {
             INK,
         );
     }
-    c.outline(
-        &[
-            (a.x, a.y),
-            (a.x + a.w, a.y),
-            (a.x + a.w, a.y + a.h),
-            (a.x, a.y + a.h),
-        ],
-        GREY,
-        1.0,
-    );
-    c.text(
-        a.x + (a.w - text_width(x_label, TEXT)) * 0.5,
-        a.y + a.h + 10.0 + TEXT_LINE,
-        TEXT,
-        x_label,
-        INK,
-    );
+    let area = Area {
+        x: a.x,
+        y: a.y,
+        w: a.w,
+        h: a.h,
+    };
+    chart::frame(c, area, x_label);
     c.text(a.x, a.y - TEXT_LINE, TEXT, y_label, INK);
 }
