@@ -5,6 +5,7 @@ use dunetess::color::{ColorMap, Range};
 use dunetess::glyph::GlyphPatch;
 use dunetess::glyph::evaluate::{CONE_NORMAL, bilinear, evaluate, surface};
 use dunetess::glyph::geometry::{CUBE, PATCHES_PER_GLYPH};
+use dunetess::glyph::transform::to_world;
 use dunetess::glyph::vertex::vertex;
 use dunetess::glyph::{GlyphInstance, GlyphUniforms, GlyphVertex, control::control};
 use dunetess::pipeline::PatchControl;
@@ -19,6 +20,7 @@ fn uniforms(eye: Vec3, target: Vec3) -> GlyphUniforms {
         max_length: 8.0,
         range: Range { min: 0.0, max: 2.0 },
         color_map: ColorMap::Viridis,
+        uncertainty: None,
     }
 }
 
@@ -27,10 +29,15 @@ fn above() -> GlyphUniforms {
 }
 
 fn instance(d: Vec2) -> GlyphInstance {
+    instance3(d.extend(0.0))
+}
+
+fn instance3(d: Vec3) -> GlyphInstance {
     GlyphInstance {
         center: Vec3::ZERO,
         dir_and_scale: d,
         color_value: 1.0,
+        certainty_value: 1.0,
         size: 1.0,
     }
 }
@@ -226,4 +233,74 @@ fn shared_edges_get_the_same_level_from_both_patches() {
     assert_eq!(c[0].outer[0], c[3].outer[1]);
     assert_eq!(c[5].outer[1], c[7].outer[1]);
     assert_eq!(c[5].outer[2], c[6].outer[1]);
+}
+
+#[test]
+fn a_tilted_glyph_points_along_its_three_components() {
+    let u = above();
+    for d in [
+        Vec3::new(1.0, 0.0, 1.0),
+        Vec3::new(-0.5, 2.0, -1.5),
+        Vec3::new(0.0, 0.0, 3.0),
+        Vec3::new(0.0, 0.0, -0.25),
+    ] {
+        let g = instance3(d);
+        let v = vertex(Vec3::ZERO, &g, &u, 0);
+        assert!((v.length - d.length()).abs() < 1e-6, "{d}: {}", v.length);
+        let tip = to_world(Vec3::Y, true, v.length, 1.0, v.dir, v.tilt, Vec3::ZERO);
+        assert!((tip - d.normalize()).length() < 1e-6, "{d}: tip {tip}");
+        let end = to_world(-Vec3::Y, false, v.length, 1.0, v.dir, v.tilt, Vec3::ZERO);
+        assert!((end + d).length() < 1e-5, "{d}: tail end {end}");
+        // The glyph's width stays a head's width across: local x stays horizontal.
+        let side = to_world(Vec3::X, true, v.length, 1.0, v.dir, v.tilt, Vec3::ZERO);
+        assert!(
+            side.z == 0.0 && (side.length() - 1.0).abs() < 1e-6,
+            "{d}: {side}"
+        );
+    }
+}
+
+#[test]
+fn a_flat_vector_gives_exactly_the_planar_direction_and_no_tilt() {
+    let u = above();
+    for d in [
+        Vec2::new(0.3, 0.9),
+        Vec2::new(-3e30, 1e30),
+        Vec2::new(0.0, -2.0),
+    ] {
+        let v = vertex(Vec3::ZERO, &instance(d), &u, 0);
+        assert_eq!(v.tilt, Vec2::new(1.0, 0.0), "{d}");
+        let m = d.x.abs().max(d.y.abs());
+        let (ex, ey) = (d.x / m, d.y / m);
+        let n = (ex * ex + ey * ey).sqrt();
+        assert_eq!(v.dir, Vec2::new(ex / n, ey / n), "{d}");
+    }
+}
+
+#[test]
+fn raised_and_tilted_glyphs_are_culled_by_where_they_are_not_by_the_plane() {
+    let u = above();
+    // Standing high above the view: every patch culled.
+    let high = GlyphInstance {
+        center: Vec3::new(0.0, 0.0, 60.0),
+        ..instance(Vec2::new(1.0, 0.0))
+    };
+    assert!(controls(&high, &u).iter().all(|c| c.outer == [0.0; 4]));
+    // Outside the view's left edge but pointing back into it: the tail side reaching
+    // into the view keeps its patches.
+    let reaching = GlyphInstance {
+        center: Vec3::new(-13.0, 0.0, 0.0),
+        ..instance3(Vec3::new(-6.0, 0.0, 3.0))
+    };
+    let c = controls(&reaching, &u);
+    assert!(c[5..].iter().any(|c| c.outer[1] > 0.0), "{c:?}");
+    assert!(
+        c[..5].iter().all(|c| c.outer == [0.0; 4]),
+        "the head stays out"
+    );
+    let flat_away = GlyphInstance {
+        center: Vec3::new(-13.0, 0.0, 0.0),
+        ..instance3(Vec3::new(3.0, 0.0, 0.0))
+    };
+    assert!(controls(&flat_away, &u).iter().all(|c| c.outer == [0.0; 4]));
 }

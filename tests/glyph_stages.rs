@@ -186,6 +186,7 @@ fn the_stage_comparison_sees_one_flipped_bit() {
         eye: [0.0; 3],
         normal: [0.0; 3],
         color_t: 0.0,
+        certainty: 1.0,
         tess_coord: [0.25, 0.5],
         patch: 3,
     };

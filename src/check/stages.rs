@@ -121,7 +121,7 @@ pub struct VertexAgreement {
     pub eye: UlpStats,
     /// Eye-space normal.
     pub normal: UlpStats,
-    /// The normalised colour value.
+    /// The normalised colour value and certainty, the worse of the two.
     pub color: UlpStats,
 }
 
@@ -235,7 +235,8 @@ fn compare_vertices(layer: &GlyphLayer, captured: &[CapturedVertex]) -> VertexAg
                     worst_ulps(&position.to_array(), &v.position),
                     worst_ulps(&o[0..3], &v.eye),
                     worst_ulps(&o[3..6], &v.normal),
-                    worst_ulps(&o[6..7], &[v.color_t]),
+                    // The colour value and the certainty (varyings 6 and 8).
+                    worst_ulps(&[o[6], o[8]], &[v.color_t, v.certainty]),
                 ];
                 a.position.add(d[0]);
                 a.eye.add(d[1]);
@@ -294,7 +295,7 @@ impl fmt::Display for StageReport {
             ("clip position", v.position),
             ("eye position", v.eye),
             ("eye normal", v.normal),
-            ("colour value", v.color),
+            ("colour, cert.", v.color),
         ] {
             writeln!(
                 f,

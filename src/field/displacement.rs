@@ -79,7 +79,7 @@ pub struct Field {
 }
 
 /// The names [`Field::analytic`] knows.
-pub const ANALYTIC_FIELDS: [&str; 5] = ["uniform", "vortex", "dunes", "zero", "huge"];
+pub const ANALYTIC_FIELDS: [&str; 6] = ["uniform", "vortex", "dunes", "seabed", "zero", "huge"];
 
 impl Field {
     /// A field from its grid: `width x height` cells over `rect = [x0, y0, x1, y1]`, dx and
@@ -238,6 +238,10 @@ impl Field {
     ///   Two circular holes of radius 0.08 (fractions of the rectangle) centred at
     ///   (0.3, 0.7) and (0.72, 0.28) are NaN in every channel (nodata where correlation
     ///   failed).
+    /// - `seabed`: `dunes` with the seabed it moves: channel `z` = A sin φ, the crests'
+    ///   height with A = 0.025 e, and channel `dz` = -(∂z/∂s_a)·m, the height change as
+    ///   the profile moves by m along a (erosion on the stoss side, deposition on the lee),
+    ///   ignoring the crests' sinuosity; both NaN in the holes.
     /// - `zero`: dx = dy = 0 (every glyph degenerates to its head).
     /// - `huge`: magnitudes near f32's limit: dx = ±3e38 and dy = ±1e38 in a checkerboard
     ///   of signs, with every fourth column at dx = f32::MAX, dy = 0 (overflows any naive
@@ -259,6 +263,7 @@ impl Field {
         let n = width * height;
         let (mut dx, mut dy) = (Vec::with_capacity(n), Vec::with_capacity(n));
         let mut corr = Vec::new();
+        let (mut z, mut dz) = (Vec::new(), Vec::new());
         let [x0, y0, x1, y1] = rect.map(f64::from);
         let (w, h) = (x1 - x0, y1 - y0);
         let e = w.min(h);
@@ -273,7 +278,7 @@ impl Field {
                         let r = 0.5 * e;
                         (-(y - (y0 + 0.5 * h)) / r, (x - (x0 + 0.5 * w)) / r)
                     }
-                    "dunes" => {
+                    "dunes" | "seabed" => {
                         let (c, s) = (libm::cos(PI / 6.0), libm::sin(PI / 6.0));
                         let along = ((x - x0) * c + (y - y0) * s) / e;
                         let across = (-(x - x0) * s + (y - y0) * c) / e;
@@ -287,9 +292,17 @@ impl Field {
                         };
                         if hole(0.3, 0.7) || hole(0.72, 0.28) {
                             corr.push(f32::NAN);
+                            z.push(f32::NAN);
+                            dz.push(f32::NAN);
                             (f64::NAN, f64::NAN)
                         } else {
                             corr.push((0.6 + 0.4 * libm::sin(phi)).clamp(0.0, 1.0) as f32);
+                            // The crests' height profile, and its change as the crests
+                            // move by m along a: minus the slope along a times m.
+                            let amp = 0.025 * e;
+                            z.push((amp * libm::sin(phi)) as f32);
+                            let slope = amp * libm::cos(phi) * 2.0 * PI * 5.0 / e;
+                            dz.push((-slope * m) as f32);
                             (m * c - lateral * s, m * s + lateral * c)
                         }
                     }
@@ -307,10 +320,14 @@ impl Field {
                 dy.push(ddy as f32);
             }
         }
-        let channels = if name == "dunes" {
-            vec![("correlation".to_string(), corr)]
-        } else {
-            Vec::new()
+        let channels = match name {
+            "dunes" => vec![("correlation".to_string(), corr)],
+            "seabed" => vec![
+                ("correlation".to_string(), corr),
+                ("z".to_string(), z),
+                ("dz".to_string(), dz),
+            ],
+            _ => Vec::new(),
         };
         Field::new(width, height, rect, dx, dy, channels)
     }
@@ -423,5 +440,49 @@ mod tests {
             .fold(1.0f32, f32::min);
         assert!(lo < 0.3, "correlation drops in troughs, min {lo}");
         assert!(Field::analytic("nope", 2, 2, [0.0, 0.0, 1.0, 1.0]).is_err());
+    }
+
+    #[test]
+    fn analytic_seabed_is_dunes_with_a_height_and_its_change_by_the_migration() {
+        let rect = [0.0, 0.0, 100.0, 100.0];
+        let d = Field::analytic("dunes", 64, 64, rect).unwrap();
+        let s = Field::analytic("seabed", 64, 64, rect).unwrap();
+        assert_eq!(
+            d.dx().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            s.dx().iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        let (z, dz) = (s.channel("z").unwrap(), s.channel("dz").unwrap());
+        // The height moved by the displacement: z(p) - z(p - d) ≈ dz to first order,
+        // checked by finite differences along the dominant direction at the cells'
+        // centres (the sinuous term left out of dz is 3% of the phase).
+        let a = (
+            libm::cosf(std::f32::consts::PI / 6.0),
+            libm::sinf(std::f32::consts::PI / 6.0),
+        );
+        let mut worst = 0.0f32;
+        let mut rms = (0.0f64, 0usize);
+        for j in 8..56 {
+            for i in 8..56 {
+                let [x, y] = s.cell_centre(i, j);
+                let k = j * 64 + i;
+                if dz[k].is_nan() {
+                    continue;
+                }
+                let h = 0.05;
+                let zp = s.sample(z, x + a.0 * h, y + a.1 * h);
+                let zm = s.sample(z, x - a.0 * h, y - a.1 * h);
+                let m = s.dx()[k] * a.0 + s.dy()[k] * a.1;
+                if zp.is_nan() || zm.is_nan() {
+                    continue;
+                }
+                let want = -(zp - zm) / (2.0 * h) * m;
+                worst = worst.max(dz[k].abs());
+                rms.0 += f64::from((want - dz[k]).powi(2));
+                rms.1 += 1;
+            }
+        }
+        let rms = (rms.0 / rms.1 as f64).sqrt();
+        assert!(worst > 0.3, "dz reaches {worst}");
+        assert!(rms < 0.25 * f64::from(worst), "rms {rms} against {worst}");
     }
 }

@@ -208,8 +208,12 @@ fn glyph_error(
             .iter()
             .map(|t| surface(bilinear(c, t[0], t[1]), t[0], t[1], false, head).0)
             .collect();
-        let screen =
-            |q: Vec3| world_to_window(u, to_world(q, head, g.length, g.size, g.dir, g.center));
+        let screen = |q: Vec3| {
+            world_to_window(
+                u,
+                to_world(q, head, g.length, g.size, g.dir, g.tilt, g.center),
+            )
+        };
         for tri in p.tess.indices.chunks_exact(3) {
             let [a, b, d] = [0, 1, 2].map(|k| local[tri[k] as usize]);
             for &(wa, wb, wd) in grid {

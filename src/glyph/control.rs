@@ -101,7 +101,7 @@ pub fn control(
     if !head && (g.length <= 0.0 || g.length.is_nan()) {
         return culled;
     }
-    let world = |p: Vec3| to_world(p, head, g.length, g.size, g.dir, g.center);
+    let world = |p: Vec3| to_world(p, head, g.length, g.size, g.dir, g.tilt, g.center);
     let mut inside = 63u32;
     let mut e = [Vec3::ZERO; 4];
     for k in 0..4 {

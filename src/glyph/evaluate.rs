@@ -17,11 +17,11 @@
 //!   1.25/sqrt(1.25)) has length sqrt(1.45) and belongs to a cone twice as tall as wide;
 //!   it is not used.
 //!
-//! The normals are rotated into the world with the glyph ([`super::transform::rotate`]):
-//! the tail's scale is (1/2, L, 1/2), which leaves radial and axial normals unchanged,
-//! and the head is scaled uniformly.
+//! The normals are rotated into the world with the glyph ([`super::transform::rotate`],
+//! tilt included): the tail's scale is (1/2, L, 1/2), which leaves radial and axial
+//! normals unchanged, and the head is scaled uniformly.
 //!
-//! Varyings: eye-space position (3), eye-space normal (3), colour value, id.
+//! Varyings: eye-space position (3), eye-space normal (3), colour value, id, certainty.
 
 use glam::{Vec3, Vec4};
 
@@ -87,12 +87,22 @@ pub fn evaluate(
     let p = bilinear([v[0].local, v[1].local, v[2].local, v[3].local], u, w);
     let (local, n) = surface(p, u, w, cap, head);
     let g = &v[0];
-    let world = to_world(local, head, g.length, g.size, g.dir, g.center);
-    let nw = rotate(n, g.dir);
+    let world = to_world(local, head, g.length, g.size, g.dir, g.tilt, g.center);
+    let nw = rotate(n, g.dir, g.tilt);
     let eye = mat_vec(&un.view, world.extend(1.0));
     let ne = mat3_vec(&un.view, nw);
     let position = mat_vec(&un.proj, eye);
     let mut out = [0.0; MAX_VARYINGS];
-    out[..8].copy_from_slice(&[eye.x, eye.y, eye.z, ne.x, ne.y, ne.z, g.color_t, g.id]);
+    out[..9].copy_from_slice(&[
+        eye.x,
+        eye.y,
+        eye.z,
+        ne.x,
+        ne.y,
+        ne.z,
+        g.color_t,
+        g.id,
+        g.certainty,
+    ]);
     (position, Varyings(out))
 }

@@ -36,8 +36,9 @@ pub mod vertex;
 pub use layer::{FieldSource, GlyphLayerError, GlyphSettings, prepare};
 pub use params::{
     ColorSource, GlyphParams, ParamDomain, ParamError, RangeError, RangeSpec, SpacingMode,
+    UncertaintyMode, UncertaintySpec,
 };
 pub use placement::{MAX_GLYPHS, PlacementError, SIZE_PER_SPACING, place};
 pub use program::{
-    GlyphInstance, GlyphLayer, GlyphPatch, GlyphProgram, GlyphUniforms, GlyphVertex,
+    Certainty, GlyphInstance, GlyphLayer, GlyphPatch, GlyphProgram, GlyphUniforms, GlyphVertex,
 };

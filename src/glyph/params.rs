@@ -17,6 +17,9 @@
 //! color_map = "viridis"
 //! range = "auto"                  # or [0.0, 2.5] or { min = 0.0, max = 2.5 }
 //! max_length = 2.0               # default 2 / global_scale: the glyph's own cell
+//! uncertainty = { channel = "correlation", mode = "opacity", range = [0.5, 1.0] }
+//! dz = "dz"                       # vertical displacement channel: tilts each glyph
+//! z = "z"                         # seabed height channel: where each glyph stands
 //! ```
 
 use serde::Deserialize;
@@ -108,6 +111,34 @@ impl TryFrom<RangeRepr> for RangeSpec {
     }
 }
 
+/// How a glyph shows the certainty of its measurement (the paper's section 5, future
+/// work): a channel normalised by a range, 0 at `range.min` (least certain) and 1 at
+/// `range.max`, clamped to [0, 1].
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintySpec {
+    /// The channel read, such as a correlation coefficient.
+    pub channel: String,
+    /// What the normalised value drives.
+    pub mode: UncertaintyMode,
+    /// The values taken as least and most certain; default [`RangeSpec::Auto`] (every
+    /// finite value of the channel over the field).
+    #[serde(default)]
+    pub range: RangeSpec,
+}
+
+/// What the normalised certainty drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UncertaintyMode {
+    /// The glyph's opacity, from [`super::shading::OPACITY_FLOOR`] (least certain) to 1;
+    /// the layer is then drawn in two passes ([`super::GlyphLayer::states`]).
+    Opacity,
+    /// The diffuse colour's saturation, from grey (least certain) to the colour map's
+    /// colour.
+    Saturation,
+}
+
 /// Every setting of a glyph layer. `GlyphParams::default()` is what an empty
 /// `[glyphs]` table gives.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -140,6 +171,15 @@ pub struct GlyphParams {
     /// so equal neighbouring vectors never lay tails over each other. A user may set it
     /// higher ([`GlyphParams::effective_max_length`]).
     pub max_length: Option<f32>,
+    /// Default none: every glyph opaque, at the colour map's colour.
+    pub uncertainty: Option<UncertaintySpec>,
+    /// The channel of vertical displacement, in the units of dx and dy: the glyph points
+    /// along (dx, dy, dz) and its tail is as long as all three components. Default none:
+    /// every glyph lies flat.
+    pub dz: Option<String>,
+    /// The channel of the height each glyph stands at (the seabed, so that glyphs can be
+    /// drawn over the rendered surface). Default none: the plane z = 0.
+    pub z: Option<String>,
 }
 
 impl Default for GlyphParams {
@@ -154,6 +194,9 @@ impl Default for GlyphParams {
             color_map: ColorMap::Viridis,
             range: RangeSpec::Auto,
             max_length: None,
+            uncertainty: None,
+            dz: None,
+            z: None,
         }
     }
 }
@@ -247,6 +290,9 @@ mod tests {
             color_map = "magma"
             range = [0.0, 2.5]
             max_length = 4
+            uncertainty = { channel = "correlation", mode = "saturation", range = [0.5, 1] }
+            dz = "dz"
+            z = "height"
             "#,
         )
         .unwrap();
@@ -257,6 +303,21 @@ mod tests {
         assert_eq!(p.range, RangeSpec::Fixed { min: 0.0, max: 2.5 });
         let t: GlyphParams = toml::from_str("range = { min = 1, max = 2 }").unwrap();
         assert_eq!(t.range, RangeSpec::Fixed { min: 1.0, max: 2.0 });
+        assert_eq!(
+            p.uncertainty,
+            Some(UncertaintySpec {
+                channel: "correlation".into(),
+                mode: UncertaintyMode::Saturation,
+                range: RangeSpec::Fixed { min: 0.5, max: 1.0 },
+            })
+        );
+        assert_eq!(
+            (p.dz.as_deref(), p.z.as_deref()),
+            (Some("dz"), Some("height"))
+        );
+        let o: GlyphParams =
+            toml::from_str("uncertainty = { channel = \"c\", mode = \"opacity\" }").unwrap();
+        assert_eq!(o.uncertainty.unwrap().range, RangeSpec::Auto);
         let w: GlyphParams = toml::from_str("spacing_mode = \"whole_fraction\"").unwrap();
         assert_eq!(w.spacing_mode, SpacingMode::WholeFraction);
     }
@@ -265,6 +326,16 @@ mod tests {
     fn unknown_key_is_an_error_naming_it() {
         let e = toml::from_str::<GlyphParams>("goal_spacin = 3").unwrap_err();
         assert!(e.to_string().contains("goal_spacin"), "{e}");
+    }
+
+    #[test]
+    fn bad_uncertainty_tables_name_the_key() {
+        let e = toml::from_str::<GlyphParams>("uncertainty = { channel = \"c\", mode = \"blur\" }")
+            .unwrap_err();
+        assert!(e.to_string().contains("blur"), "{e}");
+        assert!(e.to_string().contains("opacity"), "{e}");
+        let e = toml::from_str::<GlyphParams>("uncertainty = { mode = \"opacity\" }").unwrap_err();
+        assert!(e.to_string().contains("channel"), "{e}");
     }
 
     #[test]

@@ -53,7 +53,7 @@
 use glam::{DMat4, DVec4, Mat4, Vec2, Vec3};
 
 use super::params::{ColorSource, GlyphParams, ParamError, RangeSpec, SpacingMode};
-use super::program::{GlyphInstance, GlyphLayer, GlyphUniforms};
+use super::program::{Certainty, GlyphInstance, GlyphLayer, GlyphUniforms};
 use crate::color::Range;
 use crate::field::Field;
 
@@ -137,32 +137,58 @@ pub fn place(
     if width == 0 || height == 0 {
         return Err(PlacementError::EmptyViewport { width, height });
     }
+    let channel = |name: &String| {
+        field
+            .channel(name)
+            .ok_or_else(|| PlacementError::UnknownChannel {
+                name: name.clone(),
+                extra: field.channels().iter().map(|(n, _)| n.clone()).collect(),
+            })
+    };
     let color_channel = match &params.color_source {
         ColorSource::Length => None,
-        ColorSource::Channel(name) => {
-            Some(
-                field
-                    .channel(name)
-                    .ok_or_else(|| PlacementError::UnknownChannel {
-                        name: name.clone(),
-                        extra: field.channels().iter().map(|(n, _)| n.clone()).collect(),
-                    })?,
-            )
-        }
+        ColorSource::Channel(name) => Some(channel(name)?),
     };
-    let range = match params.range {
-        RangeSpec::Fixed { min, max } => Range { min, max },
-        RangeSpec::Auto => match color_channel {
-            Some(c) => Range::auto(c.iter().copied()),
-            None => Range::auto(
-                field
-                    .dx()
-                    .iter()
-                    .zip(field.dy())
-                    .map(|(&x, &y)| length(x, y)),
-            ),
+    let dz_channel = params.dz.as_ref().map(channel).transpose()?;
+    let z_channel = params.z.as_ref().map(channel).transpose()?;
+    let certainty_channel = params
+        .uncertainty
+        .as_ref()
+        .map(|u| channel(&u.channel))
+        .transpose()?;
+    let range = resolve_range(params.range, || match (color_channel, dz_channel) {
+        (Some(c), _) => Range::auto(c.iter().copied()),
+        (None, None) => Range::auto(
+            field
+                .dx()
+                .iter()
+                .zip(field.dy())
+                .map(|(&x, &y)| length(x, y)),
+        ),
+        (None, Some(dz)) => Range::auto(
+            field
+                .dx()
+                .iter()
+                .zip(field.dy())
+                .zip(dz)
+                .map(|((&x, &y), &z)| length3(x, y, z)),
+        ),
+    });
+    let uncertainty = params
+        .uncertainty
+        .as_ref()
+        .zip(certainty_channel)
+        .map(|(u, c)| Certainty {
+            mode: u.mode,
+            range: resolve_range(u.range, || Range::auto(c.iter().copied())),
+        });
+    // The heights the glyphs stand at: the walk's boxes and scales span them.
+    let heights = match z_channel {
+        Some(z) => {
+            let r = Range::auto(z.iter().copied()).unwrap_or(Range { min: 0.0, max: 0.0 });
+            [f64::from(r.min), f64::from(r.max)]
         }
-        .unwrap_or(Range { min: 0.0, max: 1.0 }),
+        None => [0.0, 0.0],
     };
     let vp = Vec2::new(width as f32, height as f32);
     let max_length = params.effective_max_length();
@@ -174,11 +200,12 @@ pub fn place(
         max_length,
         range,
         color_map: params.color_map,
+        uncertainty,
     };
     let screen = Screen::new(view, proj, vp);
     let [x0, y0, x1, y1] = field.rect();
     let goal = f64::from(params.goal_spacing);
-    let k_ref = reference_scale(&screen, field.rect());
+    let k_ref = reference_scale(&screen, field.rect(), 0.5 * (heights[0] + heights[1]));
     let s0 = base_spacing(params, x1 - x0, k_ref);
     let levels = Levels::new(s0, (x1 - x0).max(y1 - y0), params, max_length);
     let spacing = k_ref.map_or(0.0, |k| levels.spacing_at(k, goal));
@@ -191,6 +218,10 @@ pub fn place(
         length_scale: params.length_scale,
         max_length,
         color_channel,
+        dz_channel,
+        z_channel,
+        certainty_channel,
+        heights,
         instances: Vec::new(),
     };
     for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
@@ -225,17 +256,18 @@ impl Screen {
         self.m * DVec4::new(x, y, z, 1.0)
     }
 
-    /// Whether (x, y, 0) is on the visible side of the near plane (GL: z >= -w) with a
+    /// Whether (x, y, z) is on the visible side of the near plane (GL: z >= -w) with a
     /// positive w.
-    fn in_front(&self, x: f64, y: f64) -> bool {
-        let c = self.clip(x, y, 0.0);
+    fn in_front(&self, x: f64, y: f64, z: f64) -> bool {
+        let c = self.clip(x, y, z);
         c.w > 0.0 && c.z + c.w >= 0.0
     }
 
-    /// The local scale `k` at (x, y, 0) in pixels per world unit, or `None` where the
-    /// point has no finite image (on or behind the eye plane).
-    fn scale(&self, x: f64, y: f64) -> Option<f64> {
-        let c = self.clip(x, y, 0.0);
+    /// The local scale `k` at (x, y, z) of the horizontal plane through it, in pixels per
+    /// world unit, or `None` where the point has no finite image (on or behind the eye
+    /// plane).
+    fn scale(&self, x: f64, y: f64, z: f64) -> Option<f64> {
+        let c = self.clip(x, y, z);
         // NaN (a degenerate matrix) has no image either.
         if c.w.is_nan() || c.w <= 0.0 {
             return None;
@@ -260,35 +292,37 @@ impl Screen {
         k.is_finite().then_some(k)
     }
 
-    /// Whether the box `[x0, x1] × [y0, y1] × [-h, h]` lies wholly outside one clip plane.
-    fn box_outside(&self, b: [f64; 4], h: f64) -> bool {
+    /// Whether the box `[x0, x1] × [y0, y1] × [z0, z1]` lies wholly outside one clip
+    /// plane.
+    fn box_outside(&self, b: [f64; 4], [z0, z1]: [f64; 2]) -> bool {
         let mut all = 63u32;
         for (x, y, z) in [
-            (b[0], b[1], -h),
-            (b[2], b[1], -h),
-            (b[0], b[3], -h),
-            (b[2], b[3], -h),
-            (b[0], b[1], h),
-            (b[2], b[1], h),
-            (b[0], b[3], h),
-            (b[2], b[3], h),
+            (b[0], b[1], z0),
+            (b[2], b[1], z0),
+            (b[0], b[3], z0),
+            (b[2], b[3], z0),
+            (b[0], b[1], z1),
+            (b[2], b[1], z1),
+            (b[0], b[3], z1),
+            (b[2], b[3], z1),
         ] {
             all &= outside_mask(self.clip(x, y, z));
         }
         all != 0
     }
 
-    /// The largest local scale at the corners of the part of the rectangle in front of
-    /// the near plane: `None` if no part is, +inf where a corner has no finite image.
-    fn max_scale(&self, r: [f64; 4]) -> Option<f64> {
+    /// The largest local scale at the corners of the part of the rectangle at height `z`
+    /// in front of the near plane: `None` if no part is, +inf where a corner has no
+    /// finite image.
+    fn max_scale(&self, r: [f64; 4], z: f64) -> Option<f64> {
         let near = |x: f64, y: f64| {
-            let c = self.clip(x, y, 0.0);
+            let c = self.clip(x, y, z);
             c.z + c.w
         };
         let corners = [(r[0], r[1]), (r[2], r[1]), (r[2], r[3]), (r[0], r[3])];
         let mut best: Option<f64> = None;
         let mut add = |x: f64, y: f64| {
-            let k = self.scale(x, y).unwrap_or(f64::INFINITY);
+            let k = self.scale(x, y, z).unwrap_or(f64::INFINITY);
             best = Some(best.map_or(k, |b: f64| b.max(k)));
         };
         // Sutherland-Hodgman against one plane: keep the corners in front, add the
@@ -319,15 +353,16 @@ fn outside_mask(c: DVec4) -> u32 {
         | u32::from(c.z > c.w) << 5
 }
 
-/// The local scale at the reference point (see the module docs), if it is in view.
-fn reference_scale(screen: &Screen, rect: [f32; 4]) -> Option<f64> {
+/// The local scale at the reference point (see the module docs), where the ray meets the
+/// plane at height `z`, if it is in view.
+fn reference_scale(screen: &Screen, rect: [f32; 4], z: f64) -> Option<f64> {
     let [x0, y0, x1, y1] = rect.map(f64::from);
     let inv = screen.m.inverse();
     let hit = if inv.is_finite() {
         let a = inv * DVec4::new(0.0, 0.0, -1.0, 1.0);
         let b = inv * DVec4::new(0.0, 0.0, 1.0, 1.0);
         let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
-        let t = a.z / (a.z - b.z);
+        let t = (a.z - z) / (a.z - b.z);
         let p = a + (b - a) * t;
         (t.is_finite() && (0.0..=1.0).contains(&t) && p.is_finite())
             .then(|| (p.x.clamp(x0, x1), p.y.clamp(y0, y1)))
@@ -337,8 +372,8 @@ fn reference_scale(screen: &Screen, rect: [f32; 4]) -> Option<f64> {
     let centre = ((x0 + x1) * 0.5, (y0 + y1) * 0.5);
     hit.into_iter()
         .chain([centre])
-        .filter(|&(x, y)| screen.in_front(x, y))
-        .find_map(|(x, y)| screen.scale(x, y).filter(|k| *k > 0.0))
+        .filter(|&(x, y)| screen.in_front(x, y, z))
+        .find_map(|(x, y)| screen.scale(x, y, z).filter(|k| *k > 0.0))
 }
 
 /// `S0` of the spacing mode (module docs); power-of-two's where there is no reference.
@@ -431,6 +466,11 @@ struct Walk<'a> {
     length_scale: f32,
     max_length: f32,
     color_channel: Option<&'a [f32]>,
+    dz_channel: Option<&'a [f32]>,
+    z_channel: Option<&'a [f32]>,
+    certainty_channel: Option<&'a [f32]>,
+    /// The lowest and highest height a glyph stands at.
+    heights: [f64; 2],
     instances: Vec<GlyphInstance>,
 }
 
@@ -445,11 +485,18 @@ impl Walk<'_> {
         if x > x1 || y > y1 {
             return Ok(());
         }
-        let (xd, yd) = (f64::from(x), f64::from(y));
-        if !self.screen.in_front(xd, yd) {
+        let z = match self.z_channel {
+            Some(c) => self.field.sample(c, x, y),
+            None => 0.0,
+        };
+        if z.is_nan() {
             return Ok(());
         }
-        let Some(k) = self.screen.scale(xd, yd) else {
+        let (xd, yd, zd) = (f64::from(x), f64::from(y), f64::from(z));
+        if !self.screen.in_front(xd, yd, zd) {
+            return Ok(());
+        }
+        let Some(k) = self.screen.scale(xd, yd, zd) else {
             return Ok(());
         };
         if k * f64::from(s) <= self.show_px {
@@ -466,48 +513,68 @@ impl Walk<'_> {
             return Ok(());
         }
         let [dx, dy] = self.field.sample_displacement(x, y);
-        if !(dx.is_finite() && dy.is_finite()) {
-            return Ok(());
-        }
-        let dir_and_scale = scaled(dx, dy, self.length_scale);
-        if self.outside(xd, yd, dir_and_scale, size) {
-            return Ok(());
-        }
-        let color_value = match self.color_channel {
+        let dz = match self.dz_channel {
             Some(c) => self.field.sample(c, x, y),
-            None => length(dx, dy),
+            None => 0.0,
         };
-        if color_value.is_nan() {
+        if !(dx.is_finite() && dy.is_finite() && dz.is_finite()) {
+            return Ok(());
+        }
+        let dir_and_scale = scaled(dx, dy, dz, self.length_scale);
+        if self.outside([xd, yd, zd], dir_and_scale, size) {
+            return Ok(());
+        }
+        let color_value = match (self.color_channel, self.dz_channel) {
+            (Some(c), _) => self.field.sample(c, x, y),
+            (None, None) => length(dx, dy),
+            (None, Some(_)) => length3(dx, dy, dz),
+        };
+        let certainty_value = match self.certainty_channel {
+            Some(c) => self.field.sample(c, x, y),
+            None => 1.0,
+        };
+        if color_value.is_nan() || certainty_value.is_nan() {
             return Ok(());
         }
         if self.instances.len() == MAX_GLYPHS {
             return Err(PlacementError::TooManyGlyphs { count: MAX_GLYPHS });
         }
         self.instances.push(GlyphInstance {
-            center: Vec3::new(x, y, 0.0),
+            center: Vec3::new(x, y, z),
             dir_and_scale,
             color_value,
+            certainty_value,
             size,
         });
         Ok(())
     }
 
-    /// Whether the glyph's box lies wholly outside one clip plane: along its direction
-    /// from the tail's end to the head's tip, a head's width across, a head's height up
-    /// and down, grown by 1% against rounding. Its direction and length are the vertex
-    /// stage's, in f64.
-    fn outside(&self, x: f64, y: f64, d: Vec2, size: f32) -> bool {
-        let (dx, dy) = (f64::from(d.x), f64::from(d.y));
-        let n = (dx * dx + dy * dy).sqrt();
-        let (ux, uy, len) = if n > 0.0 && n.is_finite() {
-            (dx / n, dy / n, n.min(f64::from(self.max_length)))
-        } else if n > 0.0 {
-            let m = dx.abs().max(dy.abs());
-            let (ex, ey) = (dx / m, dy / m);
-            let e = (ex * ex + ey * ey).sqrt();
-            (ex / e, ey / e, f64::from(self.max_length))
+    /// Whether the glyph's box lies wholly outside one clip plane: along its vector from
+    /// the tail's end to the head's tip, a head's width across and a head's height
+    /// above and below, in the glyph's own frame (tilted with dz), grown by 1% against
+    /// rounding. Its direction, tilt and length are the vertex stage's, in f64.
+    fn outside(&self, c: [f64; 3], d: Vec3, size: f32) -> bool {
+        let (dx, dy, dz) = (f64::from(d.x), f64::from(d.y), f64::from(d.z));
+        let m = dx.abs().max(dy.abs()).max(dz.abs());
+        let (ux, uy, cos, sin, len) = if m > 0.0 {
+            // Over the largest component first, so that a huge vector cannot overflow.
+            let (ex, ey, ez) = (dx / m, dy / m, dz / m);
+            let h = (ex * ex + ey * ey).sqrt();
+            let n = (h * h + ez * ez).sqrt();
+            let (ux, uy) = if h > 0.0 {
+                (ex / h, ey / h)
+            } else {
+                (0.0, 1.0)
+            };
+            (
+                ux,
+                uy,
+                h / n,
+                ez / n,
+                (m * n).min(f64::from(self.max_length)),
+            )
         } else {
-            (0.0, 1.0, 0.0)
+            (0.0, 1.0, 1.0, 0.0, 0.0)
         };
         let z = f64::from(size) * 1.01;
         let (back, ahead) = (-len * z, z);
@@ -515,9 +582,11 @@ impl Walk<'_> {
         for a in [back, ahead] {
             for b in [-z, z] {
                 for h in [-z, z] {
-                    let px = x + ux * a - uy * b;
-                    let py = y + uy * a + ux * b;
-                    all &= outside_mask(self.screen.clip(px, py, h));
+                    // a along the vector, b across it (horizontal), h along local z.
+                    let px = c[0] + ux * cos * a + uy * b - ux * sin * h;
+                    let py = c[1] + uy * cos * a - ux * b - uy * sin * h;
+                    let pz = c[2] + sin * a + cos * h;
+                    all &= outside_mask(self.screen.clip(px, py, pz));
                 }
             }
         }
@@ -542,14 +611,26 @@ impl Walk<'_> {
             f64::from((cy + s).min(y1)),
         ];
         let r = self.levels.reach[d + 1];
-        let h = f64::from(self.levels.size[d + 1]);
+        // A tilted glyph reaches as far up and down as along; a flat one a head's height.
+        let h = if self.dz_channel.is_some() {
+            r
+        } else {
+            f64::from(self.levels.size[d + 1])
+        };
+        let [zlo, zhi] = self.heights;
         if self
             .screen
-            .box_outside([b[0] - r, b[1] - r, b[2] + r, b[3] + r], h)
+            .box_outside([b[0] - r, b[1] - r, b[2] + r, b[3] + r], [zlo - h, zhi + h])
         {
             return Ok(());
         }
-        let Some(kmax) = self.screen.max_scale(b) else {
+        let lo = self.screen.max_scale(b, zlo);
+        let hi = if zhi > zlo {
+            self.screen.max_scale(b, zhi)
+        } else {
+            None
+        };
+        let Some(kmax) = lo.into_iter().chain(hi).reduce(f64::max) else {
             return Ok(());
         };
         if kmax * f64::from(self.levels.spacing[d + 1]) * PRUNE_MARGIN <= self.show_px {
@@ -578,14 +659,34 @@ pub fn length(x: f32, y: f32) -> f32 {
     m * (a * a + b * b).sqrt()
 }
 
-/// (dx, dy) times the length scale. A product that overflows keeps its direction at a
-/// magnitude the vertex stage can still normalise (its largest component f32::MAX / 2),
-/// where `max_length` then clamps it.
-fn scaled(dx: f32, dy: f32, scale: f32) -> Vec2 {
-    let v = Vec2::new(dx * scale, dy * scale);
+/// |(x, y, z)| without overflow, as [`length`].
+#[must_use]
+pub fn length3(x: f32, y: f32, z: f32) -> f32 {
+    let m = x.abs().max(y.abs()).max(z.abs());
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    let (a, b, c) = (x / m, y / m, z / m);
+    m * ((a * a + b * b) + c * c).sqrt()
+}
+
+/// A colour or certainty range as drawn: a fixed one as given, an `auto` one from
+/// `auto`, or [0, 1] where the values have no finite one.
+fn resolve_range(spec: RangeSpec, auto: impl FnOnce() -> Option<Range>) -> Range {
+    match spec {
+        RangeSpec::Fixed { min, max } => Range { min, max },
+        RangeSpec::Auto => auto().unwrap_or(Range { min: 0.0, max: 1.0 }),
+    }
+}
+
+/// (dx, dy, dz) times the length scale. A product that overflows keeps its direction at
+/// a magnitude the vertex stage can still normalise (its largest component
+/// f32::MAX / 2), where `max_length` then clamps it.
+fn scaled(dx: f32, dy: f32, dz: f32, scale: f32) -> Vec3 {
+    let v = Vec3::new(dx * scale, dy * scale, dz * scale);
     if v.is_finite() {
         return v;
     }
-    let m = dx.abs().max(dy.abs());
-    Vec2::new(dx / m, dy / m) * (f32::MAX / 2.0)
+    let m = dx.abs().max(dy.abs()).max(dz.abs());
+    Vec3::new(dx / m, dy / m, dz / m) * (f32::MAX / 2.0)
 }

@@ -6,22 +6,29 @@
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use super::geometry::{CUBE, PATCH_VERTICES, VERTICES_PER_GLYPH};
+use super::params::UncertaintyMode;
 use super::{control, evaluate, shading, vertex};
 use crate::color::{ColorMap, Range};
-use crate::pipeline::{Draw, Fragment, FragmentOut, PatchControl, Program, TessLayout, Varyings};
+use crate::pipeline::{
+    DepthFunc, Draw, Fragment, FragmentOut, PatchControl, Program, State, TessLayout, Varyings,
+};
 use crate::tess::{Domain, Order, Spacing};
 
 /// One glyph's per-instance attributes, as the paper's vertex shader takes them
 /// (section 3.3.2, "Vertex Shader").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlyphInstance {
-    /// Where the glyph stands: the sample point, z = 0.
+    /// Where the glyph stands: the sample point, at the height of the `z` channel (0
+    /// without one).
     pub center: Vec3,
-    /// (dx, dy) times the length scale: its direction orients the glyph, its length (in
-    /// glyph units) is the tail's.
-    pub dir_and_scale: Vec2,
+    /// (dx, dy, dz) times the length scale (dz is 0 without a `dz` channel): its
+    /// direction orients the glyph, its length (in glyph units) is the tail's.
+    pub dir_and_scale: Vec3,
     /// The scalar mapped to colour (normalised by [`GlyphUniforms::range`]).
     pub color_value: f32,
+    /// The scalar the certainty is read from (normalised by
+    /// [`GlyphUniforms::uncertainty`]'s range); unused without one.
+    pub certainty_value: f32,
     /// World size of one glyph unit: global scale × the world spacing of its region ×
     /// [`super::SIZE_PER_SPACING`] (placement gives each region its own spacing).
     pub size: f32,
@@ -44,6 +51,31 @@ pub struct GlyphUniforms {
     pub range: Range,
     /// The colour map the normalised value samples.
     pub color_map: ColorMap,
+    /// What the certainty drives, if anything (`u_uncertainty_mode`,
+    /// `u_uncertainty_range`).
+    pub uncertainty: Option<Certainty>,
+}
+
+/// The certainty mapping of a draw: the mode and the range that normalises
+/// [`GlyphInstance::certainty_value`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Certainty {
+    /// Opacity or saturation.
+    pub mode: UncertaintyMode,
+    /// Least certain at `min`, most at `max`.
+    pub range: Range,
+}
+
+impl Certainty {
+    /// `u_uncertainty_mode`: 0 without a mapping, 1 opacity, 2 saturation.
+    #[must_use]
+    pub fn mode_code(c: Option<Certainty>) -> i32 {
+        match c.map(|c| c.mode) {
+            None => 0,
+            Some(UncertaintyMode::Opacity) => 1,
+            Some(UncertaintyMode::Saturation) => 2,
+        }
+    }
 }
 
 /// One glyph layer ready to draw: the instances and the uniforms, exactly what the GPU
@@ -70,6 +102,42 @@ impl GlyphLayer {
         }
     }
 
+    /// The fixed-function state of each pass, in order; both paths draw the layer once
+    /// per entry.
+    ///
+    /// Opaque glyphs are one pass with the default state. With opacity, the layer is
+    /// drawn twice: first depth alone (no colour, no ids), then with blending, the depth
+    /// test `GL_LEQUAL` and no depth writes. The second pass's fragments are the same as
+    /// the first's, so only the front-most surface of each pixel passes and it is
+    /// blended once over what lay behind the glyphs: no glyph's hidden faces show
+    /// through, and the picture does not depend on the order of the glyphs (a tie in
+    /// depth between two glyphs blends both, in instance order).
+    #[must_use]
+    pub fn states(&self) -> Vec<State> {
+        let opacity = matches!(
+            self.uniforms.uncertainty,
+            Some(Certainty {
+                mode: UncertaintyMode::Opacity,
+                ..
+            })
+        );
+        if !opacity {
+            return vec![State::default()];
+        }
+        vec![
+            State {
+                color_write: false,
+                ..State::default()
+            },
+            State {
+                depth_func: DepthFunc::LessEqual,
+                depth_write: false,
+                blend: true,
+                ..State::default()
+            },
+        ]
+    }
+
     /// The instanced draw of this layer: 40 vertices (10 patches) per instance,
     /// `glDrawArraysInstanced(GL_PATCHES, 0, 40, n)`.
     #[must_use]
@@ -92,12 +160,17 @@ pub struct GlyphVertex {
     pub local: Vec3,
     /// The instance's centre, world space.
     pub center: Vec3,
-    /// Unit direction of the glyph's +y in the x-y world plane.
+    /// Unit direction of the glyph's +y projected on the x-y world plane (+y for a
+    /// vertical or zero vector).
     pub dir: Vec2,
+    /// The cosine and sine of the glyph's elevation above the x-y plane: (1, 0) flat.
+    pub tilt: Vec2,
     /// Tail length in glyph units, clamped to `max_length`; 0 for a zero vector.
     pub length: f32,
     /// The normalised colour value.
     pub color_t: f32,
+    /// The normalised certainty in [0, 1]; 1 without an uncertainty mapping.
+    pub certainty: f32,
     /// The instance's glyph size (world units per glyph unit).
     pub size: f32,
     /// `gl_InstanceID + 1` as f32 (exact below 2^24), the id the fragment writes.

@@ -5,7 +5,18 @@
 //! With the light at the eye, the view vector equals the light vector, so the reflection
 //! term is `R·V = 2 (N·L)² - 1` and the specular power is taken by repeated squaring:
 //! no `pow`, hence no transcendental on either path.
+//!
+//! The certainty (the paper's section 5: uncertainty shown by opacity or saturation)
+//! acts on the diffuse colour before the lighting, or on the alpha the second pass
+//! blends with ([`super::GlyphLayer::states`]):
+//! - saturation: `base' = base·c + l·(1 - c)` per channel, with `l` the base colour's
+//!   luma (the Rec. 709 weights on the colour map's encoded values): grey of the same lightness at certainty 0, the
+//!   colour map's colour at 1, so the lightness the colour map encodes survives;
+//! - opacity: `alpha = OPACITY_FLOOR + OPACITY_SPAN·c`. The floor keeps the least
+//!   certain glyphs faintly visible: they still show that a measurement exists there,
+//!   as a zero vector still draws its head.
 
+use super::params::UncertaintyMode;
 use super::program::GlyphUniforms;
 use crate::pipeline::{Fragment, FragmentOut, Varyings};
 
@@ -17,6 +28,22 @@ pub const DIFFUSE: f32 = 0.7;
 pub const SPECULAR: f32 = 0.25;
 /// The Phong exponent, 16 = four squarings.
 pub const SHININESS: u32 = 16;
+
+/// The opacity of a glyph of certainty 0.
+pub const OPACITY_FLOOR: f32 = 0.15;
+/// `1 - OPACITY_FLOOR`, written as its own literal so that both paths use the same bits.
+pub const OPACITY_SPAN: f32 = 0.85;
+/// Rec. 709 luma weights (applied to the encoded values) of red, green and blue.
+pub const LUMA: [f32; 3] = [0.2126, 0.7152, 0.0722];
+
+/// `base` desaturated towards its own luma by certainty `c` in [0, 1].
+#[must_use]
+pub fn desaturate(base: [f32; 3], c: f32) -> [f32; 3] {
+    let l = (LUMA[0] * base[0] + LUMA[1] * base[1]) + LUMA[2] * base[2];
+    // Weighted, not `l + (b - l)·c`, so that both ends are exact.
+    let g = 1.0 - c;
+    base.map(|b| b * c + l * g)
+}
 
 /// The head-light Phong term shared by every program (`phong.glsl`'s `phong`): `eye` is
 /// the fragment's eye-space position, `normal` its interpolated eye-space normal (any
@@ -47,11 +74,34 @@ pub fn phong(eye: [f32; 3], normal: [f32; 3], base: [f32; 3]) -> [f32; 3] {
 /// `glyph.frag`'s `main`.
 #[must_use]
 pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOut {
-    let [ex, ey, ez, nx, ny, nz, t, id, ..] = v.0;
-    let c = phong([ex, ey, ez], [nx, ny, nz], u.color_map.sample(t));
+    let [ex, ey, ez, nx, ny, nz, t, id, certainty, ..] = v.0;
+    let mut base = u.color_map.sample(t);
+    let mut alpha = 1.0;
+    match u.uncertainty.map(|c| c.mode) {
+        Some(UncertaintyMode::Saturation) => base = desaturate(base, certainty),
+        Some(UncertaintyMode::Opacity) => alpha = OPACITY_FLOOR + OPACITY_SPAN * certainty,
+        None => {}
+    }
+    let c = phong([ex, ey, ez], [nx, ny, nz], base);
     FragmentOut {
-        color: [c[0], c[1], c[2], 1.0],
+        color: [c[0], c[1], c[2], alpha],
         // The id is constant over the glyph; interpolation may leave it an ulp off.
         id: (id + 0.5).floor() as u32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn desaturation_keeps_the_luma_and_ends_at_grey_and_at_the_colour() {
+        let base = [0.9, 0.3, 0.1];
+        assert_eq!(desaturate(base, 1.0), base);
+        let g = desaturate(base, 0.0);
+        assert!(g[0] == g[1] && g[1] == g[2]);
+        let l = |c: [f32; 3]| (LUMA[0] * c[0] + LUMA[1] * c[1]) + LUMA[2] * c[2];
+        assert!((l(desaturate(base, 0.4)) - l(base)).abs() < 1e-6);
+        assert_eq!(OPACITY_FLOOR + OPACITY_SPAN, 1.0);
     }
 }

@@ -7,7 +7,9 @@
 //! attachment (instance index + 1, from an instance attribute so that it is right under
 //! batched draws with a base instance), 32-bit float depth,
 //! `GL_LESS` with depth writes, no blending, no face culling, `GL_PATCH_VERTICES` 4, 40
-//! vertices (10 patches) per instance, instances in submission order.
+//! vertices (10 patches) per instance, instances in submission order; a layer with
+//! opacity takes the two passes of [`GlyphLayer::states`] (depth alone, then blended
+//! over it with `GL_LEQUAL`).
 //!
 //! llvmpipe slows down about tenfold once one draw's tessellated output passes ~65k
 //! vertices, so the instances go in batches (`glDrawArraysInstancedBaseInstance`) sized
@@ -20,11 +22,14 @@ use glow::HasContext;
 use super::context::{GlContext, GpuError};
 use super::objects::Objects;
 pub use super::target::GpuImage;
-use super::target::Target;
+use super::target::{Target, apply_state};
+use crate::color::Range;
 use crate::glyph::control::control;
 use crate::glyph::geometry::{CUBE, PATCH_VERTICES, PATCHES_PER_GLYPH, VERTICES_PER_GLYPH};
+use crate::glyph::program::Certainty;
 use crate::glyph::vertex::vertex;
 use crate::glyph::{GlyphLayer, GlyphVertex};
+use crate::pipeline::State;
 
 /// Vertex stage source.
 pub const VERTEX_SHADER: &str = include_str!("shaders/glyph.vert");
@@ -46,9 +51,9 @@ pub const TRANSFORM_GLSL: &str = include_str!("shaders/glyph_transform.glsl");
 /// Tessellated vertices one draw may emit before llvmpipe slows down.
 pub(super) const VERTICES_PER_DRAW: usize = 65_000;
 
-/// Bytes of one instance's attributes: centre (3), dir_and_scale (2), colour value (1),
-/// size (1).
-const INSTANCE_BYTES: i32 = 28;
+/// Bytes of one instance's attributes: centre (3), dir_and_scale (3), colour value (1),
+/// size (1), certainty value (1).
+const INSTANCE_BYTES: i32 = 36;
 
 /// `stage` with `snippet` inserted after its `#version` line: GLSL has no include, and
 /// a helper written once cannot drift between the stages that use it.
@@ -90,13 +95,14 @@ pub fn build_glyph_program(ctx: &GlContext, capture: bool) -> Result<glow::Progr
 }
 
 /// What the stage check records of every tessellated vertex, interleaved in this order:
-/// clip position (4), eye position (3), eye normal (3), colour value (1), the
-/// tessellation coordinate (2) and the patch (`instance * 10 + part`, a `uint`).
-pub const FEEDBACK_VARYINGS: [&str; 6] = [
+/// clip position (4), eye position (3), eye normal (3), colour value (1), certainty (1),
+/// the tessellation coordinate (2) and the patch (`instance * 10 + part`, a `uint`).
+pub const FEEDBACK_VARYINGS: [&str; 7] = [
     "gl_Position",
     "e_eye",
     "e_normal",
     "e_color_t",
+    "e_certainty",
     "e_tess_coord",
     "e_patch",
 ];
@@ -186,8 +192,10 @@ pub(super) unsafe fn bind_layer(
                 g.center.z,
                 g.dir_and_scale.x,
                 g.dir_and_scale.y,
+                g.dir_and_scale.z,
                 g.color_value,
                 g.size,
+                g.certainty_value,
             ] {
                 inst_bytes.extend_from_slice(&f.to_ne_bytes());
             }
@@ -203,7 +211,13 @@ pub(super) unsafe fn bind_layer(
         }
         gl.bind_buffer(glow::ARRAY_BUFFER, Some(inst));
         gl.buffer_data_u8_slice(glow::ARRAY_BUFFER, &inst_bytes, glow::STATIC_DRAW);
-        for (loc, size, offset) in [(1u32, 3i32, 0i32), (2, 2, 12), (3, 1, 20), (5, 1, 24)] {
+        for (loc, size, offset) in [
+            (1u32, 3i32, 0i32),
+            (2, 3, 12),
+            (3, 1, 24),
+            (5, 1, 28),
+            (6, 1, 32),
+        ] {
             gl.enable_vertex_attrib_array(loc);
             gl.vertex_attrib_pointer_f32(loc, size, glow::FLOAT, false, INSTANCE_BYTES, offset);
             gl.vertex_attrib_divisor(loc, 1);
@@ -224,6 +238,14 @@ pub(super) unsafe fn bind_layer(
         gl.uniform_1_f32(loc("u_lod_factor").as_ref(), u.lod_factor);
         gl.uniform_1_f32(loc("u_max_length").as_ref(), u.max_length);
         gl.uniform_2_f32(loc("u_range").as_ref(), u.range.min, u.range.max);
+        gl.uniform_1_i32(
+            loc("u_uncertainty_mode").as_ref(),
+            Certainty::mode_code(u.uncertainty),
+        );
+        let r = u
+            .uncertainty
+            .map_or(Range { min: 0.0, max: 1.0 }, |c| c.range);
+        gl.uniform_2_f32(loc("u_uncertainty_range").as_ref(), r.min, r.max);
         gl.uniform_3_f32_slice(
             loc("u_colormap").as_ref(),
             u.color_map.table().as_flattened(),
@@ -248,15 +270,22 @@ pub fn draw_glyphs(ctx: &GlContext, layer: &GlyphLayer) -> Result<(), GpuError> 
     // which deletes it on every path out.
     unsafe {
         bind_layer(ctx, &mut objects, program, layer)?;
-        for range in batches(layer) {
-            gl.draw_arrays_instanced_base_instance(
-                glow::PATCHES,
-                0,
-                VERTICES_PER_GLYPH as i32,
-                range.len() as i32,
-                range.start as u32,
-            );
+        let ranges = batches(layer);
+        // The passes of GlyphLayer::states, each over every batch, as the CPU path
+        // draws them.
+        for state in layer.states() {
+            apply_state(gl, &state);
+            for range in &ranges {
+                gl.draw_arrays_instanced_base_instance(
+                    glow::PATCHES,
+                    0,
+                    VERTICES_PER_GLYPH as i32,
+                    range.len() as i32,
+                    range.start as u32,
+                );
+            }
         }
+        apply_state(gl, &State::default());
         ctx.check_error(&format!("drawing {} glyphs", layer.instances.len()))?;
         gl.use_program(None);
         gl.bind_vertex_array(None);

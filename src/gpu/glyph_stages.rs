@@ -28,7 +28,7 @@ use crate::glyph::geometry::{PATCHES_PER_GLYPH, VERTICES_PER_GLYPH};
 /// Levels per patch in the storage buffer: outer 0-3, inner 0-1.
 pub const LEVELS_PER_PATCH: usize = 6;
 /// 32-bit words per captured vertex (see [`super::glyph::FEEDBACK_VARYINGS`]).
-const VERTEX_WORDS: usize = 14;
+const VERTEX_WORDS: usize = 15;
 /// The storage buffer's initial word: a NaN whose payload no shader arithmetic makes.
 pub const UNWRITTEN_LEVEL: u32 = 0x7fc0_dead;
 
@@ -43,6 +43,8 @@ pub struct CapturedVertex {
     pub normal: [f32; 3],
     /// `e_color_t`: the normalised colour value.
     pub color_t: f32,
+    /// `e_certainty`: the normalised certainty.
+    pub certainty: f32,
     /// `gl_TessCoord.xy`.
     pub tess_coord: [f32; 2],
     /// `instance * 10 + part`.
@@ -178,7 +180,8 @@ fn decode(v: &[u8]) -> CapturedVertex {
         eye: [f(4), f(5), f(6)],
         normal: [f(7), f(8), f(9)],
         color_t: f(10),
-        tess_coord: [f(11), f(12)],
-        patch: word(&v[13 * 4..]),
+        certainty: f(11),
+        tess_coord: [f(12), f(13)],
+        patch: word(&v[14 * 4..]),
     }
 }

@@ -8,6 +8,7 @@ use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
 use super::objects::Objects;
+use crate::pipeline::{DepthFunc, State};
 
 /// A read-back picture: row 0 is the bottom row, as GL stores it.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,14 +107,9 @@ impl<'a> Target<'a> {
         unsafe {
             gl.bind_framebuffer(glow::FRAMEBUFFER, Some(self.fbo));
             gl.viewport(0, 0, self.width as i32, self.height as i32);
-            gl.disable(glow::BLEND);
-            gl.disable(glow::CULL_FACE);
             gl.disable(glow::SCISSOR_TEST);
             gl.disable(glow::RASTERIZER_DISCARD);
-            gl.enable(glow::DEPTH_TEST);
-            gl.depth_func(glow::LESS);
-            gl.depth_mask(true);
-            gl.color_mask(true, true, true, true);
+            apply_state(gl, &State::default());
         }
         self.ctx.check_error("binding the offscreen framebuffer")
     }
@@ -193,5 +189,44 @@ impl<'a> Target<'a> {
     #[must_use]
     pub fn height(&self) -> u32 {
         self.height
+    }
+}
+
+/// Sets the GL's fixed-function state to the CPU pipeline's `state` (depth test and
+/// function, depth and colour masks, src-over blending, back-face culling): the one
+/// translation of [`State`] both paths share, so that a multi-pass layer is drawn with
+/// the same passes on each. Point size and polygon mode are left to the layers that use
+/// them.
+///
+/// # Safety
+/// The context must be current.
+pub(super) unsafe fn apply_state(gl: &glow::Context, state: &State) {
+    // SAFETY: state setters only; the caller made the context current.
+    unsafe {
+        if state.depth_test {
+            gl.enable(glow::DEPTH_TEST);
+        } else {
+            gl.disable(glow::DEPTH_TEST);
+        }
+        gl.depth_func(match state.depth_func {
+            DepthFunc::Less => glow::LESS,
+            DepthFunc::LessEqual => glow::LEQUAL,
+        });
+        gl.depth_mask(state.depth_write);
+        let c = state.color_write;
+        gl.color_mask(c, c, c, c);
+        if state.blend {
+            gl.enable(glow::BLEND);
+            gl.blend_equation(glow::FUNC_ADD);
+            gl.blend_func(glow::SRC_ALPHA, glow::ONE_MINUS_SRC_ALPHA);
+        } else {
+            gl.disable(glow::BLEND);
+        }
+        if state.cull_back {
+            gl.enable(glow::CULL_FACE);
+            gl.cull_face(glow::BACK);
+        } else {
+            gl.disable(glow::CULL_FACE);
+        }
     }
 }

@@ -17,7 +17,7 @@ use glam::Vec4;
 use rayon::prelude::*;
 
 use super::geometry::{Fixed, PatchGeometry, Scratch, Shape, WindowVertex, patch_geometry};
-use super::{Draw, Fragment, MAX_VARYINGS, Program, State, Varyings};
+use super::{DepthFunc, Draw, Fragment, MAX_VARYINGS, Program, State, Varyings};
 use crate::raster::{Framebuffer, Rect, blend};
 
 /// The side of a square screen tile, in pixels.
@@ -187,9 +187,15 @@ fn shade_tile<P: Program>(
                     front_facing: bool,
                     primitive_id: u32| {
         let i = (y - rect.y0) as usize * width + (x - rect.x0) as usize;
-        // NaN depth fails GL_LESS, as any comparison with NaN does.
-        if state.depth_test && z.partial_cmp(&buf.depth[i]) != Some(std::cmp::Ordering::Less) {
-            return;
+        // NaN depth fails both functions, as any comparison with NaN does.
+        if state.depth_test {
+            let passes = match state.depth_func {
+                DepthFunc::Less => z < buf.depth[i],
+                DepthFunc::LessEqual => z <= buf.depth[i],
+            };
+            if !passes {
+                return;
+            }
         }
         shaded += 1;
         let fragment = Fragment {
@@ -200,9 +206,11 @@ fn shade_tile<P: Program>(
             primitive_id,
         };
         if let Some(out) = program.fragment(varyings, &fragment) {
-            buf.color[i] = blend::resolve(out.color, buf.color[i], state.blend);
-            buf.ids[i] = out.id;
-            if state.depth_test {
+            if state.color_write {
+                buf.color[i] = blend::resolve(out.color, buf.color[i], state.blend);
+                buf.ids[i] = out.id;
+            }
+            if state.depth_test && state.depth_write {
                 buf.depth[i] = z;
             }
         }

@@ -147,8 +147,16 @@ pub struct Draw<'a, P: Program> {
 /// Fixed-function state of a draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
-    /// Depth test `GL_LESS` with depth writes.
+    /// The depth test (`GL_DEPTH_TEST`), with [`State::depth_func`].
     pub depth_test: bool,
+    /// `glDepthFunc`: which fragments pass the depth test.
+    pub depth_func: DepthFunc,
+    /// `glDepthMask`: whether a passing fragment writes its depth (only with the test
+    /// on, as in GL).
+    pub depth_write: bool,
+    /// `glColorMask` on every channel of every draw buffer: whether a passing fragment
+    /// writes its colour and its id. Off, a draw lays down depth alone (a depth pre-pass).
+    pub color_write: bool,
     /// `glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA)` on colour; alpha likewise.
     pub blend: bool,
     /// Discard back-facing triangles.
@@ -160,6 +168,17 @@ pub struct State {
     pub fill_rule: FillRule,
     /// `glPolygonMode(GL_FRONT_AND_BACK, ...)`: how triangles are rasterized.
     pub polygon_mode: PolygonMode,
+}
+
+/// `glDepthFunc`'s two functions that the programs use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DepthFunc {
+    /// `GL_LESS`: nearer than what the pixel holds.
+    #[default]
+    Less,
+    /// `GL_LEQUAL`: nearer or at the same depth, so that a second pass of the same
+    /// geometry over its own pre-pass reaches exactly the front-most fragments.
+    LessEqual,
 }
 
 /// `glPolygonMode`'s two modes that the programs use.
@@ -185,6 +204,9 @@ impl Default for State {
     fn default() -> State {
         State {
             depth_test: true,
+            depth_func: DepthFunc::Less,
+            depth_write: true,
+            color_write: true,
             blend: false,
             cull_back: false,
             point_size: 1.0,

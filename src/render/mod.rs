@@ -48,7 +48,9 @@ pub fn render(scene: &Scene, layers: Layers<'_>) -> CpuFrame {
     }
     if let Some(layer) = layers.glyphs {
         let program = layer.program();
-        stats += pipeline::draw(&mut framebuffer, &State::default(), &layer.draw(&program));
+        for state in layer.states() {
+            stats += pipeline::draw(&mut framebuffer, &state, &layer.draw(&program));
+        }
     }
     CpuFrame { framebuffer, stats }
 }

@@ -2,7 +2,7 @@
 //! position are exact, its picture from the real program (or a variant), and its
 //! wireframe depth-tested against that picture.
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec3};
 
 use super::BACKGROUND;
 use super::stages::{patch_edges, real_position, tessellate_glyph};
@@ -52,8 +52,9 @@ pub(super) struct Shot {
 fn close_up_glyph() -> GlyphInstance {
     GlyphInstance {
         center: Vec3::ZERO,
-        dir_and_scale: Vec2::new(0.0, 1.5),
+        dir_and_scale: Vec3::new(0.0, 1.5, 0.0),
         color_value: 0.55,
+        certainty_value: 1.0,
         size: 1.0,
     }
 }
@@ -72,6 +73,7 @@ pub(super) fn close_up_layer(shot: Shot, lod_factor: f32) -> GlyphLayer {
             max_length: 8.0,
             range: Range { min: 0.0, max: 1.0 },
             color_map: ColorMap::Viridis,
+            uncertainty: None,
         },
         spacing: 4.0,
     }

@@ -75,8 +75,16 @@ fn step_world(step: Step, verts: &[GlyphVertex], part: u32, c: [f32; 3]) -> (Vec
     ];
     let (local, n, tail_scale) = step_surface(step, corners, part, c[0], c[1]);
     // Without the tail's scale the tail cube is drawn like the head cube.
-    let world = to_world(local, head || !tail_scale, g.length, 1.0, g.dir, g.center);
-    (world, rotate(n, g.dir))
+    let world = to_world(
+        local,
+        head || !tail_scale,
+        g.length,
+        1.0,
+        g.dir,
+        g.tilt,
+        g.center,
+    );
+    (world, rotate(n, g.dir, g.tilt))
 }
 
 /// Fig. 7's steps 1-5 as a program: the real vertex and control stages (levels forced

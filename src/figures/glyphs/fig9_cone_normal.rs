@@ -74,7 +74,7 @@ impl Program for PaperNormalProgram {
                     p.z / r * PAPER_CONE_XZ,
                 );
                 let u = &self.real.uniforms;
-                let ne = mat3_vec(&u.view, rotate(n, v[0].dir));
+                let ne = mat3_vec(&u.view, rotate(n, v[0].dir, v[0].tilt));
                 out.0[3..6].copy_from_slice(&[ne.x, ne.y, ne.z]);
             }
         }

@@ -14,16 +14,20 @@ uniform float u_lod_factor;
 in vec3 v_local[];
 in vec3 v_center[];
 in vec2 v_dir[];
+in vec2 v_tilt[];
 in float v_length[];
 in float v_color_t[];
+in float v_certainty[];
 in float v_size[];
 in float v_id[];
 
 out vec3 c_local[];
 out vec3 c_center[];
 out vec2 c_dir[];
+out vec2 c_tilt[];
 out float c_length[];
 out float c_color_t[];
+out float c_certainty[];
 out float c_size[];
 out float c_id[];
 
@@ -91,8 +95,10 @@ void main()
     c_local[gl_InvocationID] = v_local[gl_InvocationID];
     c_center[gl_InvocationID] = v_center[gl_InvocationID];
     c_dir[gl_InvocationID] = v_dir[gl_InvocationID];
+    c_tilt[gl_InvocationID] = v_tilt[gl_InvocationID];
     c_length[gl_InvocationID] = v_length[gl_InvocationID];
     c_color_t[gl_InvocationID] = v_color_t[gl_InvocationID];
+    c_certainty[gl_InvocationID] = v_certainty[gl_InvocationID];
     c_size[gl_InvocationID] = v_size[gl_InvocationID];
     c_id[gl_InvocationID] = v_id[gl_InvocationID];
     gl_out[gl_InvocationID].gl_Position = gl_in[gl_InvocationID].gl_Position;
@@ -105,6 +111,7 @@ void main()
     bool cap = part == 0 || part == 5;
     float len = v_length[0];
     vec2 dir = v_dir[0];
+    vec2 tilt = v_tilt[0];
     vec3 center = v_center[0];
     float size = v_size[0];
 
@@ -113,8 +120,8 @@ void main()
     vec3 e[4];
     for (int k = 0; k < 4; k++) {
         vec3 p = v_local[k];
-        vec3 w = to_world(p, head, len, size, dir, center);
-        e[k] = to_world(vec3(p.x * 2.0, p.y, p.z * 2.0), head, len, size, dir, center);
+        vec3 w = to_world(p, head, len, size, dir, tilt, center);
+        e[k] = to_world(vec3(p.x * 2.0, p.y, p.z * 2.0), head, len, size, dir, tilt, center);
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(w, 1.0))));
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(e[k], 1.0))));
     }

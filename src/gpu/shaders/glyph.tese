@@ -13,14 +13,17 @@ uniform mat4 u_proj;
 in vec3 c_local[];
 in vec3 c_center[];
 in vec2 c_dir[];
+in vec2 c_tilt[];
 in float c_length[];
 in float c_color_t[];
+in float c_certainty[];
 in float c_size[];
 in float c_id[];
 
 out vec3 e_eye;
 out vec3 e_normal;
 out float e_color_t;
+out float e_certainty;
 out float e_id;
 
 #ifdef CAPTURE_STAGES
@@ -66,13 +69,14 @@ void main()
         n = vec3(proj.x, 0.0, proj.z);
     }
 
-    precise vec3 world = to_world(local, head, c_length[0], c_size[0], c_dir[0], c_center[0]);
-    precise vec3 nw = rotate(n, c_dir[0]);
+    precise vec3 world = to_world(local, head, c_length[0], c_size[0], c_dir[0], c_tilt[0], c_center[0]);
+    precise vec3 nw = rotate(n, c_dir[0], c_tilt[0]);
     precise vec4 eye = mat_vec(u_view, vec4(world, 1.0));
     precise vec3 ne = mat3_vec(u_view, nw);
     e_eye = eye.xyz;
     e_normal = ne;
     e_color_t = c_color_t[0];
+    e_certainty = c_certainty[0];
     e_id = c_id[0];
 #ifdef CAPTURE_STAGES
     e_tess_coord = vec2(u, v);
