@@ -97,12 +97,14 @@ pub enum PlacementError {
     /// A setting outside its domain.
     #[error(transparent)]
     Param(#[from] ParamError),
-    /// The colour source names a channel the field lacks.
+    /// A setting names a channel the field lacks.
     #[error(
-        "colour channel `{name}` is not in the field (it has dx, dy{})",
+        "{role} channel `{name}` is not in the field (it has dx, dy{})",
         extra.iter().map(|n| format!(", {n}")).collect::<String>()
     )]
     UnknownChannel {
+        /// What the channel was asked for: `colour`, `dz`, `z` or `uncertainty`.
+        role: &'static str,
         /// The channel asked for.
         name: String,
         /// The field's channels beyond dx and dy, in its order.
@@ -137,24 +139,25 @@ pub fn place(
     if width == 0 || height == 0 {
         return Err(PlacementError::EmptyViewport { width, height });
     }
-    let channel = |name: &String| {
+    let channel = |role: &'static str, name: &String| {
         field
             .channel(name)
             .ok_or_else(|| PlacementError::UnknownChannel {
+                role,
                 name: name.clone(),
                 extra: field.channels().iter().map(|(n, _)| n.clone()).collect(),
             })
     };
     let color_channel = match &params.color_source {
         ColorSource::Length => None,
-        ColorSource::Channel(name) => Some(channel(name)?),
+        ColorSource::Channel(name) => Some(channel("colour", name)?),
     };
-    let dz_channel = params.dz.as_ref().map(channel).transpose()?;
-    let z_channel = params.z.as_ref().map(channel).transpose()?;
+    let dz_channel = params.dz.as_ref().map(|n| channel("dz", n)).transpose()?;
+    let z_channel = params.z.as_ref().map(|n| channel("z", n)).transpose()?;
     let certainty_channel = params
         .uncertainty
         .as_ref()
-        .map(|u| channel(&u.channel))
+        .map(|u| channel("uncertainty", &u.channel))
         .transpose()?;
     let range = resolve_range(params.range, || match (color_channel, dz_channel) {
         (Some(c), _) => Range::auto(c.iter().copied()),
@@ -521,7 +524,13 @@ impl Walk<'_> {
             return Ok(());
         }
         let dir_and_scale = scaled(dx, dy, dz, self.length_scale);
-        if self.outside([xd, yd, zd], dir_and_scale, size) {
+        if glyph_outside(
+            self.screen,
+            [xd, yd, zd],
+            dir_and_scale,
+            size,
+            self.max_length,
+        ) {
             return Ok(());
         }
         let color_value = match (self.color_channel, self.dz_channel) {
@@ -547,50 +556,6 @@ impl Walk<'_> {
             size,
         });
         Ok(())
-    }
-
-    /// Whether the glyph's box lies wholly outside one clip plane: along its vector from
-    /// the tail's end to the head's tip, a head's width across and a head's height
-    /// above and below, in the glyph's own frame (tilted with dz), grown by 1% against
-    /// rounding. Its direction, tilt and length are the vertex stage's, in f64.
-    fn outside(&self, c: [f64; 3], d: Vec3, size: f32) -> bool {
-        let (dx, dy, dz) = (f64::from(d.x), f64::from(d.y), f64::from(d.z));
-        let m = dx.abs().max(dy.abs()).max(dz.abs());
-        let (ux, uy, cos, sin, len) = if m > 0.0 {
-            // Over the largest component first, so that a huge vector cannot overflow.
-            let (ex, ey, ez) = (dx / m, dy / m, dz / m);
-            let h = (ex * ex + ey * ey).sqrt();
-            let n = (h * h + ez * ez).sqrt();
-            let (ux, uy) = if h > 0.0 {
-                (ex / h, ey / h)
-            } else {
-                (0.0, 1.0)
-            };
-            (
-                ux,
-                uy,
-                h / n,
-                ez / n,
-                (m * n).min(f64::from(self.max_length)),
-            )
-        } else {
-            (0.0, 1.0, 1.0, 0.0, 0.0)
-        };
-        let z = f64::from(size) * 1.01;
-        let (back, ahead) = (-len * z, z);
-        let mut all = 63u32;
-        for a in [back, ahead] {
-            for b in [-z, z] {
-                for h in [-z, z] {
-                    // a along the vector, b across it (horizontal), h along local z.
-                    let px = c[0] + ux * cos * a + uy * b - ux * sin * h;
-                    let py = c[1] + uy * cos * a - ux * b - uy * sin * h;
-                    let pz = c[2] + sin * a + cos * h;
-                    all &= outside_mask(self.screen.clip(px, py, pz));
-                }
-            }
-        }
-        all != 0
     }
 
     /// The cell (ci, cj) of depth `d`: its finer points, then its four children.
@@ -647,6 +612,44 @@ impl Walk<'_> {
     }
 }
 
+/// Whether the glyph's box lies wholly outside one clip plane: along its vector from
+/// the tail's end to the head's tip, a head's width across and a head's height
+/// above and below, in the glyph's own frame (tilted with dz), grown by 1% against
+/// rounding. Its direction, tilt and length are the vertex stage's, in f64.
+fn glyph_outside(screen: &Screen, c: [f64; 3], d: Vec3, size: f32, max_length: f32) -> bool {
+    let (dx, dy, dz) = (f64::from(d.x), f64::from(d.y), f64::from(d.z));
+    let m = dx.abs().max(dy.abs()).max(dz.abs());
+    let (ux, uy, cos, sin, len) = if m > 0.0 {
+        // Over the largest component first, so that a huge vector cannot overflow.
+        let (ex, ey, ez) = (dx / m, dy / m, dz / m);
+        let h = (ex * ex + ey * ey).sqrt();
+        let n = (h * h + ez * ez).sqrt();
+        let (ux, uy) = if h > 0.0 {
+            (ex / h, ey / h)
+        } else {
+            (0.0, 1.0)
+        };
+        (ux, uy, h / n, ez / n, (m * n).min(f64::from(max_length)))
+    } else {
+        (0.0, 1.0, 1.0, 0.0, 0.0)
+    };
+    let z = f64::from(size) * 1.01;
+    let (back, ahead) = (-len * z, z);
+    let mut all = 63u32;
+    for a in [back, ahead] {
+        for b in [-z, z] {
+            for h in [-z, z] {
+                // a along the vector, b across it (horizontal), h along local z.
+                let px = c[0] + ux * cos * a + uy * b - ux * sin * h;
+                let py = c[1] + uy * cos * a - ux * b - uy * sin * h;
+                let pz = c[2] + sin * a + cos * h;
+                all &= outside_mask(screen.clip(px, py, pz));
+            }
+        }
+    }
+    all != 0
+}
+
 /// |(x, y)| without overflow: the vector is divided by its largest component first.
 /// +inf only if the true length exceeds f32::MAX.
 #[must_use]
@@ -689,4 +692,95 @@ fn scaled(dx: f32, dy: f32, dz: f32, scale: f32) -> Vec3 {
     }
     let m = dx.abs().max(dy.abs()).max(dz.abs());
     Vec3::new(dx / m, dy / m, dz / m) * (f32::MAX / 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::glyph::geometry::{CUBE, PATCH_VERTICES, PATCHES_PER_GLYPH};
+    use crate::glyph::program::{GlyphPatch, GlyphVertex};
+    use crate::glyph::{evaluate, vertex};
+    use crate::pipeline::point_inside;
+
+    /// A small xorshift, so that the cases are the same on every run.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.next()
+        }
+    }
+
+    #[test]
+    fn the_glyph_box_test_never_drops_a_glyph_with_a_vertex_in_view() {
+        let view = Mat4::look_at_rh(Vec3::new(1.0, -9.0, 6.0), Vec3::ZERO, Vec3::Z);
+        let proj = Mat4::perspective_rh_gl(50f32.to_radians(), 4.0 / 3.0, 0.5, 100.0);
+        let vp = Vec2::new(640.0, 480.0);
+        let screen = Screen::new(view, proj, vp);
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let (mut dropped, mut kept) = (0, 0);
+        for _ in 0..4000 {
+            let max_length = rng.range(0.5, 6.0);
+            let uniforms = GlyphUniforms {
+                view,
+                proj,
+                viewport: [vp.x, vp.y],
+                lod_factor: 4.0,
+                max_length,
+                range: Range { min: 0.0, max: 1.0 },
+                color_map: crate::color::ColorMap::Viridis,
+                uncertainty: None,
+            };
+            let inst = GlyphInstance {
+                center: Vec3::new(
+                    rng.range(-14.0, 14.0),
+                    rng.range(-8.0, 14.0),
+                    rng.range(-5.0, 5.0),
+                ),
+                dir_and_scale: Vec3::new(
+                    rng.range(-4.0, 4.0),
+                    rng.range(-4.0, 4.0),
+                    rng.range(-4.0, 4.0),
+                ),
+                color_value: 0.5,
+                certainty_value: 1.0,
+                size: rng.range(0.05, 1.0),
+            };
+            let c = inst.center.as_dvec3().to_array();
+            if !glyph_outside(&screen, c, inst.dir_and_scale, inst.size, max_length) {
+                kept += 1;
+                continue;
+            }
+            dropped += 1;
+            for part in 0..PATCHES_PER_GLYPH {
+                let vs: Vec<GlyphVertex> = (0..PATCH_VERTICES)
+                    .map(|k| {
+                        let local = Vec3::from(CUBE[part as usize * PATCH_VERTICES + k]);
+                        vertex::vertex(local, &inst, &uniforms, 0)
+                    })
+                    .collect();
+                let patch = GlyphPatch { primitive_id: part };
+                for a in 0..=8 {
+                    for b in 0..=8 {
+                        let t = [a as f32 / 8.0, b as f32 / 8.0, 0.0];
+                        let (clip, _) = evaluate::evaluate(&vs, &patch, t, &uniforms);
+                        assert!(
+                            !point_inside(clip),
+                            "{inst:?} was dropped but its patch {part} reaches {clip} at {t:?}"
+                        );
+                    }
+                }
+            }
+        }
+        // Both outcomes are exercised.
+        assert!(
+            dropped > 500 && kept > 500,
+            "dropped {dropped}, kept {kept}"
+        );
+    }
 }
