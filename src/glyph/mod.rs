@@ -17,8 +17,9 @@
 //!   beside its GLSL file; [`transform`]: the arithmetic they share.
 //! - [`program`]: the draw's input and the [`crate::pipeline::Program`] impl.
 //!
-//! Conventions: world z is up and the field lies in z = 0; a glyph's local +y is its
-//! pointing direction and local z stays world z. One glyph unit is the head's height;
+//! Conventions: world z is up and the field lies in z = 0 (or at the heights of a `z`
+//! channel); a glyph's local +y is its pointing direction, local x stays horizontal and
+//! local z is world z for a flat glyph (tilted with it by a `dz` channel). One glyph unit is the head's height;
 //! the head is 2 units wide, the tail 1 unit wide and `length` units long. The glyph's
 //! origin (where head meets tail) stands on the sample point.
 

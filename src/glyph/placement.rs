@@ -36,7 +36,13 @@
 //! - only glyphs whose bounding box (the reach of the longest tail and the head, the
 //!   head's height) meets the view frustum;
 //! - no glyph whose head would be narrower than [`MIN_HEAD_PX`] on screen;
-//! - none where dx or dy is not finite (nodata) or the colour value is NaN.
+//! - none where dx, dy (or a named dz or z) is not finite (nodata) or the colour value
+//!   or the certainty is NaN.
+//!
+//! With a `z` channel each glyph stands at its height and the scale is that of the
+//! horizontal plane through it; the walk's boxes span the channel's range of heights,
+//! and with `dz` a glyph's full reach up and down. The glyph box test is taken in the
+//! glyph's tilted frame.
 //!
 //! The walk is a quadtree over the lattice cells: a cell is entered only if its box meets
 //! the frustum and the largest local scale at the corners of its part in front of the

@@ -1,11 +1,11 @@
-//! The dune field of Figs. 4 and 5: one scene, placed and drawn by the real program, so
-//! that both figures show the same glyphs.
+//! The dune field of Figs. 4, 5 and 10: one scene, placed and drawn by the real program,
+//! so that the figures show the same glyphs.
 
 use std::path::Path;
 
 use super::BACKGROUND;
 use crate::glyph::GlyphLayer;
-use crate::pipeline::{self, State};
+use crate::pipeline;
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
 
@@ -38,6 +38,11 @@ pub(super) fn dunes_scene() -> Scene {
         .expect("the built-in dunes scene parses")
 }
 
+/// A built-in figure scene from its text.
+pub(super) fn parse_scene(text: &str, name: &str) -> Scene {
+    Scene::parse(text, Path::new(name)).expect("the built-in figure scenes parse")
+}
+
 fn prepare(scene: &Scene) -> GlyphLayer {
     crate::glyph::prepare(scene)
         .expect("the built-in scenes place")
@@ -55,7 +60,14 @@ pub(super) fn field(scene: &Scene) -> crate::field::Field {
 pub(super) fn render_scene(scene: &Scene) -> (Framebuffer, GlyphLayer) {
     let layer = prepare(scene);
     let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
-    let program = layer.program();
-    pipeline::draw(&mut fb, &State::default(), &layer.draw(&program));
+    draw_layer(&mut fb, &layer);
     (fb, layer)
+}
+
+/// Draws a placed layer with its passes ([`GlyphLayer::states`]), as the oracle does.
+pub(super) fn draw_layer(fb: &mut Framebuffer, layer: &GlyphLayer) {
+    let program = layer.program();
+    for state in layer.states() {
+        pipeline::draw(fb, &state, &layer.draw(&program));
+    }
 }

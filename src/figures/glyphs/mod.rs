@@ -1,5 +1,6 @@
 //! Figures of the arrow glyphs, for `docs/glyphs.md`: the paper's Figs. 4-9 (section
-//! 3.3), each drawn by the CPU oracle.
+//! 3.3), its future work (Fig. 10) and the perspective placement (Fig. 11), each drawn
+//! by the CPU oracle.
 //!
 //! Every shaded glyph in these figures comes out of [`pipeline::draw`] running either the
 //! real [`GlyphProgram`] or, where a figure shows an intermediate construction step
@@ -17,7 +18,8 @@
 //! - `close_up`: one glyph in front of a camera, shaded and wired (Figs. 6-9);
 //! - `dune_field`: the dune-field scene of Figs. 4 and 5;
 //! - `fig4_zoom`, `fig5_color_sources`, `fig6_lod_levels`, `fig7_generation_steps`,
-//!   `fig8_cap_vs_side`, `fig9_cone_normal`: the figures, each with what only it uses;
+//!   `fig8_cap_vs_side`, `fig9_cone_normal`, `fig10_uncertainty_vertical`,
+//!   `fig11_perspective_spacing`: the figures, each with what only it uses;
 //! - this file: the layout every figure uses (margins, text lines, pasting
 //!   framebuffers, colour bars).
 //!
@@ -29,6 +31,8 @@
 
 mod close_up;
 mod dune_field;
+mod fig10_uncertainty_vertical;
+mod fig11_perspective_spacing;
 mod fig4_zoom;
 mod fig5_color_sources;
 mod fig6_lod_levels;
@@ -50,7 +54,7 @@ pub use fig6_lod_levels::FIG6_LOD_FACTORS;
 pub use fig9_cone_normal::{PAPER_CONE_XZ, PAPER_CONE_Y, paper_normal_error};
 pub(super) use stages::{corners, tessellate_glyph, world_to_window};
 
-/// Writes Figs. 4-9 into `dir` (created if missing) and returns the written paths in a
+/// Writes Figs. 4-11 into `dir` (created if missing) and returns the written paths in a
 /// fixed order. The bytes are the same on every run.
 ///
 /// # Panics
@@ -58,7 +62,7 @@ pub(super) use stages::{corners, tessellate_glyph, world_to_window};
 /// exercise.
 pub fn write_glyph_figures(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
     create_dir(dir)?;
-    let figures: [(&str, Render); 6] = [
+    let figures: [(&str, Render); 8] = [
         ("glyphs-fig4-static-interactive-zoom.png", fig4_zoom::render),
         (
             "glyphs-fig5-color-by-length-and-channel.png",
@@ -74,6 +78,14 @@ pub fn write_glyph_figures(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
         ),
         ("glyphs-fig8-cap-vs-side.png", fig8_cap_vs_side::render),
         ("glyphs-fig9-cone-normal.png", fig9_cone_normal::render),
+        (
+            "glyphs-fig10-uncertainty-and-vertical-change.png",
+            fig10_uncertainty_vertical::render,
+        ),
+        (
+            "glyphs-fig11-perspective-one-spacing-and-local-scale.png",
+            fig11_perspective_spacing::render,
+        ),
     ];
     super::write_each(dir, &figures)
 }
