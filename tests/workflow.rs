@@ -114,7 +114,7 @@ fn a_second_run_runs_nothing_and_leaves_every_output_byte_identical() {
         "surface-1.png",
         "surface-2.png",
         "glyphs-1-2.toml",
-        "glyphs-1-2.lr",
+        "glyphs-1-2.exr",
         "glyphs-1-2.png",
         "crests.png",
         "crests.json",
@@ -158,6 +158,36 @@ fn a_second_run_runs_nothing_and_leaves_every_output_byte_identical() {
         .as_u64()
         .unwrap();
     assert!(glyphs > 0, "no glyph drawn");
+    glyphs_stand_on_the_seabed(&out);
+}
+
+/// Every glyph of `glyphs-1-2` stands at epoch 1's seabed under its centre, raised by
+/// the lift, and its lowest point (a head's radius below the centre) clears the seabed.
+fn glyphs_stand_on_the_seabed(out: &Path) {
+    use dunetess::field::Dem;
+    let scene = dunetess::scene::Scene::load(&out.join("glyphs-1-2.toml")).unwrap();
+    let layer = dunetess::glyph::prepare(&scene).unwrap().unwrap();
+    let dem = Dem::read(out.join("dem-1.tif")).unwrap();
+    let text = std::fs::read_to_string(out.join("fit-1.lr")).unwrap();
+    let (_, georef) = dunetess::terrain::georef::read_lr(&text).unwrap();
+    let lift = dunetess::workflow::scenes::glyph_lift(&dem);
+    let [ox, oy, oz] = georef.origin;
+    let [ex0, ey0, _, _] = dem.extent();
+    assert!(layer.instances.len() > 10);
+    for g in &layer.instances {
+        let (x, y) = (f64::from(g.center.x) + ox, f64::from(g.center.y) + oy);
+        let seabed = dem.sample_local(x - ex0, y - ey0) - oz;
+        let z = f64::from(g.center.z);
+        // The field's z is bilinear between its nodes, the DEM's between its cells.
+        assert!(
+            (z - (seabed + lift)).abs() < 0.05 * lift,
+            "glyph at {x}, {y}: z {z}, seabed {seabed}, lift {lift}"
+        );
+        assert!(
+            z - f64::from(g.size) > seabed,
+            "glyph at {x}, {y} sinks into the seabed"
+        );
+    }
 }
 
 #[test]

@@ -168,9 +168,6 @@ pub enum WorkflowError {
         /// Why.
         what: String,
     },
-    /// A surface could not be lowered for a glyph scene (a coefficient not finite).
-    #[error("the glyph scene's surface: {0}")]
-    Lowered(crate::lr::CoefError),
     /// A correlation stage's record lacks the field's rectangle.
     #[error("{}: the record of {stage} has no `rect_world`; delete the file to run every stage again", path.display())]
     NoRect {

@@ -5,12 +5,10 @@
 //!   by height, with the survey points more than twice the tolerance off it drawn by
 //!   their error (diverging colours, ± 2.5 times the threshold).
 //! - `glyphs-K-L`: the displacement from epoch K to L seen from straight above: glyphs
-//!   of the `east`/`north` channels, coloured by correlation, over the seabed of epoch K
-//!   in grey by slope (the dunes' lee faces stand out). The glyph layer draws on the
-//!   plane z = 0, so the scene's surface is the fit lowered below that plane
-//!   (`glyphs-K-L.lr`, every coefficient less a constant, which moves a B-spline surface
-//!   rigidly down); seen from straight above it is the picture of the glyphs on the
-//!   seabed.
+//!   of the `east`/`north` channels, coloured by correlation, standing on the seabed of
+//!   epoch K (the fit, in grey by slope: the dunes' lee faces stand out). Their field,
+//!   `glyphs-K-L.exr`, is the displacement's with a `z` channel: the DEM's height at
+//!   each node, raised by [`glyph_lift`] so that no glyph sinks into the seabed.
 
 use std::fmt::Write as _;
 
@@ -22,7 +20,7 @@ use crate::terrain::Georef;
 /// Version of the surface scene's layout, part of its stage's key.
 pub const SURFACE_VERSION: u32 = 1;
 /// Version of the glyph scene's layout, part of its stage's key.
-pub const GLYPHS_VERSION: u32 = 1;
+pub const GLYPHS_VERSION: u32 = 2;
 
 /// Image width of every result scene, pixels.
 pub const WIDTH: u32 = 960;
@@ -90,20 +88,49 @@ pub fn surface_scene(
     s
 }
 
-/// `surface` moved rigidly below the plane z = 0 by more than a glyph's height: its
-/// highest coefficient (a B-spline surface lies within its coefficients' range) ends a
-/// quarter of the DEM's width under the plane.
-pub fn lowered(surface: &LrSurface, dem: &Dem) -> Result<LrSurface, WorkflowError> {
-    let top = surface
-        .basis()
-        .map(|(_, b)| b.coef[0])
-        .fold(f64::NEG_INFINITY, f64::max);
-    let shift = top + 0.25 * dem.local_size()[0];
-    let mut below = surface.clone();
-    below
-        .set_coefficients(1, |b| vec![b.coef[0] - shift])
-        .map_err(WorkflowError::Lowered)?;
-    Ok(below)
+/// The goal spacing of the glyph scenes, pixels.
+const GLYPH_GOAL_PX: f64 = 28.0;
+
+/// How far above the seabed the glyphs of a scene over `dem` stand: twice the largest head
+/// radius the scene's spacing can give. Seen from straight above at `WIDTH` pixels over
+/// the DEM's width, a power-of-two level is at most 4/3 of the goal on screen and a
+/// glyph unit is a quarter of its spacing, so the head's radius is at most a third of
+/// the goal, in metres; the glyph's lowest point then clears the seabed under its centre
+/// by a radius.
+#[must_use]
+pub fn glyph_lift(dem: &Dem) -> f64 {
+    let metres_per_px = dem.local_size()[0] / f64::from(WIDTH);
+    2.0 * GLYPH_GOAL_PX / 3.0 * metres_per_px
+}
+
+/// The displacement's channels with a `z` channel added: at each node, epoch K's seabed
+/// (`dem`, bilinear) in the local frame of `georef`, raised by `lift`; NaN where the DEM
+/// has none, so no glyph stands there. The nodes cover `rect_world`, rows bottom-up.
+#[must_use]
+pub fn standing_field(
+    channels: &FieldChannels,
+    dem: &Dem,
+    georef: &Georef,
+    rect_world: [f64; 4],
+    lift: f64,
+) -> FieldChannels {
+    let [x0, y0, x1, y1] = rect_world;
+    let [ex0, ey0, _, _] = dem.extent();
+    let (w, h) = (channels.width, channels.height);
+    let (cw, ch) = ((x1 - x0) / w as f64, (y1 - y0) / h as f64);
+    let mut z = Vec::with_capacity(w * h);
+    for j in 0..h {
+        for i in 0..w {
+            let x = x0 + (i as f64 + 0.5) * cw;
+            let y = y0 + (j as f64 + 0.5) * ch;
+            let seabed = dem.sample_local(x - ex0, y - ey0);
+            z.push((seabed - georef.origin[2] + lift) as f32);
+        }
+    }
+    let mut out = channels.clone();
+    out.channels.retain(|(n, _)| n != "z");
+    out.channels.push(("z".to_string(), z));
+    out
 }
 
 /// The median length of the finite `(east, north)` vectors, metres (1 if none).
@@ -131,7 +158,8 @@ fn median_length(channels: &FieldChannels) -> f64 {
     len[len.len() / 2].max(1e-3)
 }
 
-/// The `glyphs-K-L` scene over `dem` (epoch K's), the field covering `rect_world`.
+/// The `glyphs-K-L` scene over `dem` (epoch K's), the field (`glyphs-K-L.exr`, from
+/// [`standing_field`]) covering `rect_world`.
 pub fn glyph_scene(
     k: usize,
     l: usize,
@@ -155,14 +183,14 @@ pub fn glyph_scene(
     let _ = writeln!(
         s,
         "# The displacement from epoch {k} to {l}: east/north glyphs coloured by correlation,\n\
-         # over epoch {k}'s seabed lowered below the glyphs' plane (written by dunetess pipeline)\n\n\
+         # standing on epoch {k}'s seabed (written by dunetess pipeline)\n\n\
          [image]\nwidth = {WIDTH}\nheight = {height_px}\n\n\
          [camera]\nprojection = \"orthographic\"\neye = [{}, {}, {}]\ntarget = [{}, {}, 0.0]\n\
          up = [0.0, 1.0, 0.0]\nheight = {}\nnear = 1.0\nfar = {}\n\n\
-         [surface]\nlr = \"glyphs-{k}-{l}.lr\"\ntolerance_px = 1.0\ncolor_by = \"slope\"\n\
+         [surface]\nlr = \"fit-{k}.lr\"\ntolerance_px = 1.0\ncolor_by = \"slope\"\n\
          color_map = \"grey\"\n\n\
-         [glyphs]\nfield = {{ exr = \"disp-{k}-{l}.exr\", rect = [{}, {}, {}, {}], vector = [\"east\", \"north\"] }}\n\
-         spacing_mode = \"power_of_two\"\ngoal_spacing = 28.0\nlength_scale = {}\n\
+         [glyphs]\nfield = {{ exr = \"glyphs-{k}-{l}.exr\", rect = [{}, {}, {}, {}], vector = [\"east\", \"north\"] }}\n\
+         z = \"z\"\nspacing_mode = \"power_of_two\"\ngoal_spacing = {}\nlength_scale = {}\n\
          color_source = {{ channel = \"correlation\" }}\ncolor_map = \"magma\"\nrange = [0.5, 1.0]",
         f(cx),
         f(cy),
@@ -175,6 +203,7 @@ pub fn glyph_scene(
         f(rect[1]),
         f(rect[2]),
         f(rect[3]),
+        f(GLYPH_GOAL_PX),
         f(length_scale),
     );
     Ok(s)

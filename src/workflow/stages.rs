@@ -9,7 +9,7 @@
 //! | `grid-K` | `fit-K.lr`, `extent-K.geojson` | `dem-K.tif` |
 //! | `correlate-K-L` | `dem-K.tif`, `dem-L.tif` | `disp-K-L.exr`, `disp-K-L.json` |
 //! | `surface-K` | `fit-K.lr`, `errors-K.xyz`, `dem-K.tif` | `surface-K.toml`, `surface-K.png` |
-//! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.lr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
+//! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.exr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
 //! | `crests` | every `dem-K.tif` | `crests.png`, `crests.json` |
 
 use std::path::{Path, PathBuf};
@@ -279,12 +279,12 @@ fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowE
     let dem = runner.path(&format!("dem-{k}.tif"));
     let disp = runner.path(&format!("disp-{k}-{l}.exr"));
     let stem = format!("glyphs-{k}-{l}");
-    let (lowered, toml, png) = (
-        format!("{stem}.lr"),
+    let (field, toml, png) = (
+        format!("{stem}.exr"),
         format!("{stem}.toml"),
         format!("{stem}.png"),
     );
-    let outputs = [lowered.clone(), toml.clone(), png.clone()];
+    let outputs = [field.clone(), toml.clone(), png.clone()];
     let dir = runner.dir().to_path_buf();
     let correlated = format!("correlate-{k}-{l}");
     let rect: Option<[f64; 4]> = runner
@@ -300,16 +300,17 @@ fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowE
         json!({ "scene": scenes::GLYPHS_VERSION, "rect_world": rect }),
         &outputs,
         |out| {
-            let (surface, georef) = lr_of(&lr)?;
+            let (_, georef) = lr_of(&lr)?;
             let dem = Dem::read(&dem)?;
             let channels = crate::field::exr::read(&disp)?;
-            let below = scenes::lowered(&surface, &dem)?;
-            out.write(&lowered, write_lr(&below, &georef).as_bytes())?;
+            let standing =
+                scenes::standing_field(&channels, &dem, &georef, rect, scenes::glyph_lift(&dem));
+            crate::field::exr::write(&out.path(&field), &standing)?;
             let text = scenes::glyph_scene(k, l, &dem, &channels, &georef, rect)?;
             out.write(&toml, text.as_bytes())?;
-            // The scene reads its `.lr` file from where it ends up: render from the
-            // staged copy's text, naming the staged file.
-            let staged = text.replace(&format!("\"{lowered}\""), &format!("\".stage-{lowered}\""));
+            // The scene reads its field from where it ends up: render from the staged
+            // copy's text, naming the staged file.
+            let staged = text.replace(&format!("\"{field}\""), &format!("\".stage-{field}\""));
             let scene = Scene::parse(&staged, &dir.join(&toml))?;
             render_to(&scene, &out.path(&png))
         },
