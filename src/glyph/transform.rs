@@ -62,6 +62,17 @@ pub fn to_world(
 #[must_use]
 #[inline]
 pub fn rotate(n: Vec3, dir: Vec2, tilt: Vec2) -> Vec3 {
+    // A flat glyph (every glyph without a dz channel) takes the planar rotation alone:
+    // the same values as the general one, and its arithmetic is a third of it.
+    if tilt.y == 0.0 {
+        return Vec3::new(n.x * dir.y + n.y * dir.x, n.y * dir.y - n.x * dir.x, n.z);
+    }
+    tilted(n, dir, tilt)
+}
+
+/// [`rotate`] for any tilt.
+#[inline]
+fn tilted(n: Vec3, dir: Vec2, tilt: Vec2) -> Vec3 {
     let (c, s) = (tilt.x, tilt.y);
     let (yx, yy, yz) = (dir.x * c, dir.y * c, s);
     let (zx, zy, zz) = (-(dir.x * s), -(dir.y * s), c);
@@ -149,6 +160,8 @@ mod tests {
             let p = Vec3::new(next(), next(), next());
             let planar = Vec3::new(p.x * d.y + p.y * d.x, p.y * d.y - p.x * d.x, p.z);
             assert_eq!(rotate(p, d, FLAT), planar, "{p} {d}");
+            // The general rotation gives the same values: the shortcut changes nothing.
+            assert_eq!(tilted(p, d, FLAT), planar, "{p} {d}");
         }
     }
 }

@@ -28,6 +28,11 @@ vec3 mat3_vec(mat4 m, vec3 v)
 // cosine and sine of the elevation. A flat glyph's tilt is (1, 0) exactly.
 vec3 rotate(vec3 n, vec2 dir, vec2 tilt)
 {
+    // A flat glyph takes the planar rotation alone, as the Rust twin does.
+    if (tilt.y == 0.0) {
+        precise vec3 p = vec3(n.x * dir.y + n.y * dir.x, n.y * dir.y - n.x * dir.x, n.z);
+        return p;
+    }
     precise float c = tilt.x;
     precise float s = tilt.y;
     precise float yx = dir.x * c;
