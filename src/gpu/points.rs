@@ -26,7 +26,7 @@ use glow::HasContext;
 use super::context::{GlContext, GpuError};
 use super::glyph::{COLORMAP_GLSL, spliced};
 use super::objects::Objects;
-use super::target::{GpuImage, Target};
+use super::target::{GpuImage, Target, apply_state};
 use crate::surface::points::PointsLayer;
 use crate::surface::points::stages::PATCH_VERTICES;
 
@@ -139,20 +139,9 @@ pub fn draw_points(ctx: &GlContext, layer: &PointsLayer) -> Result<(), GpuError>
     unsafe {
         bind_points(ctx, &mut objects, program, layer)?;
         gl.viewport(0, 0, w as i32, h as i32);
-        gl.disable(glow::CULL_FACE);
         gl.disable(glow::SCISSOR_TEST);
         gl.disable(glow::RASTERIZER_DISCARD);
-        gl.enable(glow::DEPTH_TEST);
-        gl.depth_func(glow::LESS);
-        gl.depth_mask(true);
-        gl.color_mask(true, true, true, true);
-        if state.blend {
-            gl.enable(glow::BLEND);
-            gl.blend_equation(glow::FUNC_ADD);
-            gl.blend_func(glow::SRC_ALPHA, glow::ONE_MINUS_SRC_ALPHA);
-        } else {
-            gl.disable(glow::BLEND);
-        }
+        apply_state(gl, &state);
         gl.enable(glow::PROGRAM_POINT_SIZE);
         let n = layer.points.len();
         let mut first = 0;

@@ -4,10 +4,9 @@
 
 use tiny_skia::Pixmap;
 
-use super::dune_field::{dunes_scene, parse_scene, render_scene};
-use super::{COLORBAR_ROOM, MARGIN, TEXT, TEXT_LINE, canvas, colorbar, paste};
+use super::dune_field::{dunes_scene, parse_scene};
+use super::panels_with_colorbars;
 use crate::figures::CanvasSize;
-use crate::figures::draw::{GREY, INK};
 use crate::scene::Scene;
 
 /// The seabed field seen from low across the migration, tilted glyphs standing at the
@@ -59,36 +58,9 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
     let opacity = with_certainty("opacity");
     let saturation = with_certainty("saturation");
     let seabed = parse_scene(SEABED_SCENE, "<glyph figures: seabed>");
-    let (w, h) = (opacity.image.width as f32, opacity.image.height as f32);
-    let top = MARGIN + TEXT_LINE;
-    let cw = MARGIN + 3.0 * (w + MARGIN + COLORBAR_ROOM);
-    let ch = top + h + MARGIN + TEXT_LINE;
-    let mut c = canvas(cw as u32, ch as u32)?;
-    let panels = [
+    panels_with_colorbars(&[
         (&opacity, "(a) opacity by correlation", "length"),
         (&saturation, "(b) saturation by correlation", "length"),
         (&seabed, "(c) standing on z, tilted by dz", "dz"),
-    ];
-    for (k, (scene, title, bar)) in panels.into_iter().enumerate() {
-        let x = MARGIN + k as f32 * (w + MARGIN + COLORBAR_ROOM);
-        let (fb, layer) = render_scene(scene);
-        paste(&mut c, &fb, x, top);
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            GREY,
-            1.0,
-        );
-        c.text(x, MARGIN, TEXT, title, INK);
-        let u = &layer.uniforms;
-        colorbar(
-            &mut c,
-            x + w + 10.0,
-            top + TEXT_LINE,
-            h - TEXT_LINE,
-            u.color_map,
-            u.range,
-            bar,
-        );
-    }
-    Ok(c.pixmap)
+    ])
 }

@@ -49,6 +49,7 @@ use super::draw::{self, Canvas, INK};
 use super::{CanvasSize, FigureError, Render, create_dir};
 use crate::color::{ColorMap, Range, colorbar_rgba8};
 use crate::raster::Framebuffer;
+use crate::scene::Scene;
 
 pub use fig6_lod_levels::FIG6_LOD_FACTORS;
 pub use fig9_cone_normal::{PAPER_CONE_XZ, PAPER_CONE_Y, paper_normal_error};
@@ -141,6 +142,41 @@ fn colorbar(c: &mut Canvas, x: f32, y: f32, h: f32, map: ColorMap, range: Range,
     c.text(lx, y, TEXT, &label(range.max), INK);
     c.text(lx, y + h - 14.0, TEXT, &label(range.min), INK);
     c.text(x - 4.0, y - TEXT_LINE, TEXT, title, INK);
+}
+
+/// Scenes side by side, each drawn by the oracle with its title above it and the colour
+/// bar of its layer to its right (Figs. 5 and 10). `panels`: scene, title, bar title.
+fn panels_with_colorbars(panels: &[(&Scene, &str, &str)]) -> Result<Pixmap, CanvasSize> {
+    let Some((first, _, _)) = panels.first() else {
+        return canvas(1, 1).map(|c| c.pixmap);
+    };
+    let (w, h) = (first.image.width as f32, first.image.height as f32);
+    let top = MARGIN + TEXT_LINE;
+    let cw = MARGIN + panels.len() as f32 * (w + MARGIN + COLORBAR_ROOM);
+    let ch = top + h + MARGIN + TEXT_LINE;
+    let mut c = canvas(cw as u32, ch as u32)?;
+    for (k, (scene, title, bar)) in panels.iter().enumerate() {
+        let x = MARGIN + k as f32 * (w + MARGIN + COLORBAR_ROOM);
+        let (fb, layer) = dune_field::render_scene(scene);
+        paste(&mut c, &fb, x, top);
+        c.outline(
+            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
+            draw::GREY,
+            1.0,
+        );
+        c.text(x, MARGIN, TEXT, title, INK);
+        let u = &layer.uniforms;
+        colorbar(
+            &mut c,
+            x + w + 10.0,
+            top + TEXT_LINE,
+            h - TEXT_LINE,
+            u.color_map,
+            u.range,
+            bar,
+        );
+    }
+    Ok(c.pixmap)
 }
 
 pub(super) fn label(v: f32) -> String {
