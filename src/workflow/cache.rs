@@ -1,8 +1,10 @@
 //! `stages.json`: what each stage of a pipeline folder was run from and what it wrote,
 //! so that a stage whose inputs are unchanged is not run again.
 //!
-//! A stage's key is the SHA-256 of its name, the program's version, its parameters (as
-//! JSON) and the SHA-256 of every input file's bytes, in order. Input files are named by
+//! A stage's key is the SHA-256 of its name, the program's version and build (the
+//! SHA-256 of the running executable, [`build_id`]: a rebuilt program may compute
+//! differently under the same version), its parameters (as JSON) and the SHA-256 of
+//! every input file's bytes, in order. Input files are named by
 //! content only, so a survey copied elsewhere keys the same. A stage is skipped when its
 //! recorded key equals the new one and every output it recorded is in the folder with
 //! the bytes it wrote (their SHA-256 is recorded too): an output deleted or edited by
@@ -19,6 +21,19 @@ use super::WorkflowError;
 
 /// The program version that goes into every key: a new release reruns every stage.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The running program's build: the SHA-256 of its executable's bytes, computed once
+/// (about 30 ms for the release binary), or the version alone where the executable
+/// cannot be read. Part of every key, so that outputs of another build are made again.
+pub fn build_id() -> &'static str {
+    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    ID.get_or_init(|| {
+        std::env::current_exe()
+            .and_then(std::fs::read)
+            .map(|bytes| hex(&Sha256::digest(&bytes)))
+            .unwrap_or_else(|_| format!("version {VERSION}"))
+    })
+}
 
 /// The file's name in a pipeline folder.
 pub const FILE: &str = "stages.json";
@@ -96,6 +111,7 @@ pub fn key(
     let text = serde_json::json!({
         "stage": name,
         "version": VERSION,
+        "build": build_id(),
         "params": params,
         "inputs": inputs,
     })
@@ -117,4 +133,16 @@ fn hex(bytes: &[u8]) -> String {
         let _ = write!(s, "{b:02x}");
         s
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_build_id_is_the_running_executables_digest() {
+        let exe = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+        assert_eq!(build_id(), hex(&Sha256::digest(&exe)));
+        assert_eq!(build_id().len(), 64);
+    }
 }
