@@ -128,6 +128,10 @@ pub fn pick(scene: &Scene, prepared: &Prepared, x: u32, y: u32) -> serde_json::V
             "what": "glyph",
             "instance": id - 1,
             "center": [inst.center.x, inst.center.y],
+            "height": inst.center.z,
+            "vector": [inst.dir_and_scale.x, inst.dir_and_scale.y, inst.dir_and_scale.z],
+            "color_value": inst.color_value,
+            "certainty_value": g.uniforms.uncertainty.map(|_| inst.certainty_value),
         });
     }
     json!({ "pixel": [x, y], "what": "nothing" })
@@ -150,7 +154,10 @@ fn text(v: &serde_json::Value) -> String {
                 v["position"], v["patch"]
             ),
         },
-        Some("glyph") => format!("{px}: glyph {} at {}\n", v["instance"], v["center"]),
+        Some("glyph") => format!(
+            "{px}: glyph {} at {}, height {}, vector x length scale {}, colour value {}\n",
+            v["instance"], v["center"], v["height"], v["vector"], v["color_value"]
+        ),
         _ => format!("{px}: nothing\n"),
     }
 }
