@@ -82,18 +82,25 @@ impl Image {
     }
 }
 
+/// Catmull-Rom weights of the taps at -1, 0, 1, 2 for fraction `t`.
+#[inline]
+pub(crate) fn keys_weights(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    ]
+}
+
 /// Catmull-Rom weights of the taps at -1, 0, 1, 2 for fraction `t`, and their
 /// derivatives in `t`.
 #[inline]
 fn keys(t: f64) -> ([f64; 4], [f64; 4]) {
     let t2 = t * t;
-    let t3 = t2 * t;
-    let w = [
-        0.5 * (-t3 + 2.0 * t2 - t),
-        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
-        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
-        0.5 * (t3 - t2),
-    ];
+    let w = keys_weights(t);
     let g = [
         0.5 * (-3.0 * t2 + 4.0 * t - 1.0),
         0.5 * (9.0 * t2 - 10.0 * t),

@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use super::image::Image;
 use super::ncc::Window;
 use super::sgm::{UNAVAILABLE, Volume};
+use super::subpixel::Refiner;
 use super::{CorrelateOptions, Reason};
 
 /// Why a candidate has no cost.
@@ -123,7 +124,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
 
     let verdicts: Vec<([f64; 2], f64, Reason)> = (0..nx * ny)
         .into_par_iter()
-        .map(|n| {
+        .map_init(Refiner::default, |refiner, n| {
             let c = &per_node[n];
             let none = ([f64::NAN; 2], f64::NAN, Reason::Nodata);
             let Some(w) = c.window.as_ref().filter(|_| active[n]) else {
@@ -164,7 +165,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             let refined = if border {
                 None
             } else {
-                refine(
+                refiner.refine(
                     w,
                     task.b,
                     cx as f64 + whole[0],
@@ -242,87 +243,6 @@ fn second_peak(ncc: &[f32], side: usize, best: usize) -> Option<f32> {
         }
     }
     out
-}
-
-/// Sub-pixel match around the whole-pixel one at `(x0, y0)`: the NCC on interpolated
-/// windows, climbing on grids of steps 1/2, 1/4, 1/10, 1/20 px (down to `finest`),
-/// then least-squares matching from there, kept when it converges within one step of
-/// the grid's answer. Returns the centre in epoch 2's pixels and its NCC; `None` where
-/// the interpolated windows touch nodata.
-pub(crate) fn refine(
-    w: &Window,
-    b: &Image,
-    x0: f64,
-    y0: f64,
-    finest: f64,
-) -> Option<(f64, f64, f64)> {
-    let (mut x, mut y) = (x0, y0);
-    let mut best = w.ncc_at(b, x, y)?;
-    let mut last = 1.0;
-    for s in [0.5, 0.25, 0.1, 0.05, 0.025, 0.01] {
-        if s < finest * (1.0 - 1e-9) {
-            break;
-        }
-        last = s;
-        // Climb: a peak can lie more than one step away from the coarser grid's answer.
-        for _ in 0..4 {
-            let (mut bx, mut by, mut moved) = (x, y, false);
-            for ey in -1..=1 {
-                for ex in -1..=1 {
-                    if (ex, ey) == (0, 0) {
-                        continue;
-                    }
-                    let (cx, cy) = (x + ex as f64 * s, y + ey as f64 * s);
-                    if let Some(c) = w.ncc_at(b, cx, cy)
-                        && c > best
-                    {
-                        best = c;
-                        (bx, by) = (cx, cy);
-                        moved = true;
-                    }
-                }
-            }
-            (x, y) = (bx, by);
-            if !moved {
-                break;
-            }
-        }
-    }
-    if (x - x0).abs() > 1.0 || (y - y0).abs() > 1.0 {
-        // Walked off the whole-pixel peak: the interpolated surface has its maximum
-        // elsewhere, so keep the whole-pixel match's neighbourhood honest.
-        return Some((x, y, best));
-    }
-    let (mut lx, mut ly, mut m) = (x, y, [0.0f64; 4]);
-    let mut converged = false;
-    for _ in 0..10 {
-        let Some(s) = w.least_squares_step(b, lx, ly, m) else {
-            break;
-        };
-        lx += s[0];
-        ly += s[1];
-        for (m, s) in m.iter_mut().zip(&s[2..]) {
-            *m += s;
-        }
-        if s[0].abs() < 1e-4 && s[1].abs() < 1e-4 {
-            converged = true;
-            break;
-        }
-    }
-    // Kept when it stays near the grid's answer: the grid is measured on translated
-    // windows, so it may differ from the affine match by the stretch over the window,
-    // but not by more than a few of its steps.
-    let near = 5.0 * last;
-    let small = m.iter().all(|v| v.abs() < 0.2);
-    if converged
-        && small
-        && (lx - x).abs() <= near
-        && (ly - y).abs() <= near
-        && let Some(c) = w.ncc_at(b, lx, ly)
-    {
-        return Some((lx, ly, c));
-    }
-    Some((x, y, best))
 }
 
 /// The whole-pixel priors of the next finer level (pixel positions doubled), from the

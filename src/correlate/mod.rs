@@ -44,6 +44,7 @@ mod level;
 mod ncc;
 mod report;
 mod sgm;
+mod subpixel;
 
 use std::path::Path;
 use std::time::Instant;

@@ -9,7 +9,7 @@
 //! plane basis 1, u, v is orthogonal on a square window), so each candidate costs one
 //! pass over the window.
 
-use super::image::Image;
+use super::image::{Image, keys_weights};
 
 /// A plane-removed window of epoch 1 centred on a node.
 pub(crate) struct Window {
@@ -94,19 +94,99 @@ impl Window {
     }
 
     /// The NCC against epoch 2 sampled (Catmull-Rom) at the window's positions shifted
-    /// to centre `(x, y)`.
-    pub fn ncc_at(&self, b: &Image, x: f64, y: f64) -> Option<f64> {
+    /// to centre `(x, y)`; `None` where a sample's taps touch nodata or the grid's edge.
+    pub fn ncc_at(&self, b: &Image, x: f64, y: f64, scratch: &mut Scratch) -> Option<f64> {
+        let mut out = [None];
+        self.ncc_block(b, &[x], &[y], |_, _| true, &mut out, scratch);
+        out[0]
+    }
+
+    /// The NCCs at the centres `(xs[i], ys[j])` for which `want(i, j)`, into
+    /// `out[j * xs.len() + i]` (the others are left as they are); `None` where a sample's
+    /// taps touch nodata or the grid's edge.
+    ///
+    /// Every sample of a window shifted by `(x, y)` has the fractional part of `(x, y)`,
+    /// so the bicubic is one horizontal pass per column of centres (over the rows all
+    /// of its centres need) and one vertical pass per centre: the sums of
+    /// [`Image::cubic`] in its order, with the taps' weights computed once per axis
+    /// instead of once per sample.
+    pub fn ncc_block(
+        &self,
+        b: &Image,
+        xs: &[f64],
+        ys: &[f64],
+        want: impl Fn(usize, usize) -> bool,
+        out: &mut [Option<f64>],
+        scratch: &mut Scratch,
+    ) {
         let hw = self.hw;
-        let mut s = Sums::default();
-        let mut k = 0;
-        for v in -hw..=hw {
-            for u in -hw..=hw {
-                let [val, _, _] = b.cubic(x + u as f64, y + v as f64)?;
-                s.add(val - self.mean, self.a[k], u as f64, v as f64);
-                k += 1;
+        let side = self.side();
+        let nx = xs.len();
+        // Per row of centres: the first tap row, the vertical weights.
+        assert!(ys.len() <= 3, "a block is at most 3 rows of centres");
+        let mut rows = [(0isize, [0.0f64; 4]); 3];
+        for (r, &y) in rows.iter_mut().zip(ys) {
+            let fy = libm::floor(y);
+            *r = (fy as isize - 1 - hw, keys_weights(y - fy));
+        }
+        let wanted_rows = || (0..ys.len()).filter(|&j| (0..nx).any(|i| want(i, j)));
+        let (Some(r0), Some(r1)) = (
+            wanted_rows().map(|j| rows[j].0.max(0)).min(),
+            wanted_rows()
+                .map(|j| (rows[j].0 + side as isize + 3).min(b.h as isize))
+                .max(),
+        ) else {
+            return;
+        };
+        for (i, &x) in xs.iter().enumerate() {
+            if !(0..ys.len()).any(|j| want(i, j)) {
+                continue;
+            }
+            let fx = libm::floor(x);
+            let ix0 = fx as isize - 1 - hw;
+            if ix0 < 0 || ix0 as usize + side + 3 > b.w || r1 <= r0 {
+                for j in (0..ys.len()).filter(|&j| want(i, j)) {
+                    out[j * nx + i] = None;
+                }
+                continue;
+            }
+            let wx = keys_weights(x - fx);
+            let h = &mut scratch.h;
+            h.clear();
+            for r in r0..r1 {
+                let row = &b.v[r as usize * b.w + ix0 as usize..][..side + 3];
+                for u in 0..side {
+                    let mut s = 0.0;
+                    for t in 0..4 {
+                        s += wx[t] * f64::from(row[u + t]);
+                    }
+                    h.push(s);
+                }
+            }
+            for j in (0..ys.len()).filter(|&j| want(i, j)) {
+                let (iy0, wy) = rows[j];
+                if iy0 < 0 || iy0 as usize + side + 3 > b.h {
+                    out[j * nx + i] = None;
+                    continue;
+                }
+                let mut s = Sums::default();
+                let mut k = 0;
+                for q in 0..side {
+                    let base = (iy0 - r0) as usize + q;
+                    let v = (q as isize - hw) as f64;
+                    for u in 0..side {
+                        let mut val = 0.0;
+                        for t in 0..4 {
+                            val += wy[t] * h[(base + t) * side + u];
+                        }
+                        s.add(val - self.mean, self.a[k], (u as isize - hw) as f64, v);
+                        k += 1;
+                    }
+                }
+                // A nodata tap makes its samples NaN, and the sum of squares with them.
+                out[j * nx + i] = (!s.bb.is_nan()).then(|| self.finish(&s));
             }
         }
-        Some(self.finish(&s))
     }
 
     /// One Gauss-Newton step of the least-squares match with an affine window: epoch 2
@@ -117,11 +197,19 @@ impl Window {
     /// field) still give the displacement at its centre, where a translation would give
     /// a gradient-weighted mean over the window.
     #[allow(clippy::needless_range_loop)]
-    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
+    pub fn least_squares_step(
+        &self,
+        b: &Image,
+        x: f64,
+        y: f64,
+        m: [f64; 4],
+        scratch: &mut Scratch,
+    ) -> Option<[f64; 6]> {
         let hw = self.hw;
         let side = self.side();
         let n = (side * side) as f64;
-        let mut rows: Vec<([f64; 6], f64)> = Vec::with_capacity(side * side);
+        let rows = &mut scratch.rows;
+        rows.clear();
         for v in -hw..=hw {
             for u in -hw..=hw {
                 let (uf, vf) = (u as f64, v as f64);
@@ -182,6 +270,16 @@ impl Window {
         }
         (s.ab / (self.norm * var.sqrt())).clamp(-1.0, 1.0)
     }
+}
+
+/// Buffers a node's sub-pixel matching reuses from one candidate to the next, so that
+/// the refinement allocates nothing per candidate.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    /// The horizontal pass of [`Window::ncc_block`], row-major, the window's width.
+    h: Vec<f64>,
+    /// The Jacobian rows and residuals of [`Window::least_squares_step`].
+    rows: Vec<([f64; 6], f64)>,
 }
 
 /// The sums that make the NCC of a plane-removed `a` against `b` with `b`'s plane
@@ -292,7 +390,7 @@ mod tests {
         let w = Window::at(&a, 30, 30, 7).unwrap();
         let (mut x, mut y, mut m) = (30.6, 30.0, [0.0; 4]);
         for _ in 0..8 {
-            let s = w.least_squares_step(&b, x, y, m).unwrap();
+            let s = w.least_squares_step(&b, x, y, m, &mut Scratch::default()).unwrap();
             x += s[0];
             y += s[1];
             for i in 0..4 {
@@ -313,7 +411,7 @@ mod tests {
         let w = Window::at(&a, 20, 20, 7).unwrap();
         let (mut x, mut y, mut m) = (20.0, 20.0, [0.0; 4]);
         for _ in 0..6 {
-            let s = w.least_squares_step(&b, x, y, m).unwrap();
+            let s = w.least_squares_step(&b, x, y, m, &mut Scratch::default()).unwrap();
             x += s[0];
             y += s[1];
             for i in 0..4 {
