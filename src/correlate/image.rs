@@ -54,7 +54,7 @@ impl Image {
     /// sub-pixel estimates toward whole pixels.
     #[inline]
     pub fn cubic(&self, x: f64, y: f64) -> Option<[f64; 3]> {
-        let (fx, fy) = (libm::floor(x), libm::floor(y));
+        let (fx, fy) = (floor(x), floor(y));
         let (tx, ty) = (x - fx, y - fy);
         let (ix, iy) = (fx as isize - 1, fy as isize - 1);
         if ix < 0 || iy < 0 || ix as usize + 4 > self.w || iy as usize + 4 > self.h {
@@ -80,6 +80,14 @@ impl Image {
         }
         Some([v, dvx, dvy])
     }
+}
+
+/// `floor(x)`, exact for the sample positions (far below 2^52 in magnitude), and
+/// inlined: it runs for every interpolated sample, where a library floor is a call.
+#[inline]
+pub(crate) fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
 }
 
 /// Catmull-Rom weights of the taps at -1, 0, 1, 2 for fraction `t`.
@@ -165,6 +173,23 @@ mod tests {
         img.v[3 * 8 + 4] = f32::NAN;
         assert!(img.cubic(3.5, 3.5).is_none());
         assert!(img.cubic(1.5, 1.5).is_some());
+    }
+
+    #[test]
+    fn floor_matches_libm_on_both_sides_of_zero() {
+        for x in [
+            -2.5,
+            -2.0,
+            -1e-12,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            7.999_999,
+            1e9 + 0.5,
+        ] {
+            assert_eq!(floor(x), libm::floor(x), "{x}");
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use super::image::Image;
-use super::ncc::Window;
+use super::ncc::{BoxSums, Window};
 use super::sgm::{UNAVAILABLE, Volume};
 use super::subpixel::Refiner;
 use super::{CorrelateOptions, Reason};
@@ -65,6 +65,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
     let side = (2 * r + 1) as usize;
     let nl = side * side;
 
+    let boxes = BoxSums::of(task.b, hw);
     // The cost volume, a row of nodes at a time.
     struct NodeCosts {
         window: Option<Window>,
@@ -89,7 +90,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                             kind[i] = OUT_OF_RANGE;
                             continue;
                         }
-                        if let Some(c) = w.ncc_whole(task.b, cx + dx, cy + dy) {
+                        if let Some(c) = w.ncc_whole(task.b, &boxes, cx + dx, cy + dy) {
                             ncc[i] = c as f32;
                             kind[i] = OK;
                         }

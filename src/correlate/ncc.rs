@@ -6,10 +6,20 @@
 //! slope, which both epochs share and which say nothing about where the dunes moved;
 //! removing the best-fitting plane leaves the dune shapes to be matched. The window of
 //! epoch 1 is projected once; for epoch 2 the projection is folded into the sums (the
-//! plane basis 1, u, v is orthogonal on a square window), so each candidate costs one
-//! pass over the window.
+//! plane basis 1, u, v is orthogonal on a square window).
+//!
+//! Why the sums are split as they are: at whole-pixel offsets, epoch 2's sums (`b`,
+//! `u b`, `v b`, `b^2`) over a window depend on the window's position only, and the
+//! candidates of neighbouring nodes overlap, so they are computed once per level for
+//! every position ([`BoxSums`]) and a candidate sums only the cross term `a b`. At
+//! sub-pixel offsets every sample of a shifted window has the same fractional part, so
+//! the bicubic interpolation is separable into passes shared by the candidates of a
+//! climb ([`Window::ncc_block`]). The least-squares step's normal equations are
+//! accumulated in one pass from raw sums, the plane removal being a projection.
 
-use super::image::{Image, keys_weights};
+use rayon::prelude::*;
+
+use super::image::{Image, floor, keys_weights};
 
 /// A plane-removed window of epoch 1 centred on a node.
 pub(crate) struct Window {
@@ -24,6 +34,9 @@ pub(crate) struct Window {
     pub mean: f64,
     /// `sum(u^2)` over the window (the same for v).
     su2: f64,
+    /// `sum(a)`: zero but for rounding, kept so that `sum(a b)` can be taken on the raw
+    /// heights of epoch 2.
+    sa: f64,
     /// The RMS of `a`: the window's texture, in height units.
     pub texture: f64,
 }
@@ -54,11 +67,12 @@ impl Window {
             sv += *s * v;
         }
         let (bu, bv) = (su / su2, sv / su2);
-        let mut nn = 0.0;
+        let (mut nn, mut sa) = (0.0, 0.0);
         for (k, s) in a.iter_mut().enumerate() {
             let (u, v) = uv(k, side, hw);
             *s -= bu * u + bv * v;
             nn += *s * *s;
+            sa += *s;
         }
         Some(Window {
             hw,
@@ -66,6 +80,7 @@ impl Window {
             norm: nn.sqrt(),
             mean,
             su2,
+            sa,
             texture: (nn / n).sqrt(),
         })
     }
@@ -75,22 +90,28 @@ impl Window {
     }
 
     /// The NCC against epoch 2's window centred at integer `(cx, cy)`; `None` where it
-    /// touches nodata or the grid's edge.
-    pub fn ncc_whole(&self, b: &Image, cx: isize, cy: isize) -> Option<f64> {
+    /// touches nodata or the grid's edge. `boxes` holds epoch 2's window sums, so only
+    /// the cross term is summed here.
+    pub fn ncc_whole(&self, b: &Image, boxes: &BoxSums, cx: isize, cy: isize) -> Option<f64> {
         let hw = self.hw;
-        let mut s = Sums::default();
-        let mut k = 0;
-        for v in -hw..=hw {
-            for u in -hw..=hw {
-                let x = b.at(cx + u, cy + v);
-                if x.is_nan() {
-                    return None;
-                }
-                s.add(f64::from(x) - self.mean, self.a[k], u as f64, v as f64);
-                k += 1;
-            }
+        let side = self.side();
+        let (x0, y0) = (cx - hw, cy - hw);
+        if x0 < 0 || y0 < 0 || x0 as usize + side > b.w || y0 as usize + side > b.h {
+            return None;
         }
-        Some(self.finish(&s))
+        let i = cy as usize * b.w + cx as usize;
+        let bb = boxes.s2[i];
+        // A nodata sample makes the window's sum of squares NaN.
+        if bb.is_nan() {
+            return None;
+        }
+        let mut ab = 0.0;
+        for (v, ar) in self.a.chunks_exact(side).enumerate() {
+            let row = &b.v[(y0 as usize + v) * b.w + x0 as usize..][..side];
+            ab += dot(ar, row);
+        }
+        // As `sum(a (b - mean))`, the form the interpolated windows use.
+        Some(self.finish_var(ab - self.mean * self.sa, boxes.var(i)))
     }
 
     /// The NCC against epoch 2 sampled (Catmull-Rom) at the window's positions shifted
@@ -126,7 +147,7 @@ impl Window {
         assert!(ys.len() <= 3, "a block is at most 3 rows of centres");
         let mut rows = [(0isize, [0.0f64; 4]); 3];
         for (r, &y) in rows.iter_mut().zip(ys) {
-            let fy = libm::floor(y);
+            let fy = floor(y);
             *r = (fy as isize - 1 - hw, keys_weights(y - fy));
         }
         let wanted_rows = || (0..ys.len()).filter(|&j| (0..nx).any(|i| want(i, j)));
@@ -142,7 +163,7 @@ impl Window {
             if !(0..ys.len()).any(|j| want(i, j)) {
                 continue;
             }
-            let fx = libm::floor(x);
+            let fx = floor(x);
             let ix0 = fx as isize - 1 - hw;
             if ix0 < 0 || ix0 as usize + side + 3 > b.w || r1 <= r0 {
                 for j in (0..ys.len()).filter(|&j| want(i, j)) {
@@ -153,14 +174,18 @@ impl Window {
             let wx = keys_weights(x - fx);
             let h = &mut scratch.h;
             h.clear();
+            let taps = &mut scratch.taps;
             for r in r0..r1 {
                 let row = &b.v[r as usize * b.w + ix0 as usize..][..side + 3];
+                taps.clear();
+                taps.extend(row.iter().map(|&v| f64::from(v)));
                 for u in 0..side {
-                    let mut s = 0.0;
-                    for t in 0..4 {
-                        s += wx[t] * f64::from(row[u + t]);
-                    }
-                    h.push(s);
+                    h.push(
+                        wx[0] * taps[u]
+                            + wx[1] * taps[u + 1]
+                            + wx[2] * taps[u + 2]
+                            + wx[3] * taps[u + 3],
+                    );
                 }
             }
             for j in (0..ys.len()).filter(|&j| want(i, j)) {
@@ -170,18 +195,28 @@ impl Window {
                     continue;
                 }
                 let mut s = Sums::default();
-                let mut k = 0;
-                for q in 0..side {
+                let vals = &mut scratch.row;
+                vals.resize(side, 0.0);
+                for (q, ar) in self.a.chunks_exact(side).enumerate() {
                     let base = (iy0 - r0) as usize + q;
-                    let v = (q as isize - hw) as f64;
+                    let rows = &h[base * side..(base + 4) * side];
+                    let (h0, h1, h2, h3) = (
+                        &rows[..side],
+                        &rows[side..2 * side],
+                        &rows[2 * side..3 * side],
+                        &rows[3 * side..],
+                    );
                     for u in 0..side {
-                        let mut val = 0.0;
-                        for t in 0..4 {
-                            val += wy[t] * h[(base + t) * side + u];
-                        }
-                        s.add(val - self.mean, self.a[k], (u as isize - hw) as f64, v);
-                        k += 1;
+                        vals[u] = (wy[0] * h0[u] + wy[1] * h1[u] + wy[2] * h2[u]) + wy[3] * h3[u]
+                            - self.mean;
                     }
+                    let r = row_sums(ar, vals, hw as f64);
+                    let v = (q as isize - hw) as f64;
+                    s.b += r[0];
+                    s.bu += r[1];
+                    s.bv += v * r[0];
+                    s.bb += r[2];
+                    s.ab += r[3];
                 }
                 // A nodata tap makes its samples NaN, and the sum of squares with them.
                 out[j * nx + i] = (!s.bb.is_nan()).then(|| self.finish(&s));
@@ -197,78 +232,70 @@ impl Window {
     /// field) still give the displacement at its centre, where a translation would give
     /// a gradient-weighted mean over the window.
     #[allow(clippy::needless_range_loop)]
-    pub fn least_squares_step(
-        &self,
-        b: &Image,
-        x: f64,
-        y: f64,
-        m: [f64; 4],
-        scratch: &mut Scratch,
-    ) -> Option<[f64; 6]> {
+    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
         let hw = self.hw;
         let side = self.side();
         let n = (side * side) as f64;
-        let rows = &mut scratch.rows;
-        rows.clear();
+        // One pass: the normal equations of the plane-removed Jacobian columns follow
+        // from the raw sums, `P` being a projection (`sum(p_r p_c) = sum(j_r j_c)` less
+        // the columns' plane fits; `sum(p_r e) = sum(j_r e)` less the fits against the
+        // residual's), so no row is stored and read again.
+        let mut sj = [[0.0f64; 3]; 6];
+        let mut jj = [[0.0f64; 6]; 6];
+        let mut je = [0.0f64; 6];
+        let mut se = [0.0f64; 3];
+        let mut k = 0;
         for v in -hw..=hw {
             for u in -hw..=hw {
                 let (uf, vf) = (u as f64, v as f64);
                 let px = x + uf + m[0] * uf + m[1] * vf;
                 let py = y + vf + m[2] * uf + m[3] * vf;
                 let [val, gx, gy] = b.cubic(px, py)?;
-                let k = rows.len();
-                rows.push((
-                    [gx, gy, gx * uf, gx * vf, gy * uf, gy * vf],
-                    self.a[k] - (val - self.mean),
-                ));
+                let j = [gx, gy, gx * uf, gx * vf, gy * uf, gy * vf];
+                let e = self.a[k] - (val - self.mean);
+                k += 1;
+                for r in 0..6 {
+                    sj[r][0] += j[r];
+                    sj[r][1] += j[r] * uf;
+                    sj[r][2] += j[r] * vf;
+                    je[r] += j[r] * e;
+                    for c in r..6 {
+                        jj[r][c] += j[r] * j[c];
+                    }
+                }
+                se[0] += e;
+                se[1] += e * uf;
+                se[2] += e * vf;
             }
         }
-        // Remove each Jacobian column's best plane; the residual needs none, as the
-        // projected columns are orthogonal to the plane.
-        let mut fit = [[0.0f64; 3]; 6];
-        for (k, (j, _)) in rows.iter().enumerate() {
-            let (u, v) = uv(k, side, hw);
-            for c in 0..6 {
-                fit[c][0] += j[c];
-                fit[c][1] += j[c] * u;
-                fit[c][2] += j[c] * v;
-            }
-        }
-        for f in &mut fit {
-            *f = [f[0] / n, f[1] / self.su2, f[2] / self.su2];
-        }
+        let fit =
+            |s: &[f64; 3], t: &[f64; 3]| s[0] * t[0] / n + (s[1] * t[1] + s[2] * t[2]) / self.su2;
         let mut h = [[0.0f64; 6]; 6];
         let mut g = [0.0f64; 6];
-        for (k, (j, e)) in rows.iter().enumerate() {
-            let (u, v) = uv(k, side, hw);
-            let mut p = [0.0; 6];
-            for c in 0..6 {
-                p[c] = j[c] - fit[c][0] - fit[c][1] * u - fit[c][2] * v;
-            }
-            for r in 0..6 {
-                g[r] += p[r] * e;
-                for c in r..6 {
-                    h[r][c] += p[r] * p[c];
-                }
-            }
-        }
         for r in 0..6 {
-            for c in 0..r {
-                h[r][c] = h[c][r];
+            g[r] = je[r] - fit(&sj[r], &se);
+            for c in r..6 {
+                h[r][c] = jj[r][c] - fit(&sj[r], &sj[c]);
+                h[c][r] = h[r][c];
             }
         }
         solve6(h, g)
     }
 
-    // NaN (an overflowed sum) must fail the tests too.
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn finish(&self, s: &Sums) -> f64 {
         let n = (self.side() * self.side()) as f64;
         let var = s.bb - s.b * s.b / n - (s.bu * s.bu + s.bv * s.bv) / self.su2;
+        self.finish_var(s.ab, var)
+    }
+
+    /// The NCC from the cross term and epoch 2's plane-removed sum of squares `var`.
+    // NaN (an overflowed sum) must fail the tests too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    fn finish_var(&self, ab: f64, var: f64) -> f64 {
         if !(var > 0.0) || !(self.norm > 0.0) {
             return 0.0;
         }
-        (s.ab / (self.norm * var.sqrt())).clamp(-1.0, 1.0)
+        (ab / (self.norm * var.sqrt())).clamp(-1.0, 1.0)
     }
 }
 
@@ -278,8 +305,149 @@ impl Window {
 pub(crate) struct Scratch {
     /// The horizontal pass of [`Window::ncc_block`], row-major, the window's width.
     h: Vec<f64>,
-    /// The Jacobian rows and residuals of [`Window::least_squares_step`].
-    rows: Vec<([f64; 6], f64)>,
+    /// One row of its vertical pass.
+    row: Vec<f64>,
+    /// One row of epoch 2's taps, as f64.
+    taps: Vec<f64>,
+}
+
+/// Epoch 2's sums over the window centred on each pixel, for the whole-pixel NCC:
+/// every candidate of every node reads them instead of summing its window again. The
+/// heights are taken relative to one offset (their mean), so that the sums of
+/// squares keep their precision; `NaN` where the window touches nodata, unset (NaN)
+/// where it leaves the grid.
+pub(crate) struct BoxSums {
+    /// `sum(b)`, `sum(u b)`, `sum(v b)`, `sum(b^2)` with `b` relative to `offset`.
+    s0: Vec<f64>,
+    su: Vec<f64>,
+    sv: Vec<f64>,
+    s2: Vec<f64>,
+    n: f64,
+    su2: f64,
+}
+
+impl BoxSums {
+    /// The sums of `img` over windows of side `2 hw + 1`: a pass along the rows and one
+    /// down the columns, each output summed on its own (no running sum carries
+    /// rounding from one pixel to the next).
+    pub fn of(img: &Image, hw: isize) -> BoxSums {
+        let (w, h) = (img.w, img.h);
+        let side = (2 * hw + 1) as usize;
+        let finite: Vec<f64> = img
+            .v
+            .iter()
+            .filter(|v| !v.is_nan())
+            .map(|&v| f64::from(v))
+            .collect();
+        let offset = if finite.is_empty() {
+            0.0
+        } else {
+            finite.iter().sum::<f64>() / finite.len() as f64
+        };
+        // Along the rows: [sum(b), sum(u b), sum(b^2)] centred on each column.
+        let rows: Vec<[f64; 3]> = img
+            .v
+            .par_chunks(w)
+            .flat_map_iter(|row| {
+                (0..w).map(move |x| {
+                    if x < hw as usize || x + hw as usize >= w {
+                        return [f64::NAN; 3];
+                    }
+                    let mut s = [0.0; 3];
+                    for (u, &v) in row[x - hw as usize..][..side].iter().enumerate() {
+                        let d = f64::from(v) - offset;
+                        let uf = (u as isize - hw) as f64;
+                        s[0] += d;
+                        s[1] += uf * d;
+                        s[2] += d * d;
+                    }
+                    s
+                })
+            })
+            .collect();
+        let cols: Vec<[f64; 4]> = (0..h)
+            .into_par_iter()
+            .flat_map_iter(|y| {
+                let rows = &rows;
+                (0..w).map(move |x| {
+                    if y < hw as usize || y + hw as usize >= h {
+                        return [f64::NAN; 4];
+                    }
+                    let mut s = [0.0; 4];
+                    for v in 0..side {
+                        let r = rows[(y - hw as usize + v) * w + x];
+                        let vf = (v as isize - hw) as f64;
+                        s[0] += r[0];
+                        s[1] += r[1];
+                        s[2] += vf * r[0];
+                        s[3] += r[2];
+                    }
+                    s
+                })
+            })
+            .collect();
+        BoxSums {
+            s0: cols.iter().map(|c| c[0]).collect(),
+            su: cols.iter().map(|c| c[1]).collect(),
+            sv: cols.iter().map(|c| c[2]).collect(),
+            s2: cols.iter().map(|c| c[3]).collect(),
+            n: (side * side) as f64,
+            su2: su2(hw),
+        }
+    }
+
+    /// The plane-removed sum of squares of the window centred on pixel `i`.
+    fn var(&self, i: usize) -> f64 {
+        let (b, bu, bv) = (self.s0[i], self.su[i], self.sv[i]);
+        self.s2[i] - b * b / self.n - (bu * bu + bv * bv) / self.su2
+    }
+}
+
+/// `sum(a b)` over one row, in four interleaved partial sums (a fixed order, whatever
+/// the row's length) so that the additions need not wait on each other.
+#[inline]
+fn dot(a: &[f64], b: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (a, b) in ac.zip(bc) {
+        for k in 0..4 {
+            acc[k] += a[k] * f64::from(b[k]);
+        }
+    }
+    for (k, (a, b)) in ar.iter().zip(br).enumerate() {
+        acc[k] += a * f64::from(*b);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// `[sum(d), sum(u d), sum(d^2), sum(a d)]` over one row of the window (`u` the
+/// column offset, `-hw..=hw`), in four interleaved partial sums (a fixed order) so that the
+/// additions need not wait on each other.
+#[inline]
+fn row_sums(a: &[f64], d: &[f64], hw: f64) -> [f64; 4] {
+    let mut acc = [[0.0f64; 4]; 4];
+    let n = a.len().min(d.len());
+    let (a, d) = (&a[..n], &d[..n]);
+    let u = |c: usize| c as f64 - hw;
+    let full = n / 4 * 4;
+    for c in (0..full).step_by(4) {
+        for k in 0..4 {
+            let x = d[c + k];
+            acc[0][k] += x;
+            acc[1][k] += u(c + k) * x;
+            acc[2][k] += x * x;
+            acc[3][k] += a[c + k] * x;
+        }
+    }
+    for (k, c) in (full..n).enumerate() {
+        let x = d[c];
+        acc[0][k] += x;
+        acc[1][k] += u(c) * x;
+        acc[2][k] += x * x;
+        acc[3][k] += a[c] * x;
+    }
+    acc.map(|s| (s[0] + s[1]) + (s[2] + s[3]))
 }
 
 /// The sums that make the NCC of a plane-removed `a` against `b` with `b`'s plane
@@ -291,17 +459,6 @@ struct Sums {
     bv: f64,
     bb: f64,
     ab: f64,
-}
-
-impl Sums {
-    #[inline]
-    fn add(&mut self, b: f64, a: f64, u: f64, v: f64) {
-        self.b += b;
-        self.bu += b * u;
-        self.bv += b * v;
-        self.bb += b * b;
-        self.ab += a * b;
-    }
 }
 
 /// The solution of `h x = g` by Gaussian elimination with partial pivoting; `None`
@@ -377,9 +534,99 @@ mod tests {
         let a = image(40, 40, bumps);
         let b = image(40, 40, |x, y| bumps(x, y) + 30.0 + 0.2 * x - 0.1 * y);
         let w = Window::at(&a, 20, 20, 7).unwrap();
-        let c = w.ncc_whole(&b, 20, 20).unwrap();
+        let boxes = BoxSums::of(&b, 7);
+        let c = w.ncc_whole(&b, &boxes, 20, 20).unwrap();
         assert!((c - 1.0).abs() < 1e-9, "{c}");
-        assert!(w.ncc_whole(&b, 22, 20).unwrap() < 0.9);
+        assert!(w.ncc_whole(&b, &boxes, 22, 20).unwrap() < 0.9);
+    }
+
+    /// The NCC of `w` against `b` sampled at `(x + u, y + v)` by `sample`, summed
+    /// directly: the plane-removed correlation the fast paths must reproduce.
+    fn direct_ncc(w: &Window, sample: impl Fn(isize, isize) -> Option<f64>) -> Option<f64> {
+        let hw = w.hw;
+        let mut s = Sums::default();
+        let mut k = 0;
+        for v in -hw..=hw {
+            for u in -hw..=hw {
+                let d = sample(u, v)? - w.mean;
+                let (uf, vf) = (u as f64, v as f64);
+                s.b += d;
+                s.bu += d * uf;
+                s.bv += d * vf;
+                s.bb += d * d;
+                s.ab += w.a[k] * d;
+                k += 1;
+            }
+        }
+        Some(w.finish(&s))
+    }
+
+    #[test]
+    fn window_sums_give_the_nccs_of_windows_summed_one_by_one() {
+        let a = image(40, 40, bumps);
+        let mut b = image(40, 40, |x, y| bumps(x - 1.0, y + 2.0) + 300.0 + 0.3 * x);
+        b.v[5 * 40 + 30] = f32::NAN;
+        let boxes = BoxSums::of(&b, 7);
+        let w = Window::at(&a, 20, 20, 7).unwrap();
+        for (cx, cy) in [
+            (20, 20),
+            (21, 18),
+            (17, 23),
+            (28, 12),
+            (7, 7),
+            (6, 20),
+            (33, 33),
+        ] {
+            let fast = w.ncc_whole(&b, &boxes, cx, cy);
+            let direct = direct_ncc(&w, |u, v| {
+                Some(f64::from(b.at(cx + u, cy + v))).filter(|s| !s.is_nan())
+            });
+            match (fast, direct) {
+                (Some(f), Some(d)) => assert!((f - d).abs() < 1e-9, "{cx},{cy}: {f} {d}"),
+                (f, d) => assert_eq!(f.is_some(), d.is_some(), "{cx},{cy}"),
+            }
+        }
+        // The hole at (30, 5) and the grid's edge.
+        assert!(w.ncc_whole(&b, &boxes, 28, 12).is_none());
+        assert!(w.ncc_whole(&b, &boxes, 6, 20).is_none());
+        assert!(w.ncc_whole(&b, &boxes, 21, 18).is_some());
+    }
+
+    #[test]
+    fn a_block_of_shifted_windows_gives_the_nccs_of_windows_sampled_one_by_one() {
+        let a = image(40, 40, bumps);
+        let mut b = image(40, 40, |x, y| bumps(x - 0.37, y + 0.21) + 50.0);
+        b.v[34 * 40 + 12] = f32::NAN;
+        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let mut scratch = Scratch::default();
+        for (x, y, s) in [(20.0, 20.0, 0.5), (20.35, 19.8, 0.05), (11.2, 24.9, 0.25)] {
+            let xs = [x - s, x, x + s];
+            let ys = [y - s, y, y + s];
+            let want = |i: usize, j: usize| (i + j) % 4 != 1;
+            let mut out = [Some(f64::NAN); 9];
+            w.ncc_block(&b, &xs, &ys, want, &mut out, &mut scratch);
+            for j in 0..3 {
+                for i in 0..3 {
+                    let got = out[j * 3 + i];
+                    if !want(i, j) {
+                        assert!(got.unwrap().is_nan(), "untouched");
+                        continue;
+                    }
+                    let direct = direct_ncc(&w, |u, v| {
+                        b.cubic(xs[i] + u as f64, ys[j] + v as f64).map(|c| c[0])
+                    });
+                    match (got, direct) {
+                        (Some(g), Some(d)) => assert!((g - d).abs() < 1e-9, "{x},{y}: {g} {d}"),
+                        (g, d) => assert_eq!(g.is_some(), d.is_some(), "{x},{y} {i} {j}"),
+                    }
+                }
+            }
+        }
+        // Windows whose taps reach the hole at (12, 34) or the edge have none.
+        assert!(w.ncc_at(&b, 11.2, 28.9, &mut scratch).is_none());
+        assert!(w.ncc_at(&b, 7.5, 20.0, &mut scratch).is_none());
+        assert!(w.ncc_at(&b, 8.0, 20.0, &mut scratch).is_some());
+        assert!(w.ncc_at(&b, 20.35, 19.8, &mut scratch).is_some());
     }
 
     #[test]
@@ -390,7 +637,7 @@ mod tests {
         let w = Window::at(&a, 30, 30, 7).unwrap();
         let (mut x, mut y, mut m) = (30.6, 30.0, [0.0; 4]);
         for _ in 0..8 {
-            let s = w.least_squares_step(&b, x, y, m, &mut Scratch::default()).unwrap();
+            let s = w.least_squares_step(&b, x, y, m).unwrap();
             x += s[0];
             y += s[1];
             for i in 0..4 {
@@ -411,7 +658,7 @@ mod tests {
         let w = Window::at(&a, 20, 20, 7).unwrap();
         let (mut x, mut y, mut m) = (20.0, 20.0, [0.0; 4]);
         for _ in 0..6 {
-            let s = w.least_squares_step(&b, x, y, m, &mut Scratch::default()).unwrap();
+            let s = w.least_squares_step(&b, x, y, m).unwrap();
             x += s[0];
             y += s[1];
             for i in 0..4 {

@@ -53,8 +53,10 @@ impl Volume<'_> {
     pub fn aggregate(&self, p1: f32, p2: f32) -> Vec<f32> {
         let nl = self.labels();
         let mut total = vec![0.0f32; self.nx * self.ny * nl];
+        // One buffer for the 8 paths: each overwrites every node's costs.
+        let mut path = vec![0.0f32; self.nx * self.ny * nl];
         for &(dx, dy) in &DIRECTIONS {
-            let path = self.direction(dx, dy, p1, p2);
+            self.direction(dx, dy, p1, p2, &mut path);
             total
                 .par_chunks_mut(nl * self.nx)
                 .zip(path.par_chunks(nl * self.nx))
@@ -63,11 +65,10 @@ impl Volume<'_> {
         total
     }
 
-    /// The path costs along `(dx, dy)`.
-    fn direction(&self, dx: isize, dy: isize, p1: f32, p2: f32) -> Vec<f32> {
+    /// The path costs along `(dx, dy)`, into `out` (every node's costs are written).
+    fn direction(&self, dx: isize, dy: isize, p1: f32, p2: f32, out: &mut [f32]) {
         let nl = self.labels();
         let (nx, ny) = (self.nx, self.ny);
-        let mut out = vec![0.0f32; nx * ny * nl];
         if dy == 0 {
             // Each row is a set of independent paths.
             out.par_chunks_mut(nx * nl)
@@ -88,7 +89,7 @@ impl Volume<'_> {
                         prev = Some((n, cur));
                     }
                 });
-            return out;
+            return;
         }
         let rows: Vec<usize> = if dy > 0 {
             (0..ny).collect()
@@ -118,7 +119,6 @@ impl Volume<'_> {
             out[l * nx * nl..(l + 1) * nx * nl].copy_from_slice(&row);
             prev_row = Some(row);
         }
-        out
     }
 
     /// The path cost at node `n` from the previous node's path cost `q = (node, costs)`.

@@ -73,7 +73,7 @@ impl Refiner {
                 let xs: [f64; 3] = std::array::from_fn(|i| at(pos(i, 1)).0);
                 let ys: [f64; 3] = std::array::from_fn(|j| at(pos(1, j)).1);
                 let mut out = [None; 9];
-                w.ncc_block(b, &xs, &ys, &want, &mut out, &mut self.scratch);
+                w.ncc_block(b, &xs, &ys, want, &mut out, &mut self.scratch);
                 let mut moved = None;
                 for j in 0..3 {
                     for i in 0..3 {
@@ -109,7 +109,7 @@ impl Refiner {
         let (mut lx, mut ly, mut m) = (x, y, [0.0f64; 4]);
         let mut converged = false;
         for _ in 0..10 {
-            let Some(s) = w.least_squares_step(b, lx, ly, m, &mut self.scratch) else {
+            let Some(s) = w.least_squares_step(b, lx, ly, m) else {
                 break;
             };
             lx += s[0];
