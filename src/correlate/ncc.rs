@@ -239,35 +239,92 @@ impl Window {
         // One pass: the normal equations of the plane-removed Jacobian columns follow
         // from the raw sums, `P` being a projection (`sum(p_r p_c) = sum(j_r j_c)` less
         // the columns' plane fits; `sum(p_r e) = sum(j_r e)` less the fits against the
-        // residual's), so no row is stored and read again.
-        let mut sj = [[0.0f64; 3]; 6];
-        let mut jj = [[0.0f64; 6]; 6];
-        let mut je = [0.0f64; 6];
-        let mut se = [0.0f64; 3];
+        // residual's), so no row is stored and read again. Every column is a gradient
+        // component times 1, u or v, so every sum is one of a few quantities (the
+        // gradient, its products, its products with the residual) times `u^p v^q`:
+        // those are summed along each row in powers of u, then down the rows in
+        // powers of v.
+        let mut tg = [[[0.0f64; 3]; 3]; 2];
+        let mut tp = [[[0.0f64; 3]; 3]; 3];
+        let mut tq = [[[0.0f64; 2]; 2]; 2];
+        let mut te = [[0.0f64; 2]; 2];
         let mut k = 0;
         for v in -hw..=hw {
+            let vf = v as f64;
+            let mut rg = [[0.0f64; 3]; 2];
+            let mut rp = [[0.0f64; 3]; 3];
+            let mut rq = [[0.0f64; 2]; 2];
+            let mut re = [0.0f64; 2];
             for u in -hw..=hw {
-                let (uf, vf) = (u as f64, v as f64);
+                let uf = u as f64;
+                let u2 = uf * uf;
                 let px = x + uf + m[0] * uf + m[1] * vf;
                 let py = y + vf + m[2] * uf + m[3] * vf;
                 let [val, gx, gy] = b.cubic(px, py)?;
-                let j = [gx, gy, gx * uf, gx * vf, gy * uf, gy * vf];
                 let e = self.a[k] - (val - self.mean);
                 k += 1;
-                for r in 0..6 {
-                    sj[r][0] += j[r];
-                    sj[r][1] += j[r] * uf;
-                    sj[r][2] += j[r] * vf;
-                    je[r] += j[r] * e;
-                    for c in r..6 {
-                        jj[r][c] += j[r] * j[c];
+                let gr = [gx, gy];
+                let pr = [gx * gx, gx * gy, gy * gy];
+                let qr = [gx * e, gy * e];
+                for c in 0..2 {
+                    rg[c][0] += gr[c];
+                    rg[c][1] += gr[c] * uf;
+                    rg[c][2] += gr[c] * u2;
+                    rq[c][0] += qr[c];
+                    rq[c][1] += qr[c] * uf;
+                }
+                for c in 0..3 {
+                    rp[c][0] += pr[c];
+                    rp[c][1] += pr[c] * uf;
+                    rp[c][2] += pr[c] * u2;
+                }
+                re[0] += e;
+                re[1] += e * uf;
+            }
+            let vq = [1.0, vf, vf * vf];
+            for p in 0..3 {
+                for q in 0..3 - p {
+                    for c in 0..2 {
+                        tg[c][p][q] += rg[c][p] * vq[q];
+                    }
+                    for c in 0..3 {
+                        tp[c][p][q] += rp[c][p] * vq[q];
                     }
                 }
-                se[0] += e;
-                se[1] += e * uf;
-                se[2] += e * vf;
+            }
+            for p in 0..2 {
+                for q in 0..2 - p {
+                    for c in 0..2 {
+                        tq[c][p][q] += rq[c][p] * vq[q];
+                    }
+                    te[p][q] += re[p] * vq[q];
+                }
             }
         }
+        // Column r of the Jacobian: gradient component COLS[r].0 times u^p v^q with
+        // [p, q] = COLS[r].1; the plane basis 1, u, v as powers.
+        const COLS: [(usize, [usize; 2]); 6] = [
+            (0, [0, 0]),
+            (1, [0, 0]),
+            (0, [1, 0]),
+            (0, [0, 1]),
+            (1, [1, 0]),
+            (1, [0, 1]),
+        ];
+        const BASIS: [[usize; 2]; 3] = [[0, 0], [1, 0], [0, 1]];
+        let sj: [[f64; 3]; 6] = std::array::from_fn(|r| {
+            let (c, [p, q]) = COLS[r];
+            std::array::from_fn(|t| tg[c][p + BASIS[t][0]][q + BASIS[t][1]])
+        });
+        let je: [f64; 6] = std::array::from_fn(|r| {
+            let (c, [p, q]) = COLS[r];
+            tq[c][p][q]
+        });
+        let se: [f64; 3] = std::array::from_fn(|t| te[BASIS[t][0]][BASIS[t][1]]);
+        let jj = |r: usize, c: usize| {
+            let ((cr, [pr, qr]), (cc, [pc, qc])) = (COLS[r], COLS[c]);
+            tp[cr + cc][pr + pc][qr + qc]
+        };
         let fit =
             |s: &[f64; 3], t: &[f64; 3]| s[0] * t[0] / n + (s[1] * t[1] + s[2] * t[2]) / self.su2;
         let mut h = [[0.0f64; 6]; 6];
@@ -275,7 +332,7 @@ impl Window {
         for r in 0..6 {
             g[r] = je[r] - fit(&sj[r], &se);
             for c in r..6 {
-                h[r][c] = jj[r][c] - fit(&sj[r], &sj[c]);
+                h[r][c] = jj(r, c) - fit(&sj[r], &sj[c]);
                 h[c][r] = h[r][c];
             }
         }
