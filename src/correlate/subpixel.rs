@@ -8,9 +8,13 @@
 //! position reached twice is the same number both times. A position evaluated before
 //! (by an earlier climb of the same step, or by a coarser step) cannot beat the best
 //! match found, which has already been compared with it, so it is not evaluated again:
-//! the result is the one of evaluating every neighbour of every climb, for a third of
-//! the windows. The 8 neighbours of a climb are evaluated as one block, so they share
-//! their 3 horizontal interpolation passes ([`Window::ncc_block`]).
+//! the result is the one of evaluating every neighbour of every climb, for about 70% of
+//! the windows (5.7 a climb instead of 8 on the pairs of
+//! `benches/correlation_compare.py`). The neighbours of a climb are evaluated as one
+//! block, so they share their 3 horizontal interpolation passes
+//! ([`Window::ncc_block`]): the interpolation's weights are computed once per axis
+//! instead of once per sample, and a tap row is filtered once for the 3 rows of
+//! centres instead of once per window.
 
 use super::image::Image;
 use super::ncc::{Scratch, Window};

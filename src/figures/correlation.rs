@@ -234,7 +234,7 @@ mod tests {
         assert_eq!(rows[0].pair, "dunes");
         assert_eq!(rows[0].method, "dunetess");
         assert_eq!(rows[0].rms_px, 0.03932);
-        assert_eq!(rows[5].seconds, 149.799);
+        assert_eq!(rows[5].seconds, 155.446);
     }
 
     #[test]
