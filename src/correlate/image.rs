@@ -54,7 +54,7 @@ impl Image {
     /// sub-pixel estimates toward whole pixels.
     #[inline]
     pub fn cubic(&self, x: f64, y: f64) -> Option<[f64; 3]> {
-        let (fx, fy) = (libm::floor(x), libm::floor(y));
+        let (fx, fy) = (floor(x), floor(y));
         let (tx, ty) = (x - fx, y - fy);
         let (ix, iy) = (fx as isize - 1, fy as isize - 1);
         if ix < 0 || iy < 0 || ix as usize + 4 > self.w || iy as usize + 4 > self.h {
@@ -82,18 +82,33 @@ impl Image {
     }
 }
 
+/// `floor(x)`, exact for the sample positions (far below 2^52 in magnitude), and
+/// inlined: it runs for every interpolated sample, where a library floor is a call.
+#[inline]
+pub(crate) fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// Catmull-Rom weights of the taps at -1, 0, 1, 2 for fraction `t`.
+#[inline]
+pub(crate) fn keys_weights(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        0.5 * (-t3 + 2.0 * t2 - t),
+        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
+        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
+        0.5 * (t3 - t2),
+    ]
+}
+
 /// Catmull-Rom weights of the taps at -1, 0, 1, 2 for fraction `t`, and their
 /// derivatives in `t`.
 #[inline]
 fn keys(t: f64) -> ([f64; 4], [f64; 4]) {
     let t2 = t * t;
-    let t3 = t2 * t;
-    let w = [
-        0.5 * (-t3 + 2.0 * t2 - t),
-        0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
-        0.5 * (-3.0 * t3 + 4.0 * t2 + t),
-        0.5 * (t3 - t2),
-    ];
+    let w = keys_weights(t);
     let g = [
         0.5 * (-3.0 * t2 + 4.0 * t - 1.0),
         0.5 * (9.0 * t2 - 10.0 * t),
@@ -158,6 +173,23 @@ mod tests {
         img.v[3 * 8 + 4] = f32::NAN;
         assert!(img.cubic(3.5, 3.5).is_none());
         assert!(img.cubic(1.5, 1.5).is_some());
+    }
+
+    #[test]
+    fn floor_matches_libm_on_both_sides_of_zero() {
+        for x in [
+            -2.5,
+            -2.0,
+            -1e-12,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            7.999_999,
+            1e9 + 0.5,
+        ] {
+            assert_eq!(floor(x), libm::floor(x), "{x}");
+        }
     }
 
     #[test]
