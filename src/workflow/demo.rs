@@ -10,7 +10,9 @@
 //!    the migration of the large dunes ([`crate::terrain::synth::Truth::displacement`]),
 //!    and the spec has no small dunes riding on them, so the pattern a correlation window
 //!    sees moves as the truth says (small dunes migrate faster than their hosts, and
-//!    with them the truth would not be what a window measures).
+//!    with them the truth would not be what a window measures). The error is also split
+//!    into its parts across and along the crests: along straight crests a window cannot
+//!    see the motion (docs/workflow.md says what that does to the demo's figures).
 //! 4. Where OpenGL opens, every result scene is drawn on the GPU path too and checked
 //!    against the oracle stage by stage and by image (`check::run`); the images go to
 //!    `OUT/gpu/`.
@@ -76,6 +78,13 @@ pub struct TruthError {
     pub valid: usize,
     /// RMS of the vector error over those, metres.
     pub rms_m: f64,
+    /// RMS of its component across the crests (along the crest normal of the train that
+    /// dominates the node), metres: the motion a window sees as its dunes' flanks move.
+    pub rms_across_m: f64,
+    /// RMS of its component along the crests, metres: where crests run straight across
+    /// a window, a shift along them leaves the window unchanged (the aperture problem),
+    /// so this part is set by what little else the window holds.
+    pub rms_along_m: f64,
     /// Its mean east and north components (the bias), metres.
     pub bias_m: [f64; 2],
     /// Share of them more than one DEM cell off.
@@ -224,6 +233,8 @@ fn against_truth(
     let (w, h) = (ch.width, ch.height);
     let (mut n_truth, mut n_valid, mut beyond) = (0usize, 0usize, 0usize);
     let (mut sq, mut be, mut bn) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut sq_across, mut sq_along) = (0.0f64, 0.0f64);
+    let mid = 0.5 * (k + l - 2) as f64;
     let mut lengths = Vec::new();
     for j in 0..h {
         for i in 0..w {
@@ -243,6 +254,9 @@ fn against_truth(
             n_valid += 1;
             let (de, dn) = (e - tx, n - ty);
             sq += de * de + dn * dn;
+            let [across, along] = split([de, dn], crest_normal(&survey.truth, mid, x, y));
+            sq_across += across * across;
+            sq_along += along * along;
             be += de;
             bn += dn;
             beyond += usize::from((de * de + dn * dn).sqrt() > opts.resolution);
@@ -256,10 +270,34 @@ fn against_truth(
         truth_nodes: n_truth,
         valid: n_valid,
         rms_m: (sq / nv).sqrt(),
+        rms_across_m: (sq_across / nv).sqrt(),
+        rms_along_m: (sq_along / nv).sqrt(),
         bias_m: [be / nv, bn / nv],
         beyond_1px: beyond as f64 / nv,
         truth_median_m: lengths.get(lengths.len() / 2).copied().unwrap_or(f64::NAN),
     })
+}
+
+/// The unit crest normal, `[east, north]`, of the large train with the largest amplitude
+/// at local `(x, y)` at time `time` (the train the truth there is mostly made of).
+fn crest_normal(truth: &crate::terrain::synth::Truth, time: f64, x: f64, y: f64) -> [f64; 2] {
+    let amps = truth.amplitudes(time, x, y);
+    let large = truth
+        .trains
+        .iter()
+        .filter(|t| t.kind == crate::terrain::synth::TrainKind::Large);
+    let dominant = large
+        .zip(&amps)
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0.0, |(t, _)| t.direction.to_radians());
+    [libm::cos(dominant), libm::sin(dominant)]
+}
+
+/// The components of `error` (`[east, north]`) along the unit crest normal `normal` and
+/// along the crest (the normal turned a quarter counter-clockwise).
+fn split(error: [f64; 2], normal: [f64; 2]) -> [f64; 2] {
+    let ([e, n], [kx, ky]) = (error, normal);
+    [e * kx + n * ky, n * kx - e * ky]
 }
 
 /// Scene `name` of `dir` on both paths; the GPU's image, the difference and the FLIP map
@@ -360,15 +398,19 @@ fn report(
          migration, energy-weighted where two trains overlap) sampled bilinearly from its \
          {} m grid, against the correlation's `east`/`north`. Only nodes where the truth is \
          defined (the summed dune amplitude is at least 1 m) count; \"valid\" is the share of \
-         them the correlation kept. One pixel is {} m.\n\n\
-         | epochs | truth nodes | valid | truth median (m) | RMS error (m) | RMS error (px) | bias east, north (m) | more than 1 px off |\n\
-         | --- | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+         them the correlation kept. One pixel is {} m. The error is also split into its \
+         component across the crests (along the crest normal of the train that dominates \
+         the node) and along them: where crests run straight through a window, a shift \
+         along them leaves the window unchanged, so the second is what the window could \
+         not see.\n\n\
+         | epochs | truth nodes | valid | truth median (m) | RMS error (m) | RMS error (px) | across the crests (m) | along the crests (m) | bias east, north (m) | more than 1 px off |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
         spec.truth_cell, opts.resolution
     );
     for t in &o.truth {
         let _ = writeln!(
             s,
-            "| {} to {} | {} | {:.1}% | {:.2} | {:.3} | {:.3} | {:.3}, {:.3} | {:.2}% |",
+            "| {} to {} | {} | {:.1}% | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3}, {:.3} | {:.2}% |",
             t.interval.0,
             t.interval.1,
             t.truth_nodes,
@@ -376,6 +418,8 @@ fn report(
             t.truth_median_m,
             t.rms_m,
             t.rms_m / opts.resolution,
+            t.rms_across_m,
+            t.rms_along_m,
             t.bias_m[0],
             t.bias_m[1],
             100.0 * t.beyond_1px,
@@ -442,4 +486,44 @@ fn report(
     }
     let _ = writeln!(s, "| the whole demo | {total_s:.2} |");
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_splits_into_across_and_along_the_crests_without_loss() {
+        let normal = [libm::cos(0.7), libm::sin(0.7)];
+        let [across, along] = split([3.0 * normal[0], 3.0 * normal[1]], normal);
+        assert!((across - 3.0).abs() < 1e-12 && along.abs() < 1e-12);
+        let [across, along] = split([-2.0 * normal[1], 2.0 * normal[0]], normal);
+        assert!(across.abs() < 1e-12 && (along - 2.0).abs() < 1e-12);
+        let e = [1.3, -0.4];
+        let [a, b] = split(e, normal);
+        assert!((a * a + b * b - (e[0] * e[0] + e[1] * e[1])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_crest_normal_is_the_dominant_trains() {
+        let truth = crate::terrain::synth::Truth::new(&spec().unwrap());
+        let mut seen = [false; 2];
+        for j in 0..40 {
+            for i in 0..60 {
+                let (x, y) = (10.0 * i as f64 + 5.0, 10.0 * j as f64 + 5.0);
+                let amps = truth.amplitudes(0.5, x, y);
+                if amps[0] == amps[1] {
+                    continue;
+                }
+                let k = usize::from(amps[1] > amps[0]);
+                let d = truth.trains[k].direction.to_radians();
+                assert_eq!(
+                    crest_normal(&truth, 0.5, x, y),
+                    [libm::cos(d), libm::sin(d)]
+                );
+                seen[k] = true;
+            }
+        }
+        assert_eq!(seen, [true, true], "both trains dominate somewhere");
+    }
 }
