@@ -29,10 +29,18 @@ use crate::terrain::{Extent, read_points, trim};
 pub type CorrelateSettings = CorrelateOptions;
 
 /// The correlation settings the pipeline uses unless told otherwise: windows of 31
-/// pixels (62 m at a 2 m DEM), a quarter of the shortest wavelength the synthetic large
-/// dunes have, so a window sees a dune's flank and not a plane; a search of 12 pixels
-/// (24 m at 2 m, two intervals of the fastest synthetic large dunes); and a node every
-/// 4 pixels. The rest is [`CorrelateOptions::default`].
+/// pixels (62 m at a 2 m DEM), a search of 12 pixels (24 m at 2 m, two intervals of the
+/// fastest synthetic large dunes) and a node every 4 pixels. The rest is
+/// [`CorrelateOptions::default`].
+///
+/// The window does not resolve the demo's 260 to 380 m dunes (docs/workflow.md, "Why
+/// the demo's correlation fails"): on a dune's long stoss flank a 62 m window is close
+/// to a quadratic, and a shifted quadratic differs from itself by a plane, which the
+/// plane-removed NCC discards; along straight crests nothing changes at all. Windows of
+/// 71 to 81 px cut the error across the crests by a factor of about 3 but leave the
+/// error along them, keep a half to a third as many nodes on the demo's 600 x 400 m
+/// grid and take several times as long, so 31 stays the default until the correlation
+/// flags the nodes it cannot resolve.
 #[must_use]
 pub fn default_correlate() -> CorrelateOptions {
     CorrelateOptions {
