@@ -25,10 +25,7 @@ fn camera(eye: Vec3) -> (Mat4, Mat4) {
 
 fn render(layer: &GlyphLayer) -> Framebuffer {
     let mut fb = Framebuffer::new(VIEWPORT[0], VIEWPORT[1], BACKGROUND).unwrap();
-    let program = layer.program();
-    for state in layer.states() {
-        pipeline::draw(&mut fb, &state, &layer.draw(&program));
-    }
+    dunetess::render::draw_glyphs(&mut fb, layer);
     fb
 }
 

@@ -6,6 +6,7 @@
 //! The GPU path ([`crate::gpu::scene`]) draws the same prepared layers; the two differ
 //! only in who runs the stages, and [`crate::check`] puts them side by side.
 
+use crate::glyph::GlyphLayer;
 use crate::layers::Layers;
 use crate::pipeline::{self, Draw, PolygonMode, State, Stats};
 use crate::raster::Framebuffer;
@@ -47,12 +48,20 @@ pub fn render(scene: &Scene, layers: Layers<'_>) -> CpuFrame {
         stats += pipeline::draw(&mut framebuffer, &layer.state(), &layer.draw(&program));
     }
     if let Some(layer) = layers.glyphs {
-        let program = layer.program();
-        for state in layer.states() {
-            stats += pipeline::draw(&mut framebuffer, &state, &layer.draw(&program));
-        }
+        stats += draw_glyphs(&mut framebuffer, layer);
     }
     CpuFrame { framebuffer, stats }
+}
+
+/// A placed glyph layer drawn into `fb` with each of its passes
+/// ([`GlyphLayer::states`]).
+pub fn draw_glyphs(fb: &mut Framebuffer, layer: &GlyphLayer) -> Stats {
+    let program = layer.program();
+    let mut stats = Stats::default();
+    for state in layer.states() {
+        stats += pipeline::draw(fb, &state, &layer.draw(&program));
+    }
+    stats
 }
 
 /// The surface's overlays over it: each set of outlines, then the wireframe (the

@@ -5,14 +5,12 @@ use std::path::Path;
 
 use super::BACKGROUND;
 use crate::glyph::GlyphLayer;
-use crate::pipeline;
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
 
 /// The dune field seen obliquely through an orthographic camera (its scale is the same
-/// everywhere, so halving the view's height zooms in by exactly two); power-of-two
-/// spacing.
-const DUNES_SCENE: &str = r#"
+/// everywhere, so halving the view's height zooms in by exactly two).
+const DUNES_VIEW: &str = r#"
 [image]
 width = 420
 height = 315
@@ -24,7 +22,10 @@ target = [0.0, 3.0, 0.0]
 height = 64.0
 near = 1.0
 far = 400.0
+"#;
 
+/// The dune field's glyph layer of the figures that show it; power-of-two spacing.
+pub(super) const DUNES_GLYPHS: &str = r#"
 [glyphs]
 field = { analytic = "dunes", size = [96, 96], rect = [-48.0, -48.0, 48.0, 48.0] }
 spacing_mode = "power_of_two"
@@ -34,8 +35,10 @@ lod_factor = 3.0
 "#;
 
 pub(super) fn dunes_scene() -> Scene {
-    Scene::parse(DUNES_SCENE, Path::new("<glyph figures: dunes>"))
-        .expect("the built-in dunes scene parses")
+    parse_scene(
+        &format!("{DUNES_VIEW}{DUNES_GLYPHS}"),
+        "<glyph figures: dunes>",
+    )
 }
 
 /// A built-in figure scene from its text.
@@ -49,25 +52,21 @@ fn prepare(scene: &Scene) -> GlyphLayer {
         .expect("the built-in scenes have a glyph layer")
 }
 
-/// The scene's glyph field, loaded as the glyph program reads it.
-pub(super) fn field(scene: &Scene) -> crate::field::Field {
+/// The scene's glyph layer settings and field, loaded as the glyph program reads them.
+pub(super) fn settings(scene: &Scene) -> crate::glyph::GlyphSettings {
     crate::glyph::GlyphSettings::from_scene(scene)
         .expect("the built-in scenes' glyphs load")
         .expect("the built-in scenes have a glyph layer")
-        .field
+}
+
+/// The scene's glyph field.
+pub(super) fn field(scene: &Scene) -> crate::field::Field {
+    settings(scene).field
 }
 
 pub(super) fn render_scene(scene: &Scene) -> (Framebuffer, GlyphLayer) {
     let layer = prepare(scene);
     let mut fb = Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
-    draw_layer(&mut fb, &layer);
+    crate::render::draw_glyphs(&mut fb, &layer);
     (fb, layer)
-}
-
-/// Draws a placed layer with its passes ([`GlyphLayer::states`]), as the oracle does.
-pub(super) fn draw_layer(fb: &mut Framebuffer, layer: &GlyphLayer) {
-    let program = layer.program();
-    for state in layer.states() {
-        pipeline::draw(fb, &state, &layer.draw(&program));
-    }
 }

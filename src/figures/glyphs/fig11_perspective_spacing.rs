@@ -6,17 +6,18 @@
 use glam::{Vec3, Vec4};
 use tiny_skia::Pixmap;
 
-use super::dune_field::{draw_layer, field, parse_scene, render_scene};
-use super::{BACKGROUND, MARGIN, TEXT, TEXT_LINE, canvas, paste};
+use super::dune_field::{DUNES_GLYPHS, parse_scene, render_scene, settings};
+use super::{BACKGROUND, MARGIN, TEXT, TEXT_LINE, canvas, framed};
 use crate::figures::CanvasSize;
-use crate::figures::draw::{GREY, INK};
+use crate::figures::draw::INK;
 use crate::glyph::placement::length;
-use crate::glyph::{GlyphInstance, GlyphLayer, SIZE_PER_SPACING};
+use crate::glyph::{GlyphInstance, GlyphLayer, GlyphSettings, SIZE_PER_SPACING};
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
 
-/// Low over the dune field, looking towards its far edge.
-const SCENE: &str = r#"
+/// Low over the dune field, looking towards its far edge (the glyphs of
+/// [`DUNES_GLYPHS`]).
+const VIEW: &str = r#"
 [image]
 width = 420
 height = 315
@@ -26,24 +27,19 @@ eye = [0.0, -62.0, 12.0]
 target = [0.0, 6.0, 0.0]
 near = 1.0
 far = 400.0
-
-[glyphs]
-field = { analytic = "dunes", size = [96, 96], rect = [-48.0, -48.0, 48.0, 48.0] }
-spacing_mode = "power_of_two"
-goal_spacing = 22.0
-length_scale = 2.5
-lod_factor = 3.0
 "#;
 
 /// Every point of the lattice of the layer's reference spacing whose centre is in front
 /// of the near plane and within the image, with the size that spacing gives.
 fn one_spacing(scene: &Scene, layer: &GlyphLayer) -> GlyphLayer {
-    let f = field(scene);
+    let GlyphSettings {
+        field: f, params, ..
+    } = settings(scene);
     let s = layer.spacing;
     let [x0, y0, x1, y1] = f.rect();
     let u = &layer.uniforms;
     let m = u.proj * u.view;
-    let length_scale = 2.5;
+    let length_scale = params.length_scale;
     let mut instances = Vec::new();
     let n = ((x1 - x0) / s) as u32;
     for j in 0..=n {
@@ -60,7 +56,7 @@ fn one_spacing(scene: &Scene, layer: &GlyphLayer) -> GlyphLayer {
                 dir_and_scale: Vec3::new(dx * length_scale, dy * length_scale, 0.0),
                 color_value: length(dx, dy),
                 certainty_value: 1.0,
-                size: s * SIZE_PER_SPACING,
+                size: params.global_scale * s * SIZE_PER_SPACING,
             });
         }
     }
@@ -105,30 +101,28 @@ fn nearest_p5(layer: &GlyphLayer) -> f32 {
 /// Fig. 11: (a) one world spacing, (b) the local scale, with the glyph counts and the
 /// 5th percentile of the neighbour distances against the goal.
 pub(super) fn render() -> Result<Pixmap, CanvasSize> {
-    let scene = parse_scene(SCENE, "<glyph figures: perspective>");
+    let scene = parse_scene(
+        &format!("{VIEW}{DUNES_GLYPHS}"),
+        "<glyph figures: perspective>",
+    );
     let (after_fb, after) = render_scene(&scene);
     let before = one_spacing(&scene, &after);
     let mut before_fb =
         Framebuffer::new(scene.image.width, scene.image.height, BACKGROUND).unwrap();
-    draw_layer(&mut before_fb, &before);
+    crate::render::draw_glyphs(&mut before_fb, &before);
     let (w, h) = (scene.image.width as f32, scene.image.height as f32);
     let top = MARGIN + TEXT_LINE;
     let cw = MARGIN + 2.0 * (w + MARGIN);
     let ch = top + h + MARGIN + TEXT_LINE;
     let mut c = canvas(cw as u32, ch as u32)?;
-    let goal = 22.0;
+    let goal = settings(&scene).params.goal_spacing;
     let panels = [
         (&before_fb, &before, "(a) one world spacing"),
         (&after_fb, &after, "(b) spacing from the local scale"),
     ];
     for (k, (fb, layer, title)) in panels.into_iter().enumerate() {
         let x = MARGIN + k as f32 * (w + MARGIN);
-        paste(&mut c, fb, x, top);
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            GREY,
-            1.0,
-        );
+        framed(&mut c, fb, x, top);
         c.text(x, MARGIN, TEXT, title, INK);
         let note = format!(
             "{} glyphs, 5th pct. gap {:.2} goal",

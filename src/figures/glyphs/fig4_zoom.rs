@@ -7,10 +7,10 @@ use tiny_skia::Pixmap;
 
 use super::dune_field::{dunes_scene, render_scene};
 use super::stages::world_to_window;
-use super::{BACKGROUND, COLORBAR_ROOM, MARGIN, TEXT, TEXT_LINE, canvas, colorbar, paste};
+use super::{BACKGROUND, COLORBAR_ROOM, MARGIN, TEXT, TEXT_LINE, canvas, colorbar, framed};
 use crate::color::to_u8;
 use crate::figures::CanvasSize;
-use crate::figures::draw::{ACCENT, GREY, INK, Px, Rgba};
+use crate::figures::draw::{ACCENT, INK, Px, Rgba};
 use crate::glyph::{GlyphLayer, GlyphUniforms};
 use crate::raster::Framebuffer;
 use crate::scene::Scene;
@@ -90,16 +90,9 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
     let ch = top + h + MARGIN + TEXT_LINE;
     let mut c = canvas(cw as u32, ch as u32)?;
     let xs = [MARGIN, MARGIN + w + MARGIN, MARGIN + 2.0 * (w + MARGIN)];
-    paste(&mut c, &still, xs[0], top);
-    paste(&mut c, &glyphs, xs[1], top);
-    paste(&mut c, &zoomed, xs[2], top);
-    for x in xs {
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            GREY,
-            1.0,
-        );
-    }
+    framed(&mut c, &still, xs[0], top);
+    framed(&mut c, &glyphs, xs[1], top);
+    framed(&mut c, &zoomed, xs[2], top);
     let n = |l: &GlyphLayer| {
         let [x0, _, x1, _] = super::dune_field::field(&scene).rect();
         ((x1 - x0) / l.spacing).round() as u32

@@ -4,9 +4,9 @@ use glam::Vec3;
 use tiny_skia::Pixmap;
 
 use super::close_up::{CLOSE_UP_BIAS, Shot, close_up_layer, draw_wire, real_wire, render_real};
-use super::{MARGIN, TEXT, TEXT_LINE, canvas, paste};
+use super::{MARGIN, TEXT, TEXT_LINE, canvas, framed};
 use crate::figures::CanvasSize;
-use crate::figures::draw::{GREY, INK};
+use crate::figures::draw::INK;
 
 /// The wireframe drawn over shaded glyphs: dark enough to read on every viridis colour.
 const WIRE_DARK: [f32; 4] = [0.05, 0.05, 0.1, 1.0];
@@ -42,8 +42,7 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
         let x = MARGIN + k as f32 * (w + MARGIN);
         for (row, fb) in [&shaded, &wired].into_iter().enumerate() {
             let y = top + row as f32 * (h + MARGIN);
-            paste(&mut c, fb, x, y);
-            c.outline(&[(x, y), (x + w, y), (x + w, y + h), (x, y + h)], GREY, 1.0);
+            framed(&mut c, fb, x, y);
         }
         let title = format!(
             "({}) {}: lod {} px",

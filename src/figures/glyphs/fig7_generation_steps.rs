@@ -9,9 +9,9 @@ use super::close_up::{
     CLOSE_UP_BIAS, Shot, close_up_layer, draw_wire, real_wire, render_program, render_real,
 };
 use super::stages::{patch_edges, tessellate_glyph, world_to_window};
-use super::{MARGIN, TEXT, TEXT_LINE, canvas, paste};
+use super::{MARGIN, TEXT, TEXT_LINE, canvas, framed};
 use crate::figures::CanvasSize;
-use crate::figures::draw::{GREY, INK};
+use crate::figures::draw::INK;
 use crate::glyph::evaluate::{bilinear, surface};
 use crate::glyph::geometry::{CUBE, PATCHES_PER_GLYPH, VERTICES_PER_GLYPH, is_cap, is_head};
 use crate::glyph::program::LAYOUT;
@@ -279,12 +279,7 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
                 fb
             }
         };
-        paste(&mut c, &fb, x, top);
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            GREY,
-            1.0,
-        );
+        framed(&mut c, &fb, x, top);
         c.text(x, y, TEXT, title, INK);
         c.text(x, y + TEXT_LINE, 1, sub, INK);
     }

@@ -7,9 +7,9 @@ use tiny_skia::Pixmap;
 
 use super::close_up::{CLOSE_UP_BIAS, Shot, close_up_layer, draw_wire, real_wire, render_real};
 use super::stages::tessellate_glyph;
-use super::{MARGIN, TEXT, TEXT_LINE, canvas, paste};
+use super::{MARGIN, TEXT, TEXT_LINE, canvas, framed};
 use crate::figures::CanvasSize;
-use crate::figures::draw::{ACCENT, Canvas, GREY, INK, Rgba, WIRE};
+use crate::figures::draw::{ACCENT, Canvas, INK, Rgba, WIRE};
 use crate::glyph::GlyphPatch;
 use crate::pipeline::PatchControl;
 use crate::tess::Tessellation;
@@ -81,12 +81,7 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
         draw_wire(&mut fb, &sides, WIRE_SIDE, CLOSE_UP_BIAS);
         draw_wire(&mut fb, &caps, WIRE_CAP, CLOSE_UP_BIAS);
         let x = MARGIN + k as f32 * (w + MARGIN);
-        paste(&mut c, &fb, x, top);
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            GREY,
-            1.0,
-        );
+        framed(&mut c, &fb, x, top);
         c.text(x, MARGIN, TEXT, title, INK);
     }
     c.text(

@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3, Vec4};
 use tiny_skia::Pixmap;
 
 use super::close_up::{Shot, close_up_layer, render_program, render_real};
-use super::{MARGIN, TEXT, TEXT_LINE, canvas, paste};
+use super::{MARGIN, TEXT, TEXT_LINE, canvas, framed};
 use crate::figures::CanvasSize;
 use crate::figures::draw::{ACCENT, Canvas, GREY, INK, Px, Rgba, WIRE};
 use crate::glyph::evaluate::{CONE_NORMAL, bilinear};
@@ -171,12 +171,7 @@ pub(super) fn render() -> Result<Pixmap, CanvasSize> {
     ];
     for (k, (fb, title, sub)) in panels.into_iter().enumerate() {
         let x = x1 + k as f32 * (w + MARGIN);
-        paste(&mut c, fb, x, top);
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            GREY,
-            1.0,
-        );
+        framed(&mut c, fb, x, top);
         c.text(x, MARGIN, TEXT, title, INK);
         c.text(x, MARGIN + TEXT_LINE, TEXT, sub, INK);
     }

@@ -112,6 +112,17 @@ pub(super) fn paste(c: &mut Canvas, fb: &Framebuffer, x: f32, y: f32) {
     paste_rgba(c, fb.to_rgba8_top_down(), fb.width(), fb.height(), x, y);
 }
 
+/// [`paste`] framed by a one-pixel grey outline, as every panel of these figures is.
+pub(super) fn framed(c: &mut Canvas, fb: &Framebuffer, x: f32, y: f32) {
+    paste(c, fb, x, y);
+    let (w, h) = (fb.width() as f32, fb.height() as f32);
+    c.outline(
+        &[(x, y), (x + w, y), (x + w, y + h), (x, y + h)],
+        draw::GREY,
+        1.0,
+    );
+}
+
 fn paste_rgba(c: &mut Canvas, data: Vec<u8>, w: u32, h: u32, x: f32, y: f32) {
     let Some(size) = IntSize::from_wh(w, h) else {
         return;
@@ -158,12 +169,7 @@ fn panels_with_colorbars(panels: &[(&Scene, &str, &str)]) -> Result<Pixmap, Canv
     for (k, (scene, title, bar)) in panels.iter().enumerate() {
         let x = MARGIN + k as f32 * (w + MARGIN + COLORBAR_ROOM);
         let (fb, layer) = dune_field::render_scene(scene);
-        paste(&mut c, &fb, x, top);
-        c.outline(
-            &[(x, top), (x + w, top), (x + w, top + h), (x, top + h)],
-            draw::GREY,
-            1.0,
-        );
+        framed(&mut c, &fb, x, top);
         c.text(x, MARGIN, TEXT, title, INK);
         let u = &layer.uniforms;
         colorbar(
