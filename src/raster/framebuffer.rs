@@ -287,8 +287,11 @@ impl Framebuffer {
             Encoding::FAST_LOSSLESS,
             AnyChannels::sort(SmallVec::from_vec(vec![z])),
         );
+        // One thread: parallel compression may lay the chunks out in another order on
+        // every run, and the file must be the same bytes (field::exr writes alike).
         Image::from_layer(layer)
             .write()
+            .non_parallel()
             .to_file(&tmp)
             .map_err(|source| {
                 let _ = fs::remove_file(&tmp);
@@ -331,6 +334,27 @@ fn rename(tmp: &Path, path: &Path) -> Result<(), FramebufferError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_depth_exr_is_the_same_bytes_on_every_write() {
+        let mut fb = Framebuffer::new(640, 480, [0; 4]).unwrap();
+        for (i, d) in fb.depth_mut().iter_mut().enumerate() {
+            // Varied enough that the compressed chunks differ in size.
+            *d = ((i * 2_654_435_761) % 1_000_003) as f32 / 1_000_003.0;
+        }
+        let dir = std::env::temp_dir().join(format!("dunetess-exr-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let first: Vec<u8> = {
+            fb.write_depth_exr(dir.join("a.exr")).unwrap();
+            fs::read(dir.join("a.exr")).unwrap()
+        };
+        for k in 0..4 {
+            let p = dir.join(format!("b{k}.exr"));
+            fb.write_depth_exr(&p).unwrap();
+            assert!(fs::read(&p).unwrap() == first, "write {k} differs");
+        }
+        fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn sizes_outside_one_to_the_largest_side_are_refused() {

@@ -58,8 +58,10 @@ impl Dem {
             other.insert(Text::new_or_panic(CRS), AttributeValue::Text(text));
         }
         let tmp = temp_path(path);
+        // One thread, so that equal DEMs are equal files (see field::exr).
         let result = image
             .write()
+            .non_parallel()
             .to_file(&tmp)
             .map_err(|source| DemError::ExrWrite {
                 path: path.into(),
