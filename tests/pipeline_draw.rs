@@ -6,7 +6,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use dunetess::pipeline::flat::{FlatQuad, FlatQuads, FlatVertex};
 use dunetess::pipeline::{
-    Draw, Fragment, FragmentOut, PatchControl, Program, State, Stats, TessLayout, Varyings, draw,
+    BATCH_PATCHES, DepthFunc, Draw, Fragment, FragmentOut, PatchControl, Program, State, Stats,
+    TessLayout, Varyings, draw,
 };
 use dunetess::raster::{Framebuffer, blend_src_over};
 use dunetess::tess::Spacing;
@@ -498,6 +499,90 @@ fn one_thread_and_many_threads_give_identical_bytes() {
         assert_eq!(s1, sn);
     }
     assert!(s1.triangles_clipped > 0 && s1.fragments_shaded > (w * h) as u64 / 2);
+}
+
+/// A draw of more patches than one batch holds streams through in several batches; its
+/// pixels must be those of the same patches drawn as consecutive smaller draws, each
+/// within one batch: translucent, depth-tested quads scattered so that patches of
+/// different batches overlap, where any change of order changes the blend.
+#[test]
+fn a_draw_of_several_batches_equals_its_patches_drawn_in_order() {
+    let (w, h) = (160, 120);
+    let n = 2 * BATCH_PATCHES as usize + 1234;
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let quads: Vec<FlatQuad> = (0..n)
+        .map(|k| {
+            let (x, y, z) = (next() * 2.2 - 1.1, next() * 2.2 - 1.1, next() * 1.8 - 0.9);
+            let s = 0.02 + 0.1 * next();
+            FlatQuad {
+                corners: [
+                    Vec3::new(x, y, z),
+                    Vec3::new(x + s, y, z),
+                    Vec3::new(x + s, y + s, z),
+                    Vec3::new(x, y + s, z),
+                ],
+                color: [next(), next(), next(), 0.2 + 0.6 * next()],
+                id: k as u32 + 1,
+                outer: [1.0 + 3.0 * next(); 4],
+                inner: [2.0; 2],
+            }
+        })
+        .collect();
+    let state = State {
+        blend: true,
+        depth_func: DepthFunc::LessEqual,
+        ..State::default()
+    };
+    let mut whole = Framebuffer::new(w, h, [10, 20, 30, 255]).unwrap();
+    let stats = run(
+        &mut whole,
+        &state,
+        &FlatQuads::new(&quads, Mat4::IDENTITY),
+        n,
+    );
+    assert_eq!(stats.patches, n as u64);
+    let mut parts = Framebuffer::new(w, h, [10, 20, 30, 255]).unwrap();
+    let mut sum = Stats::default();
+    for part in quads.chunks(1000) {
+        sum += run(
+            &mut parts,
+            &state,
+            &FlatQuads::new(part, Mat4::IDENTITY),
+            part.len(),
+        );
+    }
+    assert_eq!(whole.color(), parts.color(), "colour differs");
+    assert_eq!(
+        whole
+            .depth()
+            .iter()
+            .map(|d| d.to_bits())
+            .collect::<Vec<_>>(),
+        parts
+            .depth()
+            .iter()
+            .map(|d| d.to_bits())
+            .collect::<Vec<_>>(),
+        "depth differs"
+    );
+    assert_eq!(whole.ids(), parts.ids(), "ids differ");
+    assert_eq!(stats.fragments_shaded, sum.fragments_shaded);
+    // The scene is one where order shows: reversed, the blend differs.
+    let reversed: Vec<FlatQuad> = quads.iter().rev().copied().collect();
+    let mut back = Framebuffer::new(w, h, [10, 20, 30, 255]).unwrap();
+    run(
+        &mut back,
+        &state,
+        &FlatQuads::new(&reversed, Mat4::IDENTITY),
+        n,
+    );
+    assert_ne!(whole.color(), back.color());
 }
 
 #[test]

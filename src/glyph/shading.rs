@@ -85,8 +85,11 @@ pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOu
     let c = phong([ex, ey, ez], [nx, ny, nz], base);
     FragmentOut {
         color: [c[0], c[1], c[2], alpha],
-        // The id is constant over the glyph; interpolation may leave it an ulp off.
-        id: (id + 0.5).floor() as u32,
+        // The id is constant over the glyph; interpolation may leave it an ulp off. The
+        // GLSL twin's `uint(floor(id + 0.5))`: the saturating cast truncates, which is
+        // the floor for every value it does not send to 0 (negative and NaN go to 0
+        // either way), without a call to libm's `floorf`.
+        id: (id + 0.5) as u32,
     }
 }
 

@@ -1,11 +1,11 @@
-//! A draw call: geometry in parallel per patch, then rasterization and fragment shading
-//! in parallel per screen tile.
+//! A draw call: geometry in parallel per run of patches, then rasterization and fragment
+//! shading in parallel per band of screen rows.
 //!
 //! Determinism (DESIGN.md): the patches' geometry is collected in submission order
 //! (instance by instance, patch by patch, primitives in the generator's emission
-//! order). Every tile then walks the primitives overlapping it in that order and owns
+//! order). Every band then walks the primitives overlapping it in that order and owns
 //! its pixels exclusively, so the blending and depth order of every pixel is the
-//! submission order whatever the number of threads or the order in which tiles run; a
+//! submission order whatever the number of threads or the order in which bands run; a
 //! fragment's inputs depend only on its primitive and its pixel. The only sums across
 //! threads are the integer counters of [`Stats`].
 //!
@@ -16,12 +16,16 @@
 use glam::Vec4;
 use rayon::prelude::*;
 
-use super::geometry::{Fixed, PatchGeometry, Scratch, Shape, WindowVertex, patch_geometry};
+use std::sync::Mutex;
+
+use super::geometry::{Fixed, Geometry, Scratch, Shape, WindowVertex, patch_geometry};
 use super::{DepthFunc, Draw, Fragment, MAX_VARYINGS, Program, State, Varyings};
 use crate::raster::{Framebuffer, Rect, blend};
 
-/// The side of a square screen tile, in pixels.
-pub const TILE: u32 = 64;
+/// The rows of a band: the unit of the fragment work. A band is a contiguous run of
+/// every plane of the framebuffer, so it is shaded in place; a band this low keeps two
+/// threads busy (34 bands at 1080p) while a small primitive rarely spans two.
+pub const BAND: u32 = 32;
 
 /// What a draw did, counted exactly (the counts do not depend on threads).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -57,124 +61,171 @@ impl std::ops::AddAssign for Stats {
     }
 }
 
+/// Patches per geometry job. The jobs' boundaries are fixed by the patch count alone,
+/// never by the threads, and each job's primitives are kept in submission order.
+const CHUNK: u64 = 64;
+
+/// Jobs per batch: the geometry of at most `BATCH * CHUNK` patches is held at a time,
+/// which bounds a draw's memory whatever the number of patches (each patch yields at
+/// most the vertices and triangles of tessellation level 64).
+const BATCH: usize = 128;
+
+/// The patches of one batch: a draw with more streams through in several.
+pub const BATCH_PATCHES: u64 = BATCH as u64 * CHUNK;
+
+/// One geometry job's output and its primitives sorted by band.
+#[derive(Default)]
+struct Chunk {
+    geometry: Geometry,
+    /// `(band, primitive)` for every band a primitive's bounds overlap, sorted: a
+    /// band's primitives are a contiguous run, in submission order.
+    bins: Vec<(u32, u32)>,
+}
+
+impl Chunk {
+    /// The primitives of band `b`, in submission order.
+    fn band(&self, b: u32) -> &[(u32, u32)] {
+        match (self.bins.first(), self.bins.last()) {
+            (Some(first), Some(last)) if first.0 <= b && b <= last.0 => {
+                let a = self.bins.partition_point(|e| e.0 < b);
+                let n = self.bins[a..].partition_point(|e| e.0 == b);
+                &self.bins[a..a + n]
+            }
+            _ => &[],
+        }
+    }
+}
+
+/// A band's rows of the three planes, written in place.
+struct Band<'a> {
+    rect: Rect,
+    color: &'a mut [[u8; 4]],
+    depth: &'a mut [f32],
+    ids: &'a mut [u32],
+}
+
 /// Runs one draw into the whole framebuffer (`glViewport(0, 0, fb.width, fb.height)`,
 /// `glDepthRange(0, 1)`) and returns what it did. Work is spread over the current rayon
 /// thread pool; the bytes written do not depend on its size.
+///
+/// The patches stream through in batches: a batch's geometry is made in parallel (jobs
+/// of [`CHUNK`] patches, each binning its own primitives to bands), then every band
+/// rasterizes the batch's primitives in order, and the next batch reuses the buffers.
+/// A band's pixels see the primitives in submission order, batch after batch, so the
+/// result is that of one pass over the whole draw.
 pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>) -> Stats {
     let n = draw.program.patch_vertices() as u32;
     if n == 0 {
         return Stats::default();
     }
-    let per_instance = draw.vertices / n;
+    let per_instance = u64::from(draw.vertices / n);
+    let total = u64::from(draw.instances) * per_instance;
     let fixed = Fixed::new(state, fb.width(), fb.height());
-    // Patches of one draw share few distinct level sets (a glyph's sides, say): each
-    // worker keeps its own memo of the primitive generator.
-    let patches: Vec<PatchGeometry> = (0..draw.instances as u64 * per_instance as u64)
-        .into_par_iter()
-        .map_init(Scratch::new, |scratch, k| {
-            let (instance, patch) = (
-                (k / per_instance as u64) as u32,
-                (k % per_instance as u64) as u32,
-            );
-            patch_geometry(draw, &fixed, scratch, instance, patch)
+    let (width, height) = (fb.width(), fb.height());
+    let pixels = (width * BAND) as usize;
+    let (color, depth, ids) = fb.planes_mut();
+    let mut bands: Vec<Band<'_>> = color
+        .chunks_mut(pixels)
+        .zip(depth.chunks_mut(pixels))
+        .zip(ids.chunks_mut(pixels))
+        .enumerate()
+        .map(|(b, ((color, depth), ids))| Band {
+            rect: Rect::new(
+                0,
+                b as u32 * BAND,
+                width,
+                ((b as u32 + 1) * BAND).min(height),
+            ),
+            color,
+            depth,
+            ids,
         })
         .collect();
+    // Patches of one draw share few distinct level sets (a glyph's sides, say): each
+    // worker keeps one memo of the primitive generator for the whole draw. Which worker
+    // runs a job changes only what the memo holds, never what it returns.
+    let scratch: Vec<Mutex<Scratch<P::Vertex>>> = (0..rayon::current_num_threads())
+        .map(|_| Mutex::new(Scratch::new()))
+        .collect();
+    let mut chunks = CHUNKS
+        .lock()
+        .map(|mut c| std::mem::take(&mut *c))
+        .unwrap_or_default();
     let mut stats = Stats::default();
-    for p in &patches {
-        stats += p.stats;
-    }
-
-    // Binning, in submission order.
-    let tiles_x = fb.width().div_ceil(TILE);
-    let tiles_y = fb.height().div_ceil(TILE);
-    let mut bins: Vec<Vec<(u32, u32)>> = vec![Vec::new(); (tiles_x * tiles_y) as usize];
-    for (pi, p) in patches.iter().enumerate() {
-        for (k, prim) in p.primitives.iter().enumerate() {
-            let b = prim.bounds;
-            for ty in b.y0 / TILE..=(b.y1 - 1) / TILE {
-                for tx in b.x0 / TILE..=(b.x1 - 1) / TILE {
-                    bins[(ty * tiles_x + tx) as usize].push((pi as u32, k as u32));
+    let mut first = 0u64;
+    while first < total {
+        let jobs = (total - first).div_ceil(CHUNK).min(BATCH as u64) as usize;
+        if chunks.len() < jobs {
+            chunks.resize_with(jobs, Chunk::default);
+        }
+        let batch = &mut chunks[..jobs];
+        batch.par_iter_mut().enumerate().for_each(|(j, chunk)| {
+            let from = first + j as u64 * CHUNK;
+            let to = (from + CHUNK).min(total);
+            let worker = rayon::current_thread_index().unwrap_or(0) % scratch.len();
+            let mut scratch = scratch[worker].lock().unwrap_or_else(|e| e.into_inner());
+            chunk.geometry.clear();
+            for k in from..to {
+                let (instance, patch) = ((k / per_instance) as u32, (k % per_instance) as u32);
+                patch_geometry(
+                    draw,
+                    &fixed,
+                    &mut scratch,
+                    instance,
+                    patch,
+                    &mut chunk.geometry,
+                );
+            }
+            drop(scratch);
+            chunk.bins.clear();
+            for (k, prim) in chunk.geometry.primitives.iter().enumerate() {
+                let b = prim.bounds;
+                for band in b.y0 / BAND..=(b.y1 - 1) / BAND {
+                    chunk.bins.push((band, k as u32));
                 }
             }
+            chunk.bins.sort_unstable();
+        });
+        first += jobs as u64 * CHUNK;
+        for chunk in batch.iter() {
+            stats += chunk.geometry.stats;
         }
+        let batch = &*batch;
+        stats.fragments_shaded += bands
+            .par_iter_mut()
+            .enumerate()
+            .map(|(b, band)| {
+                batch
+                    .iter()
+                    .map(|chunk| {
+                        shade_band(draw, state, &chunk.geometry, chunk.band(b as u32), band)
+                    })
+                    .sum::<u64>()
+            })
+            .sum::<u64>();
     }
-
-    let fb_ref = &*fb;
-    let tiles: Vec<(Rect, Option<TileBuffers>, u64)> = bins
-        .par_iter()
-        .enumerate()
-        .map(|(t, bin)| {
-            let (tx, ty) = (t as u32 % tiles_x, t as u32 / tiles_x);
-            let rect = Rect::new(
-                tx * TILE,
-                ty * TILE,
-                ((tx + 1) * TILE).min(fb_ref.width()),
-                ((ty + 1) * TILE).min(fb_ref.height()),
-            );
-            // A tile no primitive touches keeps the framebuffer as it is: no copies.
-            if bin.is_empty() {
-                return (rect, None, 0);
-            }
-            let mut buf = TileBuffers::load(fb_ref, rect);
-            let shaded = shade_tile(draw, state, &patches, bin, rect, &mut buf);
-            (rect, Some(buf), shaded)
-        })
-        .collect();
-    for (rect, buf, shaded) in tiles {
-        stats.fragments_shaded += shaded;
-        if let Some(buf) = buf {
-            buf.store(fb, rect);
-        }
+    // The buffers go back for the next draw, so that a frame's draws do not ask the
+    // system for fresh (zeroed) pages each time.
+    if let Ok(mut pool) = CHUNKS.lock() {
+        *pool = chunks;
     }
     stats
 }
 
-/// A tile's copy of the framebuffer planes.
-struct TileBuffers {
-    color: Vec<[u8; 4]>,
-    depth: Vec<f32>,
-    ids: Vec<u32>,
-}
+/// The geometry buffers between draws (at most [`BATCH`] jobs' worth).
+static CHUNKS: Mutex<Vec<Chunk>> = Mutex::new(Vec::new());
 
-impl TileBuffers {
-    fn load(fb: &Framebuffer, r: Rect) -> TileBuffers {
-        let mut t = TileBuffers {
-            color: Vec::with_capacity((r.width() * r.height()) as usize),
-            depth: Vec::with_capacity((r.width() * r.height()) as usize),
-            ids: Vec::with_capacity((r.width() * r.height()) as usize),
-        };
-        for y in r.y0..r.y1 {
-            let (a, b) = (fb.index(r.x0, y), fb.index(r.x1 - 1, y) + 1);
-            t.color.extend_from_slice(&fb.color()[a..b]);
-            t.depth.extend_from_slice(&fb.depth()[a..b]);
-            t.ids.extend_from_slice(&fb.ids()[a..b]);
-        }
-        t
-    }
-
-    fn store(&self, fb: &mut Framebuffer, r: Rect) {
-        let w = r.width() as usize;
-        for (row, y) in (r.y0..r.y1).enumerate() {
-            let a = fb.index(r.x0, y);
-            let s = row * w;
-            fb.color_mut()[a..a + w].copy_from_slice(&self.color[s..s + w]);
-            fb.depth_mut()[a..a + w].copy_from_slice(&self.depth[s..s + w]);
-            fb.ids_mut()[a..a + w].copy_from_slice(&self.ids[s..s + w]);
-        }
-    }
-}
-
-/// Rasterizes and shades a tile's primitives in submission order; returns the number
-/// of fragment-stage calls.
-fn shade_tile<P: Program>(
+/// Rasterizes and shades a band's primitives of one geometry job in submission order
+/// (`bin` holds `(band, primitive)` pairs); returns the number of fragment-stage calls.
+fn shade_band<P: Program>(
     draw: &Draw<'_, P>,
     state: &State,
-    patches: &[PatchGeometry],
+    geometry: &Geometry,
     bin: &[(u32, u32)],
-    rect: Rect,
-    buf: &mut TileBuffers,
+    buf: &mut Band<'_>,
 ) -> u64 {
     let program = draw.program;
+    let rect = buf.rect;
     let width = rect.width() as usize;
     let mut shaded = 0u64;
     // The per-fragment tail: depth test (GL 4.6 section 17.3.4, GL_LESS), the
@@ -215,10 +266,9 @@ fn shade_tile<P: Program>(
             }
         }
     };
-    for &(pi, k) in bin {
-        let patch = &patches[pi as usize];
-        let prim = &patch.primitives[k as usize];
-        let v = prim.vertices.map(|i| &patch.vertices[i as usize]);
+    for &(_, k) in bin {
+        let prim = &geometry.primitives[k as usize];
+        let v = prim.vertices.map(|i| &geometry.vertices[i as usize]);
         match &prim.shape {
             Shape::Triangle(tri) => tri.rasterize(rect, |x, y, w| {
                 // Window depth: linear in screen space (GL 4.6 section 14.6.1, eq. 14.10).

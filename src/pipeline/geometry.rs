@@ -3,7 +3,8 @@
 //! divide, viewport transform and rasterizer set-up.
 //!
 //! Patches are independent of each other, so they are processed in parallel; each
-//! yields a [`PatchGeometry`] and the draw keeps them in submission order.
+//! appends its window vertices and primitives to a [`Geometry`] buffer, which a draw
+//! fills with a run of consecutive patches and reuses from one batch to the next.
 
 use super::clip::{ClipPlanes, ClipVertex, MAX_CLIPPED, point_inside};
 use super::{Draw, PolygonMode, Program, State, Stats, Varyings};
@@ -29,8 +30,8 @@ pub(crate) enum Shape {
     Point(Point),
 }
 
-/// A primitive ready for rasterization: its set-up and its vertices (indices into the
-/// patch's [`PatchGeometry::vertices`]; a line uses two, a point one).
+/// A primitive ready for rasterization: its set-up and its vertices (indices into its
+/// buffer's [`Geometry::vertices`]; a line uses two, a point one).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Primitive {
     pub shape: Shape,
@@ -41,11 +42,21 @@ pub(crate) struct Primitive {
     pub bounds: Rect,
 }
 
+/// The geometry of a run of patches, in submission order.
 #[derive(Debug, Default)]
-pub(crate) struct PatchGeometry {
+pub(crate) struct Geometry {
     pub vertices: Vec<WindowVertex>,
     pub primitives: Vec<Primitive>,
     pub stats: Stats,
+}
+
+impl Geometry {
+    /// Empties it and keeps its memory.
+    pub fn clear(&mut self) {
+        self.vertices.clear();
+        self.primitives.clear();
+        self.stats = Stats::default();
+    }
 }
 
 /// What every patch of a draw shares: fixed-function state and the viewport.
@@ -122,14 +133,16 @@ impl<V> Scratch<V> {
     }
 }
 
-/// Runs one patch (`patch` within `instance`) through the geometry stages.
+/// Runs one patch (`patch` within `instance`) through the geometry stages and appends
+/// what it yields to `out`.
 pub(crate) fn patch_geometry<P: Program>(
     draw: &Draw<'_, P>,
     fixed: &Fixed,
     scratch: &mut Scratch<P::Vertex>,
     instance: u32,
     patch: u32,
-) -> PatchGeometry {
+    out: &mut Geometry,
+) {
     let program = draw.program;
     let n = program.patch_vertices() as u32;
     let Scratch {
@@ -160,31 +173,28 @@ pub(crate) fn patch_geometry<P: Program>(
         let (pos, varyings) = program.evaluate(vertices, &control.patch, uvw);
         ClipVertex { pos, varyings }
     }));
-    let mut out = PatchGeometry {
-        vertices: clip.iter().map(|v| fixed.window(v)).collect(),
-        primitives: Vec::with_capacity(tess.indices.len() / tess.kind.arity()),
-        stats: Stats {
-            patches: 1,
-            ..Stats::default()
-        },
-    };
+    // The primitive generator's indices count from this patch's first vertex.
+    let base = out.vertices.len() as u32;
+    out.vertices.extend(clip.iter().map(|v| fixed.window(v)));
+    out.stats.patches += 1;
     outcodes.clear();
     outcodes.extend(clip.iter().map(|v| fixed.planes.outcode(v.pos)));
     match tess.kind {
         PrimitiveKind::Triangles => {
             for t in tess.indices.chunks_exact(3) {
                 out.stats.triangles_in += 1;
-                let idx = [t[0], t[1], t[2]];
-                let codes = idx.map(|i| outcodes[i as usize]);
+                let local = [t[0], t[1], t[2]];
+                let codes = local.map(|i| outcodes[i as usize]);
                 if codes[0] & codes[1] & codes[2] != 0 {
                     continue;
                 }
+                let idx = local.map(|i| base + i);
                 if codes[0] | codes[1] | codes[2] == 0 {
                     out.stats.triangles_clipped += 1;
-                    push_triangle(&mut out, fixed, idx, patch);
+                    push_triangle(out, fixed, idx, patch);
                     continue;
                 }
-                let tri = idx.map(|i| clip[i as usize]);
+                let tri = local.map(|i| clip[i as usize]);
                 fixed.planes.clip_triangle(tri, codes, polygon);
                 if polygon.is_empty() {
                     continue;
@@ -205,7 +215,7 @@ pub(crate) fn patch_geometry<P: Program>(
                 // A fan around the first vertex, in the triangle's winding.
                 for k in 1..ids.len() - 1 {
                     out.stats.triangles_clipped += 1;
-                    push_triangle(&mut out, fixed, [ids[0], ids[k], ids[k + 1]], patch);
+                    push_triangle(out, fixed, [ids[0], ids[k], ids[k + 1]], patch);
                 }
             }
         }
@@ -217,12 +227,12 @@ pub(crate) fn patch_geometry<P: Program>(
                     continue;
                 }
                 let ends = if outcodes[a] | outcodes[b] == 0 {
-                    [l[0], l[1]]
+                    [base + l[0], base + l[1]]
                 } else {
                     let Some((ca, cb)) = fixed.planes.clip_line(clip[a], clip[b]) else {
                         continue;
                     };
-                    let mut ends = [l[0], l[1]];
+                    let mut ends = [base + l[0], base + l[1]];
                     for (end, (v, orig)) in ends.iter_mut().zip([(ca, a), (cb, b)]) {
                         if v != clip[orig] {
                             out.vertices.push(fixed.window(&v));
@@ -257,6 +267,7 @@ pub(crate) fn patch_geometry<P: Program>(
                 if !point_inside(clip[i as usize].pos) {
                     continue;
                 }
+                let i = base + i;
                 let w = &out.vertices[i as usize];
                 if let Some(point) = Point::setup([w.x, w.y], fixed.point_size) {
                     let bounds = point.bounds().intersect(&fixed.screen);
@@ -273,13 +284,12 @@ pub(crate) fn patch_geometry<P: Program>(
             }
         }
     }
-    out
 }
 
 /// Sets up a triangle of window vertices, applying face culling (GL 4.6 section
 /// 14.6.1: the facing is the sign of the window-space area, counter-clockwise front),
 /// as its area or, in [`PolygonMode::Line`], as its three edges.
-fn push_triangle(out: &mut PatchGeometry, fixed: &Fixed, idx: [u32; 3], patch: u32) {
+fn push_triangle(out: &mut Geometry, fixed: &Fixed, idx: [u32; 3], patch: u32) {
     let p = idx.map(|i| {
         let v = &out.vertices[i as usize];
         [v.x, v.y]

@@ -22,8 +22,8 @@
 //! fragment stage sees varyings interpolated perspective-correctly (constant over a
 //! point) and `gl_PrimitiveID` = the patch's index within its instance. Fragment
 //! calls follow an early depth test, which yields GL's results since a fragment stage
-//! has no side effects on the framebuffer. Geometry runs in parallel per patch and
-//! fragments per 64x64 tile ([`TILE`]); the output bytes do not depend on the thread
+//! has no side effects on the framebuffer. Geometry runs in parallel per run of patches and
+//! fragments per band of [`BAND`] rows; the output bytes do not depend on the thread
 //! count. [`flat`] is the smallest program, for tests, benchmarks and wireframes.
 
 mod clip;
@@ -34,7 +34,7 @@ mod geometry;
 use glam::Vec4;
 
 pub use clip::{ClipPlanes, ClipVertex, MAX_CLIPPED, point_inside};
-pub use draw::{Stats, TILE, draw};
+pub use draw::{BAND, BATCH_PATCHES, Stats, draw};
 
 use crate::raster::FillRule;
 use crate::tess::{Domain, Order, Spacing};

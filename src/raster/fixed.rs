@@ -23,10 +23,24 @@ pub const MAX_WINDOW_COORD: f32 = 32768.0;
 pub fn snap(v: f32) -> Option<i64> {
     // The scale by 2^8 is exact in f32, so the only rounding is the one the spec names.
     if v.is_finite() && v.abs() <= MAX_WINDOW_COORD {
-        Some((v * ONE as f32).round_ties_even() as i64)
+        Some(round_ties_even(v * ONE as f32) as i64)
     } else {
         None
     }
+}
+
+/// `y.round_ties_even()` for `|y| <= 2^23`, the range of snapped coordinates, in two
+/// additions. On the baseline x86-64 target `f32::round_ties_even` is a call to libm's
+/// `rintf`, a measurable share of a frame of small triangles. Adding 2^23 to `|y|` leaves
+/// a sum in [2^23, 2^24], where the spacing of f32 is 1, so the addition itself rounds
+/// `|y|` to an integer, to nearest with ties to even (the spacing is exactly 1 and 2^23
+/// is even); the subtraction is exact.
+#[inline]
+#[must_use]
+pub fn round_ties_even(y: f32) -> f32 {
+    const TWO_23: f32 = 8_388_608.0;
+    debug_assert!(y.abs() <= TWO_23 || y.is_nan());
+    ((y.abs() + TWO_23) - TWO_23).copysign(y)
 }
 
 /// The pixel centre of column (or row) `i` on the sub-pixel grid.
@@ -122,6 +136,47 @@ impl Rect {
             y0: clamp(first_centre_at_or_after(lo[1])),
             x1: clamp(last_centre_at_or_before(hi[0]) + 1),
             y1: clamp(last_centre_at_or_before(hi[1]) + 1),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every tie (k + 1/2), its neighbours one ulp away, the range's ends and a spread of
+    /// other values round as the library does.
+    #[test]
+    fn round_ties_even_matches_the_library_over_the_snapped_range() {
+        let check = |y: f32| {
+            for y in [y, -y] {
+                assert_eq!(
+                    round_ties_even(y).to_bits(),
+                    y.round_ties_even().to_bits(),
+                    "{y:e}"
+                );
+            }
+        };
+        for k in 0..(1u32 << 22) {
+            let tie = k as f32 + 0.5;
+            check(tie);
+            check(f32::from_bits(tie.to_bits() - 1));
+            check(f32::from_bits(tie.to_bits() + 1));
+        }
+        for y in [
+            0.0,
+            1e-30,
+            0.49999997,
+            8_388_607.0,
+            8_388_607.5,
+            8_388_608.0,
+        ] {
+            check(y);
+        }
+        // Every 65,537th f32 from 0 to 2^23 (a step coprime to the mantissa's length).
+        let top = 8_388_608.0f32.to_bits();
+        for bits in (0..=top).step_by(65_537) {
+            check(f32::from_bits(bits));
         }
     }
 }

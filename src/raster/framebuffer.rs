@@ -194,6 +194,13 @@ impl Framebuffer {
         &mut self.ids
     }
 
+    /// The three planes for writing at once (colour, depth, ids), so that they can be
+    /// split into bands together.
+    #[inline]
+    pub fn planes_mut(&mut self) -> (&mut [[u8; 4]], &mut [f32], &mut [u32]) {
+        (&mut self.color, &mut self.depth, &mut self.ids)
+    }
+
     /// The whole framebuffer as a rectangle.
     #[inline]
     #[must_use]

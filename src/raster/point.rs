@@ -7,7 +7,7 @@
 //! abutting squares share no pixel. Sizes are clamped to [1, [`MAX_POINT_SIZE`]], the
 //! aliased point size range GL lets an implementation expose.
 
-use super::fixed::{HALF, Rect, first_centre_at_or_after, snap};
+use super::fixed::{HALF, Rect, first_centre_at_or_after, round_ties_even, snap};
 
 /// The largest point size honoured.
 pub const MAX_POINT_SIZE: f32 = 2048.0;
@@ -28,7 +28,7 @@ impl Point {
         let size = size.clamp(1.0, MAX_POINT_SIZE);
         let c = [snap(centre[0])?, snap(centre[1])?];
         // Half the side on the grid; the scale by 2^7 is exact.
-        let half = (size * HALF as f32).round_ties_even() as i64;
+        let half = round_ties_even(size * HALF as f32) as i64;
         let clamp = |v: i64| v.clamp(0, u32::MAX as i64) as u32;
         // Centres k with c - half <= k * ONE + HALF < c + half.
         let lo = |c: i64| first_centre_at_or_after(c - half);
