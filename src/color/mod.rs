@@ -90,9 +90,11 @@ impl ColorMap {
         let lut = self.table();
         let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
         let x = t * 255.0;
-        let i = x.floor().min(254.0);
-        let f = x - i;
-        // i is an integer in [0, 254] here, so the cast is exact.
+        // The GLSL twin's `min(int(floor(x)), 254)`: x is in [0, 255] here, where the
+        // cast truncates, which is the floor (and needs no call to libm's `floorf`).
+        let i = (x as u32).min(254);
+        // i is an integer in [0, 254], so it is exact as an f32.
+        let f = x - i as f32;
         let i = i as usize;
         let (lo, hi) = (lut[i], lut[i + 1]);
         [

@@ -205,6 +205,8 @@ impl Program for GlyphProgram {
     type Input = Vec<GlyphInstance>;
     type Vertex = GlyphVertex;
     type Patch = GlyphPatch;
+    /// Eye position, normal, colour value, id and certainty ([`shading::fragment`]).
+    const VARYINGS: usize = 9;
 
     fn patch_vertices(&self) -> usize {
         PATCH_VERTICES

@@ -279,7 +279,7 @@ fn shade_band<P: Program>(
                 let s = q[0] + q[1] + q[2];
                 let r = 1.0 / s;
                 let p = [q[0] * r, q[1] * r, q[2] * r];
-                let varyings = interpolate(&[v[0], v[1], v[2]], &p);
+                let varyings = interpolate(&[v[0], v[1], v[2]], &p, P::VARYINGS);
                 emit(x, y, z, &varyings, s, prim.front_facing, prim.primitive_id);
             }),
             Shape::Line(line) => line.rasterize(rect, |x, y, t| {
@@ -290,7 +290,7 @@ fn shade_band<P: Program>(
                 let s = q[0] + q[1];
                 let r = 1.0 / s;
                 let p = [q[0] * r, q[1] * r];
-                let varyings = interpolate(&[v[0], v[1]], &p);
+                let varyings = interpolate(&[v[0], v[1]], &p, P::VARYINGS);
                 emit(x, y, z, &varyings, s, prim.front_facing, prim.primitive_id);
             }),
             Shape::Point(point) => point.rasterize(rect, |x, y| {
@@ -310,10 +310,11 @@ fn shade_band<P: Program>(
     shaded
 }
 
+/// The first `used` varyings interpolated with the weights `p`; the others are 0.
 #[inline]
-fn interpolate<const N: usize>(v: &[&WindowVertex; N], p: &[f32; N]) -> Varyings {
+fn interpolate<const N: usize>(v: &[&WindowVertex; N], p: &[f32; N], used: usize) -> Varyings {
     let mut out = [0.0f32; MAX_VARYINGS];
-    for (k, o) in out.iter_mut().enumerate() {
+    for (k, o) in out.iter_mut().enumerate().take(used) {
         let mut acc = p[0] * v[0].varyings.0[k];
         for j in 1..N {
             acc += p[j] * v[j].varyings.0[k];

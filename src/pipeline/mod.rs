@@ -107,6 +107,10 @@ pub trait Program: Sync {
     type Vertex: Copy + Send + Sync;
     /// The control stage's per-patch outputs.
     type Patch: Copy + Send + Sync;
+    /// The varyings the fragment stage reads: slots `0..VARYINGS` are interpolated, the
+    /// rest reach it as 0. A program with few saves interpolating the others at every
+    /// fragment.
+    const VARYINGS: usize = MAX_VARYINGS;
 
     /// `glPatchParameteri(GL_PATCH_VERTICES, n)`.
     fn patch_vertices(&self) -> usize;

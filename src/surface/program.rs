@@ -235,6 +235,8 @@ impl Program for SurfaceProgram<'_> {
     type Input = ();
     type Vertex = SurfaceVertex;
     type Patch = ();
+    /// Eye position, normal and colour value ([`super::shading::fragment`]).
+    const VARYINGS: usize = 7;
 
     fn patch_vertices(&self) -> usize {
         4
