@@ -11,6 +11,8 @@
 use dunetess::field::Field;
 use dunetess::glyph::placement::{DENSITY_BOUND, SHOW_FRACTION};
 use dunetess::glyph::{GlyphLayer, GlyphParams, SIZE_PER_SPACING, SpacingMode, place};
+use dunetess::pipeline::{self, State, Stats};
+use dunetess::raster::Framebuffer;
 use glam::{DMat4, DVec2, DVec3, DVec4, Mat4, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -632,4 +634,59 @@ fn every_head_follows_the_local_spacing_on_screen() {
     }
     assert!(checked > 50_000, "only {checked} heads");
     println!("{checked} heads checked");
+}
+
+/// The glyph layer culls back faces (`GlyphLayer::states`) because a glyph is closed and
+/// its outside is front-facing, so that no back face is ever what a pixel shows except
+/// at a depth tie on a silhouette. On random views of a field of varied directions, the
+/// culled picture must equal the unculled one but for such ties, while far fewer
+/// triangles reach the rasterizer.
+#[test]
+fn culling_back_faces_changes_only_silhouette_ties_on_random_views() {
+    let (mut differing, mut covered) = (0usize, 0usize);
+    let (mut culled_tris, mut all_tris) = (0u64, 0u64);
+    for c in cases().iter().take(60) {
+        let field = Field::analytic("vortex", 16, 16, [0.0, 0.0, c.w as f32, c.h as f32]).unwrap();
+        let layer = place(
+            &field,
+            &params(SpacingMode::PowerOfTwo, c.goal),
+            c.view.view,
+            c.view.proj,
+            VIEWPORT,
+        )
+        .unwrap();
+        let draw = |cull: bool| {
+            let mut fb = Framebuffer::new(VIEWPORT[0], VIEWPORT[1], [0, 0, 0, 255]).unwrap();
+            let program = layer.program();
+            let mut stats = Stats::default();
+            for state in layer.states() {
+                let state = State {
+                    cull_back: cull && state.cull_back,
+                    ..state
+                };
+                stats += pipeline::draw(&mut fb, &state, &layer.draw(&program));
+            }
+            (fb, stats)
+        };
+        let (culled, s_culled) = draw(true);
+        let (whole, s_whole) = draw(false);
+        covered += whole.ids().iter().filter(|&&id| id != 0).count();
+        differing += culled
+            .color()
+            .iter()
+            .zip(whole.color())
+            .filter(|(a, b)| a != b)
+            .count();
+        culled_tris += s_culled.triangles_rasterized;
+        all_tris += s_whole.triangles_rasterized;
+    }
+    let share = differing as f64 / covered.max(1) as f64;
+    let kept = culled_tris as f64 / all_tris.max(1) as f64;
+    println!(
+        "{differing} of {covered} covered pixels differ ({share:.2e}); {culled_tris} of \
+         {all_tris} triangles rasterized ({kept:.3})"
+    );
+    assert!(covered > 100_000, "the views show glyphs: {covered} pixels");
+    assert!(share < 1e-3, "{differing} of {covered} pixels differ");
+    assert!(kept < 0.6, "culling kept {kept:.3} of the triangles");
 }

@@ -105,7 +105,11 @@ impl GlyphLayer {
     /// The fixed-function state of each pass, in order; both paths draw the layer once
     /// per entry.
     ///
-    /// Opaque glyphs are one pass with the default state. With opacity, the layer is
+    /// Every pass culls back faces: the glyph is closed and its outside is front-facing
+    /// (counter-clockwise, [`super::geometry`]), so a back face is hidden behind a front
+    /// face of the same glyph and needs neither rasterizing nor shading.
+    ///
+    /// Opaque glyphs are one pass with the default state otherwise. With opacity, the layer is
     /// drawn twice: first depth alone (no colour, no ids), then with blending, the depth
     /// test `GL_LEQUAL` and no depth writes. The second pass's fragments are the same as
     /// the first's, so only the front-most surface of each pixel passes and it is
@@ -121,19 +125,23 @@ impl GlyphLayer {
                 ..
             })
         );
+        let solid = State {
+            cull_back: true,
+            ..State::default()
+        };
         if !opacity {
-            return vec![State::default()];
+            return vec![solid];
         }
         vec![
             State {
                 color_write: false,
-                ..State::default()
+                ..solid
             },
             State {
                 depth_func: DepthFunc::LessEqual,
                 depth_write: false,
                 blend: true,
-                ..State::default()
+                ..solid
             },
         ]
     }
