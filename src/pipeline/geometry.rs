@@ -294,42 +294,14 @@ fn push_triangle(out: &mut Geometry, fixed: &Fixed, idx: [u32; 3], patch: u32) {
         let v = &out.vertices[i as usize];
         [v.x, v.y]
     });
-    let tri = Triangle::setup(p, fixed.fill_rule);
     if fixed.polygon_mode == PolygonMode::Line {
-        // A zero-area triangle has no facing to cull by; GL draws its edges all the same.
-        let front_facing = tri.is_none_or(|t| t.counter_clockwise());
-        if fixed.cull_back && !front_facing {
-            return;
-        }
-        let mut any = false;
-        for k in 0..3 {
-            let (a, b) = (idx[k], idx[(k + 1) % 3]);
-            let Some(line) = Line::setup_with(p[k], p[(k + 1) % 3], LineTies::LowerLeft) else {
-                continue;
-            };
-            let bounds = line.bounds().intersect(&fixed.screen);
-            if bounds.is_empty() {
-                continue;
-            }
-            any = true;
-            out.primitives.push(Primitive {
-                shape: Shape::Line(line),
-                vertices: [a, b, b],
-                front_facing,
-                primitive_id: patch,
-                bounds,
-            });
-        }
-        out.stats.triangles_rasterized += u64::from(any);
+        push_edges(out, fixed, p, idx, patch);
         return;
     }
-    let Some(tri) = tri else {
+    // A culled back face is known from the snapped area alone.
+    let Some(tri) = Triangle::setup_culled(p, fixed.fill_rule, fixed.cull_back) else {
         return;
     };
-    let front_facing = tri.counter_clockwise();
-    if fixed.cull_back && !front_facing {
-        return;
-    }
     let bounds = tri.bounds().intersect(&fixed.screen);
     if bounds.is_empty() {
         return;
@@ -338,8 +310,37 @@ fn push_triangle(out: &mut Geometry, fixed: &Fixed, idx: [u32; 3], patch: u32) {
     out.primitives.push(Primitive {
         shape: Shape::Triangle(tri),
         vertices: idx,
-        front_facing,
+        front_facing: tri.counter_clockwise(),
         primitive_id: patch,
         bounds,
     });
+}
+
+/// A triangle in [`PolygonMode::Line`]: its three edges as lines.
+fn push_edges(out: &mut Geometry, fixed: &Fixed, p: [[f32; 2]; 3], idx: [u32; 3], patch: u32) {
+    // A zero-area triangle has no facing to cull by; GL draws its edges all the same.
+    let front_facing = Triangle::setup(p, fixed.fill_rule).is_none_or(|t| t.counter_clockwise());
+    if fixed.cull_back && !front_facing {
+        return;
+    }
+    let mut any = false;
+    for k in 0..3 {
+        let (a, b) = (idx[k], idx[(k + 1) % 3]);
+        let Some(line) = Line::setup_with(p[k], p[(k + 1) % 3], LineTies::LowerLeft) else {
+            continue;
+        };
+        let bounds = line.bounds().intersect(&fixed.screen);
+        if bounds.is_empty() {
+            continue;
+        }
+        any = true;
+        out.primitives.push(Primitive {
+            shape: Shape::Line(line),
+            vertices: [a, b, b],
+            front_facing,
+            primitive_id: patch,
+            bounds,
+        });
+    }
+    out.stats.triangles_rasterized += u64::from(any);
 }

@@ -61,6 +61,14 @@ impl Triangle {
     /// that are not finite or beyond [`super::MAX_WINDOW_COORD`].
     #[must_use]
     pub fn setup(p: [[f32; 2]; 3], rule: FillRule) -> Option<Triangle> {
+        Triangle::setup_culled(p, rule, false)
+    }
+
+    /// [`Triangle::setup`], and `None` as well for a clockwise (back-facing) triangle
+    /// when `cull_back`: the facing is known from the snapped area, before the edges and
+    /// bounds are set up.
+    #[must_use]
+    pub fn setup_culled(p: [[f32; 2]; 3], rule: FillRule, cull_back: bool) -> Option<Triangle> {
         let mut v = [[0i64; 2]; 3];
         for (s, q) in v.iter_mut().zip(p) {
             *s = [snap(q[0])?, snap(q[1])?];
@@ -68,7 +76,7 @@ impl Triangle {
         // GL 4.6 equation 14.8, doubled: positive for counter-clockwise in y-up.
         let mut area2 =
             (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[1][1] - v[0][1]) * (v[2][0] - v[0][0]);
-        if area2 == 0 {
+        if area2 == 0 || (cull_back && area2 < 0) {
             return None;
         }
         let swapped = area2 < 0;
