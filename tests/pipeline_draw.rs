@@ -501,7 +501,7 @@ fn one_thread_and_many_threads_give_identical_bytes() {
     assert!(s1.triangles_clipped > 0 && s1.fragments_shaded > (w * h) as u64 / 2);
 }
 
-/// A draw of more patches than one batch holds streams through in several batches; its
+/// A draw of more patches than the largest batch holds streams through in several; its
 /// pixels must be those of the same patches drawn as consecutive smaller draws, each
 /// within one batch: translucent, depth-tested quads scattered so that patches of
 /// different batches overlap, where any change of order changes the blend.

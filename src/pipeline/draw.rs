@@ -65,13 +65,24 @@ impl std::ops::AddAssign for Stats {
 /// never by the threads, and each job's primitives are kept in submission order.
 const CHUNK: u64 = 64;
 
-/// Jobs per batch: the geometry of at most `BATCH * CHUNK` patches is held at a time,
-/// which bounds a draw's memory whatever the number of patches (each patch yields at
-/// most the vertices and triangles of tessellation level 64).
+/// The most jobs in a batch.
 const BATCH: usize = 128;
 
-/// The patches of one batch: a draw with more streams through in several.
+/// The patches of the largest batch: a draw with more streams through in several.
 pub const BATCH_PATCHES: u64 = BATCH as u64 * CHUNK;
+
+/// Vertices and primitives a batch aims to hold at most. The patches' output varies
+/// from a few triangles to the 8,192 of tessellation level 64, so a batch's job count
+/// follows the output per job of the batch before: a draw of heavy patches streams
+/// through in small batches and one of light patches in batches of [`BATCH`] jobs. A
+/// batch then holds about this many, at most the first batch's [`FIRST_BATCH`] jobs of
+/// level-64 patches, whatever the draw's size.
+const BUDGET: usize = 1 << 19;
+
+/// The jobs of a draw's first batch, when nothing is known of its patches' output; the
+/// next batches grow by at most [`GROWTH`] times.
+const FIRST_BATCH: usize = 2;
+const GROWTH: usize = 4;
 
 /// One geometry job's output and its primitives sorted by band.
 #[derive(Default)]
@@ -153,8 +164,9 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
         .unwrap_or_default();
     let mut stats = Stats::default();
     let mut first = 0u64;
+    let mut next_jobs = FIRST_BATCH;
     while first < total {
-        let jobs = (total - first).div_ceil(CHUNK).min(BATCH as u64) as usize;
+        let jobs = (total - first).div_ceil(CHUNK).min(next_jobs as u64) as usize;
         if chunks.len() < jobs {
             chunks.resize_with(jobs, Chunk::default);
         }
@@ -187,9 +199,15 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
             chunk.bins.sort_unstable();
         });
         first += jobs as u64 * CHUNK;
+        let mut held = 0;
         for chunk in batch.iter() {
             stats += chunk.geometry.stats;
+            held += chunk.geometry.vertices.len() + chunk.geometry.primitives.len();
         }
+        // The batch sizes change where the memory goes, never the pixels: every band
+        // sees the primitives in submission order however the patches are batched.
+        let per_job = (held / jobs).max(1);
+        next_jobs = (BUDGET / per_job).clamp(1, (jobs * GROWTH).min(BATCH));
         let batch = &*batch;
         stats.fragments_shaded += bands
             .par_iter_mut()
@@ -212,7 +230,8 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
     stats
 }
 
-/// The geometry buffers between draws (at most [`BATCH`] jobs' worth).
+/// The geometry buffers between draws (at most [`BATCH`] jobs, holding about
+/// [`BUDGET`] vertices and primitives).
 static CHUNKS: Mutex<Vec<Chunk>> = Mutex::new(Vec::new());
 
 /// Rasterizes and shades a band's primitives of one geometry job in submission order
