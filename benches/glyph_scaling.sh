@@ -1,7 +1,8 @@
 #!/bin/sh
 # The glyph frame as the work grows: benches/scenes/glyphs-10k.toml with smaller goal
 # spacings (and a 3840x2160 image for the largest), each through `dunetess bench` on
-# both paths with its peak memory, one CSV row per scene. Then the oracle alone with 1 and
+# both paths with its peak memory, then through the oracle alone (one frame) for the
+# oracle's own peak memory, one CSV row per scene. Then the oracle alone with 1 and
 # 2 rayon threads on glyphs-10k and surface-dunes, RUNS interleaved runs.
 #
 #   sh benches/glyph_scaling.sh target/release/dunetess /tmp/scaling.csv /tmp/threads.csv
@@ -15,14 +16,16 @@ DIR=$(mktemp -d)
 trap 'rm -rf "$DIR"' EXIT
 SRC=benches/scenes/glyphs-10k.toml
 
-echo "goal_spacing,width,height,glyphs,triangles,rasterized,fragments,placement_ms,oracle_ms,llvmpipe_ms,peak_mb" > "$OUT"
+echo "goal_spacing,width,height,glyphs,triangles,rasterized,fragments,placement_ms,oracle_ms,llvmpipe_ms,peak_mb,oracle_peak_mb" > "$OUT"
 for spec in 48:1920:1080 12.5:1920:1080 5:1920:1080 2.5:1920:1080 2.5:3840:2160; do
     g=${spec%%:*}; rest=${spec#*:}; w=${rest%%:*}; h=${rest#*:}
     scene="$DIR/glyphs-$g-$w.toml"
     sed -e "s/^goal_spacing = .*/goal_spacing = $g/" -e "s/^width = .*/width = $w/" \
         -e "s/^height = .*/height = $h/" "$SRC" > "$scene"
     /usr/bin/time -v "$B" bench "$scene" --frames "$FRAMES" > "$DIR/out" 2> "$DIR/err"
-    awk -v g="$g" -v w="$w" -v h="$h" '
+    /usr/bin/time -v "$B" bench "$scene" --frames 1 --cpu-only > /dev/null 2> "$DIR/cpu"
+    cpu_mb=$(awk '/Maximum resident set size/ { printf "%.0f", $NF / 1024 }' "$DIR/cpu")
+    awk -v g="$g" -v w="$w" -v h="$h" -v c="$cpu_mb" '
         /glyphs, .* triangles generated/ {
             for (i = 1; i <= NF; i++) {
                 if ($(i+1) == "glyphs,") n = $i
@@ -35,7 +38,7 @@ for spec in 48:1920:1080 12.5:1920:1080 5:1920:1080 2.5:1920:1080 2.5:3840:2160;
         /^oracle \(CPU\)/ { o = $3 }
         /^GPU path/ { l = $3 }
         /Maximum resident set size/ { m = $NF / 1024 }
-        END { printf "%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%.0f\n", g, w, h, n, t, r, f, p, o, l, m }
+        END { printf "%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%.0f,%s\n", g, w, h, n, t, r, f, p, o, l, m, c }
     ' "$DIR/out" "$DIR/err" >> "$OUT"
     tail -1 "$OUT"
 done
