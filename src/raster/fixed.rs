@@ -119,7 +119,7 @@ impl Rect {
         }
     }
 
-    /// Whether some pixel is in both: the binning test of a primitive against a tile.
+    /// Whether some pixel is in both.
     #[inline]
     #[must_use]
     pub fn overlaps(&self, o: &Rect) -> bool {

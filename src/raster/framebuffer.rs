@@ -175,7 +175,7 @@ impl Framebuffer {
         &self.ids
     }
 
-    /// The colour plane for writing: what the pipeline's tiles and hand-drawn
+    /// The colour plane for writing: what the pipeline's bands and hand-drawn
     /// overlays store into.
     #[inline]
     pub fn color_mut(&mut self) -> &mut [[u8; 4]] {
