@@ -6,7 +6,8 @@
 //!   pixel off, and no pixel locking (the error does not depend on the fractional part);
 //! - each failure case flagged with its reason rather than silently wrong: a flat
 //!   seabed, a displacement beyond the search range, dunes shifted by half a wavelength,
-//!   nodata holes and the grid's edges;
+//!   nodata holes and the grid's edges, and (with the spread test) straight crests
+//!   along which a shift changes nothing;
 //! - epochs on different grids (origin, extent, resolution), and bit-identical output
 //!   for 1 and 2 threads.
 
@@ -317,6 +318,101 @@ fn dunes_shifted_by_half_a_wavelength_are_flagged_ambiguous_not_wrong() {
         "{} valid far {}",
         e.valid,
         e.far()
+    );
+}
+
+/// Noise of standard deviation about `sigma` at cell `(x, y)` of epoch `e`, the same on
+/// every run: a hash of the cell, not a random stream.
+fn noise(sigma: f64, e: u64, x: f64, y: f64) -> f64 {
+    let mut h = (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (e + 1).wrapping_mul(0x1656_67B1_9E37_79F9);
+    let mut sum = 0.0;
+    for _ in 0..4 {
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+        h ^= h >> 29;
+        sum += (h >> 11) as f64 / (1u64 << 53) as f64;
+    }
+    // The sum of 4 uniforms has variance 1/3.
+    sigma * (sum - 2.0) * 3f64.sqrt()
+}
+
+#[test]
+fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
+    // Crests run straight along y on the left (x < 60); from x = 60 to 90 ripples across
+    // them fade in. The dunes move 1.3 px across the crests and 2.6 px along them, and
+    // each epoch has its own noise. On the left a shift along the crests changes
+    // nothing, so the noise places the match along them: those nodes must be flagged,
+    // and every node kept valid must be right in both axes.
+    let crest = |x: f64| (2.0 * PI * x / 24.0).sin() + 0.25 * (4.0 * PI * x / 24.0).sin();
+    let ripples = |x: f64, y: f64| {
+        let t = ((x - 60.0) / 30.0).clamp(0.0, 1.0);
+        t * t
+            * (3.0 - 2.0 * t)
+            * (0.15 * (2.0 * PI * (0.6 * x + 0.8 * y) / 9.0).sin()
+                + 0.1 * (2.0 * PI * (-0.5 * x + 0.87 * y) / 13.0).sin())
+    };
+    let seabed = move |x: f64, y: f64| 40.0 + crest(x) + ripples(x, y);
+    let truth = [1.3, 2.6];
+    let a = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+        seabed(x, y) + noise(0.02, 1, x, y)
+    });
+    let b = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+        seabed(x - truth[0], y - truth[1]) + noise(0.02, 2, x, y)
+    });
+    let opts = CorrelateOptions {
+        max_spread: Some(3.0),
+        ..CorrelateOptions::default()
+    };
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    let (mut straight, mut straight_valid, mut straight_spread) = (0, 0, 0);
+    let (mut textured, mut textured_valid) = (0, 0);
+    let mut worst_along: f64 = 0.0;
+    for l in 0..d.height {
+        for k in 0..d.width {
+            let [x, _] = node_px(&d, k, l);
+            let r = d.reason(k, l);
+            if r == Reason::Nodata {
+                continue;
+            }
+            if x < 50.0 {
+                straight += 1;
+                straight_valid += usize::from(r == Reason::Valid);
+                // Most straight-crest nodes are ambiguous already (the ridge has
+                // local maxima along it); the spread test flags the rest.
+                straight_spread += usize::from(r == Reason::LowTexture);
+            } else if x > 100.0 {
+                textured += 1;
+                textured_valid += usize::from(r == Reason::Valid);
+            }
+            if r == Reason::Valid {
+                let i = l * d.width + k;
+                worst_along = worst_along.max((f64::from(d.dy[i]) - truth[1]).abs());
+            }
+        }
+    }
+    let e = Errors::of(&d, |_| truth);
+    eprintln!(
+        "straight: {straight_valid} of {straight} valid, {straight_spread} low texture; \
+         textured: {textured_valid} of {textured} valid; worst along {worst_along:.3}, \
+         rms {:.4} far {}",
+        e.rms(),
+        e.far()
+    );
+    assert!(
+        worst_along <= 1.0,
+        "a valid node {worst_along} px off along the crests"
+    );
+    assert_eq!(e.far(), 0.0, "valid nodes a pixel off: {}", e.far());
+    assert_eq!(straight_valid, 0, "valid nodes on the straight crests");
+    assert!(
+        straight_spread > 0,
+        "the spread test flagged none of {straight}"
+    );
+    assert!(
+        textured_valid as f64 > 0.5 * textured as f64,
+        "{textured_valid} of {textured}"
     );
 }
 

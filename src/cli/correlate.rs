@@ -50,6 +50,11 @@ pub struct CorrelateArgs {
     /// Below this NCC a node is flagged low correlation.
     #[arg(long, default_value_t = CorrelateOptions::default().min_correlation)]
     pub min_correlation: f64,
+    /// Flag a node "low texture" where its match is free to move farther than this
+    /// many pixels along the NCC peak's flattest direction (straight crests); off
+    /// unless given.
+    #[arg(long)]
+    pub max_spread: Option<f64>,
 }
 
 /// Why `correlate` failed.
@@ -105,6 +110,7 @@ pub fn run(args: CorrelateArgs) -> Result<ExitCode, CliError> {
         step: args.step,
         levels: args.levels,
         min_correlation: args.min_correlation,
+        max_spread: args.max_spread,
         ..CorrelateOptions::default()
     };
     let bar = progress_bar(opts.levels);

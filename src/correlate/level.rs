@@ -35,6 +35,9 @@ pub(crate) struct LevelTask<'a> {
     /// whose true position is a hole would otherwise be taken elsewhere); coarser levels
     /// only look at the best match's neighbours, to keep more nodes to steer by.
     pub strict_nodata: bool,
+    /// Where set (the finest level), a match whose spread ([`spread`]) exceeds this many
+    /// pixels is [`Reason::LowTexture`]: the window does not pin it in every direction.
+    pub max_spread: Option<f64>,
 }
 
 /// A level's outcome, per node (row-major, row 0 at the top).
@@ -178,6 +181,20 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 Some((x, y, corr)) => ([x - cx as f64, y - cy as f64], corr),
                 None => (whole, f64::from(c.ncc[best])),
             };
+            // The peak's breadth is judged where the refinement ended, to the nearest
+            // pixel.
+            let spread_px = match (task.max_spread, refined) {
+                (Some(_), Some((x, y, corr))) => Some(
+                    w.peak_curvature(
+                        task.b,
+                        &boxes,
+                        libm::round(x) as isize,
+                        libm::round(y) as isize,
+                    )
+                    .map(|k| spread(corr, k)),
+                ),
+                _ => None,
+            };
             let ambiguous = second_peak(&c.ncc, side, best)
                 .is_some_and(|c2| f64::from(c2) >= f64::from(c.ncc[best]) - opts.ambiguity);
             // An ambiguity inherited from the coarser level explains a match on the
@@ -194,6 +211,13 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 Reason::Ambiguous
             } else if corr < opts.min_correlation {
                 Reason::LowCorrelation
+            } else if spread_px == Some(None) {
+                // The peak's neighbourhood reaches nodata or the grid's edge.
+                Reason::Nodata
+            } else if let (Some(Some(s)), Some(max)) = (spread_px, task.max_spread)
+                && s > max
+            {
+                Reason::LowTexture
             } else {
                 Reason::Valid
             };
@@ -208,6 +232,23 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
         d: verdicts.iter().map(|v| v.0).collect(),
         correlation: verdicts.iter().map(|v| v.1).collect(),
         reason: verdicts.iter().map(|v| v.2).collect(),
+    }
+}
+
+/// How far, in pixels, the match is free to move along the NCC peak's flattest
+/// direction: `sqrt((1 - ncc) / k)`, `k` that direction's curvature
+/// ([`Window::peak_curvature`]), the distance at which the fitted peak has fallen by
+/// half the NCC's shortfall from 1. The shortfall measures what the noise does to the
+/// NCC (two windows of the same seabed with independent noise correlate at about
+/// `1 - noise variance / texture variance`), so a peak that falls by less than that
+/// over a few pixels is placed along that direction by the noise, not by the seabed:
+/// a ridge along straight crests, a broad peak on a quadratic flank. Infinite for a
+/// peak that does not fall in some direction.
+fn spread(ncc: f64, k: f64) -> f64 {
+    if k > 0.0 {
+        ((1.0 - ncc).max(0.0) / k).sqrt()
+    } else {
+        f64::INFINITY
     }
 }
 

@@ -10,12 +10,15 @@
 //! by dynamic programming ([`sgm`], semi-global: `p1` for a change of one pixel between
 //! neighbours, `p2` for larger jumps), so the regularisation is part of the matching;
 //! the best aggregated match is refined by oversampling (interpolated windows on grids
-//! down to 1/20 px) and a least-squares step; each node gets a [`Reason`].
+//! down to 1/20 px) and a least-squares step; each node gets a [`Reason`], at the
+//! finest level after a test of how sharply the NCC peak pins the match in its
+//! flattest direction (a ridge along straight crests gives no 2D displacement).
 //!
 //! Public surface:
 //! ```text
 //! CorrelateOptions { window, search, step, levels, refine_radius, p1, p2,
-//!                    min_correlation, min_texture, ambiguity, subpixel }   (Default)
+//!                    min_correlation, min_texture, ambiguity, subpixel,
+//!                    max_spread }                                         (Default)
 //! correlate(a: &Dem, b: &Dem, &opts, progress: impl FnMut(LevelDone))
 //!     -> Result<Displacement, CorrelateError>
 //! LevelDone { level, levels, displacement: &Displacement, seconds }       (per level)
@@ -88,6 +91,14 @@ pub struct CorrelateOptions {
     pub ambiguity: f64,
     /// The finest sub-pixel step of the oversampling, in pixels (1/20 by default).
     pub subpixel: f64,
+    /// At the finest level, a match free to move farther than this many pixels along
+    /// its NCC peak's flattest direction is [`Reason::LowTexture`]: the window's texture
+    /// does not pin it in every direction (straight crests, along which a shift changes
+    /// nothing, or a quadratic flank). The spread is `sqrt((1 - ncc) / k)`, `k` the
+    /// peak's curvature in that direction from a quadratic fitted to the whole-pixel
+    /// NCCs within 3 px, less two standard errors of the fit; see docs/correlation.md.
+    /// `None` (the default) turns the test off.
+    pub max_spread: Option<f64>,
 }
 
 impl Default for CorrelateOptions {
@@ -104,6 +115,7 @@ impl Default for CorrelateOptions {
             min_texture: 0.005,
             ambiguity: 0.05,
             subpixel: 0.05,
+            max_spread: None,
         }
     }
 }
@@ -119,7 +131,10 @@ pub enum Reason {
     LowCorrelation = 1,
     /// The best match lies on the edge of the search range: the true one may be beyond.
     SearchBorder = 2,
-    /// Epoch 1's window is too flat to match ([`CorrelateOptions::min_texture`]).
+    /// Epoch 1's window is too flat to match ([`CorrelateOptions::min_texture`]), or its
+    /// texture does not pin the match in every direction: the NCC peak is a ridge or a
+    /// broad dome along which the noise, not the seabed, places the match
+    /// ([`CorrelateOptions::max_spread`]; straight crests, quadratic flanks).
     LowTexture = 3,
     /// A second peak nearly as high (periodic dunes shifted by about half a wavelength).
     Ambiguous = 4,
@@ -314,6 +329,15 @@ impl CorrelateOptions {
         if !(self.subpixel >= 0.01 && self.subpixel <= 0.5) {
             return bad("subpixel", self.subpixel.to_string(), "0.01 to 0.5 pixels");
         }
+        if let Some(s) = self.max_spread
+            && !(s > 0.0 && s.is_finite())
+        {
+            return bad(
+                "max_spread",
+                s.to_string(),
+                "a finite spread > 0 pixels (or none: no test)",
+            );
+        }
         Ok(())
     }
 
@@ -406,6 +430,7 @@ pub fn correlate(
             // refinement.
             finest: if l == 0 { opts.subpixel } else { 0.25 },
             strict_nodata: l == 0,
+            max_spread: opts.max_spread.filter(|_| l == 0),
         };
         let result = level::run(&task, opts);
         let seconds = started.elapsed().as_secs_f64();

@@ -21,6 +21,9 @@ use rayon::prelude::*;
 
 use super::image::{Image, floor, keys_weights};
 
+/// Half the side of the grid of whole-pixel offsets [`Window::peak_curvature`] fits.
+pub(crate) const PEAK_FIT: isize = 3;
+
 /// A plane-removed window of epoch 1 centred on a node.
 pub(crate) struct Window {
     /// Half the side: the window spans `-hw..=hw` in both axes.
@@ -112,6 +115,54 @@ impl Window {
         }
         // As `sum(a (b - mean))`, the form the interpolated windows use.
         Some(self.finish_var(ab - self.mean * self.sa, boxes.var(i)))
+    }
+
+    /// The curvature of the whole-pixel NCC peak around epoch 2's centre `(cx, cy)` in
+    /// its flattest direction, NCC per px^2 (positive for a peak): the smaller
+    /// eigenvalue of minus the Hessian of the quadratic fitted by least squares to the
+    /// NCCs of the `(2 PEAK_FIT + 1)^2` whole-pixel offsets around it. The fit spans
+    /// several pixels so that it measures the peak's breadth, which the seabed sets,
+    /// rather than the bumps the noise puts on it, less two standard errors of the fit.
+    /// `None` where any of those windows touches nodata or the grid's edge.
+    pub fn peak_curvature(&self, b: &Image, boxes: &BoxSums, cx: isize, cy: isize) -> Option<f64> {
+        let r = PEAK_FIT;
+        // On a square grid symmetric about 0, the basis 1, x, y, x^2 - m, xy, y^2 - m
+        // (m the mean of x^2) is orthogonal, so each coefficient is one projection.
+        let side = (2 * r + 1) as f64;
+        let m = (-r..=r).map(|t| (t * t) as f64).sum::<f64>() / side;
+        let (mut sxx, mut syy, mut sxy, mut nq, mut nxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut sz, mut szz, mut sx, mut sy, mut n1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for oy in -r..=r {
+            for ox in -r..=r {
+                let z = self.ncc_whole(b, boxes, cx + ox, cy + oy)?;
+                let (x, y) = (ox as f64, oy as f64);
+                sxx += (x * x - m) * z;
+                syy += (y * y - m) * z;
+                sxy += x * y * z;
+                nq += (x * x - m) * (x * x - m);
+                nxy += x * x * y * y;
+                sz += z;
+                szz += z * z;
+                sx += x * z;
+                sy += y * z;
+                n1 += x * x;
+            }
+        }
+        // z = ... + a x^2 + b xy + c y^2: minus the Hessian is [[-2a, -b], [-b, -2c]].
+        let (kxx, kyy, kxy) = (-2.0 * sxx / nq, -2.0 * syy / nq, -sxy / nxy);
+        let half_diff = 0.5 * (kxx - kyy);
+        let k = 0.5 * (kxx + kyy) - (half_diff * half_diff + kxy * kxy).sqrt();
+        // The noise bends the fitted peak too: what the fit leaves unexplained gives the
+        // curvature's standard error, and a curvature within two of them of zero is no
+        // curvature (a ridge whose bumps the fit would otherwise take for a peak).
+        let count = side * side;
+        let explained = sz * sz / count
+            + (sx * sx + sy * sy) / n1
+            + (sxx * sxx + syy * syy) / nq
+            + sxy * sxy / nxy;
+        let residual = ((szz - explained) / (count - 6.0)).max(0.0);
+        let standard_error = 2.0 * (residual / nq).sqrt();
+        Some(k - 2.0 * standard_error)
     }
 
     /// The NCC against epoch 2 sampled (Catmull-Rom) at the window's positions shifted
@@ -595,6 +646,35 @@ mod tests {
         let c = w.ncc_whole(&b, &boxes, 20, 20).unwrap();
         assert!((c - 1.0).abs() < 1e-9, "{c}");
         assert!(w.ncc_whole(&b, &boxes, 22, 20).unwrap() < 0.9);
+    }
+
+    #[test]
+    fn a_ridge_of_straight_crests_has_no_curvature_along_them_and_texture_has_some() {
+        // Crests along the diagonal (the height depends on x + y only): a shift along
+        // them changes nothing, so the NCC peak is flat in that direction and no
+        // curvature there stands out of the fit's misfit (the peak is not a quadratic
+        // across the crests), while the same profile with texture across the diagonal
+        // gives a clear peak.
+        let crest = |x: f64, y: f64| libm::sin(0.3 * (x + y)) + 0.4 * libm::sin(0.11 * (x + y));
+        let textured = |x: f64, y: f64| crest(x, y) + 0.5 * libm::sin(0.4 * (x - y));
+        let flat = image(60, 60, crest);
+        let w = Window::at(&flat, 30, 30, 7).unwrap();
+        let k = w
+            .peak_curvature(&flat, &BoxSums::of(&flat, 7), 30, 30)
+            .unwrap();
+        assert!(k <= 0.0, "{k}");
+        let img = image(60, 60, textured);
+        let w = Window::at(&img, 30, 30, 7).unwrap();
+        let k = w
+            .peak_curvature(&img, &BoxSums::of(&img, 7), 30, 30)
+            .unwrap();
+        assert!(k > 1e-3, "{k}");
+        // The fit needs every window of its grid: near the edge there is none.
+        let edge = 7 + PEAK_FIT - 1;
+        assert!(
+            w.peak_curvature(&img, &BoxSums::of(&img, 7), edge, 30)
+                .is_none()
+        );
     }
 
     /// The NCC of `w` against `b` sampled at `(x + u, y + v)` by `sample`, summed
