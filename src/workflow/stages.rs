@@ -39,8 +39,9 @@ pub type CorrelateSettings = CorrelateOptions;
 /// plane-removed NCC discards; along straight crests nothing changes at all. Windows of
 /// 71 to 81 px cut the error across the crests by a factor of about 3 but leave the
 /// error along them, keep a half to a third as many nodes on the demo's 600 x 400 m
-/// grid and take several times as long, so 31 stays the default until the correlation
-/// flags the nodes it cannot resolve.
+/// grid and take several times as long, so 31 stays the default. The correlation's
+/// spread test (`max_spread`), which flags the matches the windows do not pin along
+/// the crests, is left off: on the demo it keeps under half of the valid nodes.
 #[must_use]
 pub fn default_correlate() -> CorrelateOptions {
     CorrelateOptions {
