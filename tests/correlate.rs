@@ -520,6 +520,34 @@ fn one_and_two_threads_give_bit_identical_fields() {
 }
 
 #[test]
+fn with_the_spread_test_one_and_two_threads_give_bit_identical_fields() {
+    // The spread test's fits run per node, so they must not depend on the threads
+    // either; noise makes some nodes fail it, so both verdicts are exercised.
+    let a = dem(90, 90, 8.0, 0.0, 2000.0, |x, y| {
+        dunes(x, y) + noise(0.05, 1, x, y)
+    });
+    let b = dem(90, 90, 8.0, 0.0, 2000.0, |x, y| {
+        moved(dunes, [1.3, 0.4], [0.004, -0.003])(x, y) + noise(0.05, 2, x, y)
+    });
+    let opts = CorrelateOptions {
+        max_spread: Some(3.0),
+        ..CorrelateOptions::default()
+    };
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| correlate(&a, &b, &opts, |_| {}).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(bits(&one), bits(&two));
+    let (valid, low) = (count(&one, Reason::Valid), count(&one, Reason::LowTexture));
+    eprintln!("valid {valid} low texture {low}");
+    assert!(valid > 0 && low > 0, "valid {valid}, low texture {low}");
+}
+
+#[test]
 fn each_level_is_reported_coarsest_first_and_the_last_is_the_result() {
     let a = dem(120, 120, 8.0, 0.0, 2000.0, dunes);
     let b = dem(
