@@ -14,6 +14,7 @@
 //! - [`basis`]: basis functions and univariate B-spline evaluation.
 //! - [`element`]: elements and rectangle predicates.
 //! - [`index`]: the quadtree behind element lookup and local refinement.
+//! - [`line_index`]: the mesh lines by direction and value.
 //! - [`surface`]: the surface, construction and evaluation through the basis.
 //! - [`refine`]: line insertion and the refinement strategies.
 //! - [`bezier`]: Bezier extraction.
@@ -32,6 +33,7 @@ pub mod evaluator;
 pub mod independence;
 pub mod index;
 pub mod io;
+pub mod line_index;
 pub mod knots;
 pub mod refine;
 pub mod surface;

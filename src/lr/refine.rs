@@ -129,20 +129,17 @@ impl LrSurface {
         };
         let (start, stop) = (line.start, line.stop);
         let mut new = line;
-        let mut ids: Vec<u32> = Vec::new();
-        self.line_index.for_each_meeting(&line.rect(), |i, _| {
-            let m = self.lines[i as usize].expect("indexed");
-            if m.const_dir == line.const_dir
-                && m.value == line.value
-                && m.start <= stop
-                && m.stop >= start
-            {
-                ids.push(i);
-            }
-        });
-        ids.sort_unstable();
-        ids.dedup();
-        ids.sort_by_key(|&i| self.line_seq[i as usize]);
+        let mut ids: Vec<u32> = self
+            .line_index
+            .at(line.const_dir, line.value)
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let m = self.lines[i as usize].expect("indexed");
+                m.start <= stop && m.stop >= start
+            })
+            .collect();
+        ids.sort_unstable_by_key(|&i| self.line_seq[i as usize]);
         for i in ids {
             let m = self.lines[i as usize].expect("indexed");
             if m.start <= start && m.stop >= stop {
@@ -162,9 +159,8 @@ impl LrSurface {
                 if m2.stop < stop {
                     m2.stop = new.stop;
                 }
-                self.line_index.remove(i, m.rect());
+                // Same direction and value: the line index is unchanged.
                 self.lines[i as usize] = Some(m2);
-                self.line_index.insert(i, m2.rect());
                 self.note_line_ends(&m2);
             } else {
                 if m.start < start {
@@ -228,17 +224,19 @@ impl LrSurface {
     fn crossing_line(&self, f: &BasisFunction) -> Option<(usize, f64)> {
         let s = f.support();
         let mut first: Option<(u32, MeshLine)> = None;
-        self.line_index.for_each_meeting(&s, |i, _| {
-            if first.is_some_and(|(j, _)| j <= i) {
-                return;
-            }
-            if let Some(m) = self.lines[i as usize]
-                && m.crosses(&s)
-                && f.multiplicity(m.const_dir.index(), m.value) < m.multiplicity
-            {
-                first = Some((i, m));
-            }
-        });
+        for (dir, lo, hi) in [(Dir::U, s[0], s[1]), (Dir::V, s[2], s[3])] {
+            self.line_index.for_each_between(dir, lo, hi, |i| {
+                if first.is_some_and(|(j, _)| j <= i) {
+                    return;
+                }
+                if let Some(m) = self.lines[i as usize]
+                    && m.crosses(&s)
+                    && f.multiplicity(m.const_dir.index(), m.value) < m.multiplicity
+                {
+                    first = Some((i, m));
+                }
+            });
+        }
         first.map(|(_, m)| (m.const_dir.index(), m.value))
     }
 
@@ -543,42 +541,27 @@ impl LrSurface {
             let (mut cu, mut cv) = (Vec::new(), Vec::new());
             for e in cand {
                 let [u0, u1, v0, v1] = self.elements[e as usize].rect;
-                let ends = |edge: [f64; 4],
-                            dir: Dir,
-                            lo: f64,
-                            hi: f64,
-                            at_stop: bool,
-                            at: f64|
-                 -> Vec<f64> {
-                    // One value per line (the index may report a line twice; two
-                    // lines may share a value, and then it counts twice).
-                    let mut ids: Vec<u32> = Vec::new();
-                    self.line_index.for_each_meeting(&edge, |i, _| {
+                // The values of the lines of `dir` strictly inside (lo, hi) that stop
+                // (or start) at `at`: one per line, so two lines at one value count twice.
+                let ends = |dir: Dir, lo: f64, hi: f64, at_stop: bool, at: f64| -> Vec<f64> {
+                    let mut x: Vec<f64> = Vec::new();
+                    self.line_index.for_each_between(dir, lo, hi, |i| {
                         if let Some(m) = self.lines[i as usize]
-                            && m.const_dir == dir
-                            && lo < m.value
-                            && m.value < hi
                             && if at_stop { m.stop == at } else { m.start == at }
                         {
-                            ids.push(i);
+                            x.push(m.value);
                         }
                     });
-                    ids.sort_unstable();
-                    ids.dedup();
-                    let mut x: Vec<f64> = ids
-                        .iter()
-                        .filter_map(|&i| self.lines[i as usize].map(|m| m.value))
-                        .collect();
                     x.sort_by(f64::total_cmp);
                     x
                 };
-                let left = ends([u0, u0, v0, v1], Dir::V, v0, v1, true, u0);
-                let right = ends([u1, u1, v0, v1], Dir::V, v0, v1, false, u1);
+                let left = ends(Dir::V, v0, v1, true, u0);
+                let right = ends(Dir::V, v0, v1, false, u1);
                 for v in left.iter().filter(|v| right.contains(v)) {
                     cv.push(MeshLine::const_v(*v, u0, u1, mult));
                 }
-                let bottom = ends([u0, u1, v0, v0], Dir::U, u0, u1, true, v0);
-                let top = ends([u0, u1, v1, v1], Dir::U, u0, u1, false, v1);
+                let bottom = ends(Dir::U, u0, u1, true, v0);
+                let top = ends(Dir::U, u0, u1, false, v1);
                 for u in top.iter().filter(|u| bottom.contains(u)) {
                     cu.push(MeshLine::const_u(*u, v0, v1, mult));
                 }

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use super::basis::BasisFunction;
 use super::element::{Element, contains_rect};
 use super::index::RectIndex;
+use super::line_index::LineIndex;
 use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity, key};
 
 /// Orders above this are refused: evaluation keeps its recursion tables on the stack.
@@ -140,7 +141,7 @@ pub struct LrSurface {
     pub(crate) line_free: Vec<u32>,
     pub(crate) line_seq: Vec<u64>,
     pub(crate) next_seq: u64,
-    pub(crate) line_index: RectIndex,
+    pub(crate) line_index: LineIndex,
     /// Elements whose support list must be rebuilt before it is next read.
     pub(crate) dirty: Vec<u32>,
     pub(crate) dirty_flag: Vec<bool>,
@@ -319,7 +320,7 @@ impl LrSurface {
             line_free: Vec::new(),
             line_seq: Vec::new(),
             next_seq: 0,
-            line_index: RectIndex::new(domain),
+            line_index: LineIndex::new(),
             dirty: Vec::new(),
             dirty_flag: Vec::new(),
             born: Vec::new(),
@@ -544,13 +545,13 @@ impl LrSurface {
             }
         };
         self.next_seq += 1;
-        self.line_index.insert(id, l.rect());
+        self.line_index.insert(id, &l);
         id
     }
 
     pub(crate) fn remove_line(&mut self, id: u32) {
         if let Some(l) = self.lines[id as usize].take() {
-            self.line_index.remove(id, l.rect());
+            self.line_index.remove(id, &l);
             self.line_free.push(id);
         }
     }
