@@ -72,6 +72,11 @@ fn meets_closed(a: &[f64; 4], b: &[f64; 4]) -> bool {
 }
 
 #[inline]
+fn interiors_meet(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a[0] < b[1] && b[0] < a[1] && a[2] < b[3] && b[2] < a[3]
+}
+
+#[inline]
 fn covers(item: &[f64; 4], node: &[f64; 4]) -> bool {
     item[0] <= node[0] && item[1] >= node[1] && item[2] <= node[2] && item[3] >= node[3]
 }
@@ -239,6 +244,36 @@ impl RectIndex {
             if node.child != u32::MAX {
                 for c in node.child..node.child + 4 {
                     if meets_closed(&self.nodes[c as usize].rect, q) {
+                        stack.push(c);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f(id, rect)` for every item whose interior meets the interior of `q` (an
+    /// item may be reported more than once). For the elements under a support this
+    /// skips the ring of elements that only touch its boundary, and the cells beyond it.
+    #[inline]
+    pub fn for_each_overlapping(&self, q: &[f64; 4], mut f: impl FnMut(u32, &[f64; 4])) {
+        if !interiors_meet(&self.nodes[0].rect, q) {
+            return;
+        }
+        let mut stack = Stack::root();
+        while let Some(ni) = stack.pop() {
+            let node = &self.nodes[ni as usize];
+            // An item covering a node whose interior meets `q` meets it too.
+            for (id, r) in &node.cover {
+                f(*id, r);
+            }
+            for (id, r) in &node.items {
+                if interiors_meet(r, q) {
+                    f(*id, r);
+                }
+            }
+            if node.child != u32::MAX {
+                for c in node.child..node.child + 4 {
+                    if interiors_meet(&self.nodes[c as usize].rect, q) {
                         stack.push(c);
                     }
                 }

@@ -206,9 +206,21 @@ impl LrSurface {
         hit.sort_unstable();
         hit.dedup();
         let mut queue: Vec<BasisFunction> = Vec::new();
+        // The elements under the removed functions are marked once, as the box around
+        // all of them: the supports along one line overlap several deep, so marking
+        // each would visit most elements several times. Marking more elements than
+        // changed costs only their refresh, which gives them the same list.
+        let mut region: Option<[f64; 4]> = None;
         for b in hit {
-            let f = self.remove_function(b);
+            let f = self.take_function(b);
+            let s = f.support();
+            region = Some(region.map_or(s, |r| {
+                [r[0].min(s[0]), r[1].max(s[1]), r[2].min(s[2]), r[3].max(s[3])]
+            }));
             split_into(&f, d, new.value, &mut queue);
+        }
+        if let Some(r) = region {
+            self.mark_region(&r);
         }
         while let Some(f) = queue.pop() {
             match self.crossing_line(&f) {

@@ -478,7 +478,16 @@ impl LrSurface {
         id
     }
 
+    #[cfg(test)]
     pub(crate) fn remove_function(&mut self, id: u32) -> BasisFunction {
+        let b = self.take_function(id);
+        self.mark_region(&b.support());
+        b
+    }
+
+    /// [`Self::remove_function`] without marking the elements under the function, for a
+    /// caller that removes several and marks the region they cover once.
+    pub(crate) fn take_function(&mut self, id: u32) -> BasisFunction {
         let b = self.basis[id as usize]
             .take()
             .expect("removing a live function");
@@ -492,7 +501,6 @@ impl LrSurface {
         let at = self.free.partition_point(|&x| x > id);
         self.free.insert(at, id);
         self.n_basis -= 1;
-        self.mark_region(&sup);
         b
     }
 
@@ -563,11 +571,12 @@ impl LrSurface {
         }
     }
 
-    fn mark_region(&mut self, r: &[f64; 4]) {
-        let (index, elements) = (&self.element_index, &self.elements);
+    /// Marks every element whose interior meets `r`.
+    pub(crate) fn mark_region(&mut self, r: &[f64; 4]) {
+        let index = &self.element_index;
         let (flags, dirty) = (&mut self.dirty_flag, &mut self.dirty);
-        index.for_each_meeting(r, |e, _| {
-            if !flags[e as usize] && super::element::interiors_meet(&elements[e as usize].rect, r) {
+        index.for_each_overlapping(r, |e, _| {
+            if !flags[e as usize] {
                 flags[e as usize] = true;
                 dirty.push(e);
             }
@@ -604,7 +613,7 @@ impl LrSurface {
             };
             let sup = f.support();
             let (elements, flags) = (&mut self.elements, &self.dirty_flag);
-            self.element_index.for_each_meeting(&sup, |e, r| {
+            self.element_index.for_each_overlapping(&sup, |e, r| {
                 // Only touched elements are rebuilt: every element under a new function
                 // was touched when the function it came from was removed.
                 if flags[e as usize] && contains_rect(&sup, r) {
