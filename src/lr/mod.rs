@@ -15,8 +15,10 @@
 //! - [`element`]: elements and rectangle predicates.
 //! - [`index`]: the quadtree behind element lookup and local refinement.
 //! - [`line_index`]: the mesh lines by direction and value.
+//! - [`knot_table`]: basis functions by their exact knots.
 //! - [`surface`]: the surface, construction and evaluation through the basis.
 //! - [`refine`]: line insertion and the refinement strategies.
+//! - `split`: knot insertion in a function without allocating, for line insertion.
 //! - [`bezier`]: Bezier extraction.
 //! - [`evaluator`]: the fast evaluator through cached Bezier coefficients.
 //! - [`independence`]: the linear independence check.
@@ -33,9 +35,11 @@ pub mod evaluator;
 pub mod independence;
 pub mod index;
 pub mod io;
+pub mod knot_table;
 pub mod line_index;
 pub mod knots;
 pub mod refine;
+pub(crate) mod split;
 pub mod surface;
 
 pub use basis::BasisFunction;

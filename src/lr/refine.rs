@@ -11,8 +11,9 @@
 //! span, minimum span, structured mesh; Johannessen, Kvamsdal, Dokken 2014), so the same
 //! sequence of calls gives the same mesh in both libraries.
 
-use super::basis::{BasisFunction, split_1d};
+use super::basis::BasisFunction;
 use super::knots::{Dir, MeshLine, canon, midpoint};
+use super::split::Piece;
 use super::surface::{Before, LrSurface};
 
 /// How refinement chooses lines (Johannessen et al. 2014).
@@ -205,7 +206,9 @@ impl LrSurface {
         });
         hit.sort_unstable();
         hit.dedup();
-        let mut queue: Vec<BasisFunction> = Vec::new();
+        // The coefficients of the removed functions, which all their pieces share.
+        let mut coefs: Vec<Vec<f64>> = Vec::with_capacity(hit.len());
+        let mut queue: Vec<Piece> = Vec::new();
         // The elements under the removed functions are marked once, as the box around
         // all of them: the supports along one line overlap several deep, so marking
         // each would visit most elements several times. Marking more elements than
@@ -217,23 +220,24 @@ impl LrSurface {
             region = Some(region.map_or(s, |r| {
                 [r[0].min(s[0]), r[1].max(s[1]), r[2].min(s[2]), r[3].max(s[3])]
             }));
-            split_into(&f, d, new.value, &mut queue);
+            queue.extend(Piece::of(&f, coefs.len() as u32).split(d, new.value));
+            coefs.push(f.coef);
         }
         if let Some(r) = region {
             self.mark_region(&r);
         }
-        while let Some(f) = queue.pop() {
-            match self.crossing_line(&f) {
-                Some((dir, x)) => split_into(&f, dir, x, &mut queue),
+        while let Some(p) = queue.pop() {
+            match self.crossing_line(&p) {
+                Some((dir, x)) => queue.extend(p.split(dir, x)),
                 None => {
-                    self.add_function(f);
+                    self.add_piece(&p, &coefs[p.source as usize]);
                 }
             }
         }
     }
 
     /// The first line (by id) that crosses `f`'s support where `f` lacks multiplicity.
-    fn crossing_line(&self, f: &BasisFunction) -> Option<(usize, f64)> {
+    fn crossing_line(&self, f: &Piece) -> Option<(usize, f64)> {
         let s = f.support();
         let mut first: Option<(u32, MeshLine)> = None;
         for (dir, lo, hi) in [(Dir::U, s[0], s[1]), (Dir::V, s[2], s[3])] {
@@ -585,21 +589,6 @@ impl LrSurface {
                 break;
             }
         }
-    }
-}
-
-fn split_into(f: &BasisFunction, dir: usize, x: f64, out: &mut Vec<BasisFunction>) {
-    let k = if dir == 0 { &f.knots_u } else { &f.knots_v };
-    let (k1, a1, k2, a2) = split_1d(k, x);
-    for (kn, a) in [(k1, a1), (k2, a2)] {
-        let mut g = f.clone();
-        g.weight = f.weight * a;
-        if dir == 0 {
-            g.knots_u = kn;
-        } else {
-            g.knots_v = kn;
-        }
-        out.push(g);
     }
 }
 

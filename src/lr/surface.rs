@@ -7,8 +7,10 @@ use std::collections::HashMap;
 use super::basis::BasisFunction;
 use super::element::{Element, contains_rect};
 use super::index::RectIndex;
+use super::knot_table::{KnotTable, knot_hash};
 use super::line_index::LineIndex;
 use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity, key};
+use super::split::Piece;
 
 /// Orders above this are refused: evaluation keeps its recursion tables on the stack.
 pub const MAX_ORDER: usize = 15;
@@ -130,8 +132,8 @@ pub struct LrSurface {
     pub(crate) basis: Vec<Option<BasisFunction>>,
     pub(crate) free: Vec<u32>,
     pub(crate) n_basis: usize,
-    /// Exact knot bits -> slab id, to merge a new function into an identical one.
-    pub(crate) lookup: HashMap<Vec<u64>, u32>,
+    /// Slab ids by exact knots, to merge a new function into an identical one.
+    pub(crate) lookup: KnotTable,
     pub(crate) basis_index: RectIndex,
     pub(crate) elements: Vec<Element>,
     pub(crate) element_index: RectIndex,
@@ -175,12 +177,9 @@ pub(crate) struct Before {
     pub(crate) functions: HashMap<u32, BasisFunction>,
 }
 
-pub(crate) fn knot_key(b: &BasisFunction) -> Vec<u64> {
-    b.knots_u
-        .iter()
-        .chain(b.knots_v.iter())
-        .map(|&x| key(x))
-        .collect()
+/// Whether two knot vectors are the same bits (-0.0 as 0.0).
+fn same_knots(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(&x, &y)| key(x) == key(y))
 }
 
 fn check_knots(dir: usize, order: usize, t: &[f64]) -> Result<(), BuildError> {
@@ -312,7 +311,7 @@ impl LrSurface {
             basis: Vec::new(),
             free: Vec::new(),
             n_basis: 0,
-            lookup: HashMap::new(),
+            lookup: KnotTable::new(),
             basis_index: RectIndex::new(domain),
             elements: Vec::new(),
             element_index: RectIndex::new(domain),
@@ -442,18 +441,45 @@ impl LrSurface {
     /// Adds a function, merging it into an identical one (same knots) if present:
     /// `c = (w1 c1 + w2 c2) / (w1 + w2)`, `w = w1 + w2`, so `w c` adds up.
     pub(crate) fn add_function(&mut self, b: BasisFunction) -> u32 {
-        let k = knot_key(&b);
-        if let Some(&id) = self.lookup.get(&k) {
-            let old = self.basis[id as usize]
-                .as_mut()
-                .expect("lookup points at a live function");
-            let w = old.weight + b.weight;
-            for (c, n) in old.coef.iter_mut().zip(&b.coef) {
-                *c = (old.weight * *c + b.weight * n) / w;
-            }
-            old.weight = w;
-            return id;
+        let h = knot_hash(&b.knots_u, &b.knots_v);
+        match self.merge(h, &b.knots_u, &b.knots_v, b.weight, &b.coef) {
+            Some(id) => id,
+            None => self.insert_new(h, b),
         }
+    }
+
+    /// [`Self::add_function`] for a piece of a split function with coefficient `coef`;
+    /// only a piece that is a new function allocates.
+    pub(crate) fn add_piece(&mut self, p: &Piece, coef: &[f64]) -> u32 {
+        let h = knot_hash(p.knots(0), p.knots(1));
+        match self.merge(h, p.knots(0), p.knots(1), p.weight, coef) {
+            Some(id) => id,
+            None => self.insert_new(h, p.to_function(coef)),
+        }
+    }
+
+    /// Merges weight `weight` and coefficient `coef` into the function with knots
+    /// `ku` x `kv` (hash `h`), if there is one, and returns its id.
+    fn merge(&mut self, h: u64, ku: &[f64], kv: &[f64], weight: f64, coef: &[f64]) -> Option<u32> {
+        let basis = &self.basis;
+        let id = self.lookup.find(h, |id| {
+            basis[id as usize]
+                .as_ref()
+                .is_some_and(|f| same_knots(&f.knots_u, ku) && same_knots(&f.knots_v, kv))
+        })?;
+        let old = self.basis[id as usize]
+            .as_mut()
+            .expect("lookup points at a live function");
+        let w = old.weight + weight;
+        for (c, n) in old.coef.iter_mut().zip(coef) {
+            *c = (old.weight * *c + weight * n) / w;
+        }
+        old.weight = w;
+        Some(id)
+    }
+
+    /// Adds `b` (knot hash `h`), which no function equals, under the lowest free id.
+    fn insert_new(&mut self, h: u64, b: BasisFunction) -> u32 {
         let sup = b.support();
         let id = match self.free.pop() {
             Some(id) => {
@@ -468,13 +494,13 @@ impl LrSurface {
             }
         };
         self.fresh.push(id);
-        self.lookup.insert(k, id);
+        self.lookup.insert(h, id);
         self.basis_index.insert(id, sup);
         self.n_basis += 1;
         // No elements are marked here. Surfaces are built with their functions before
         // their elements (each pushed element is marked), and in refinement a new
         // function is a child of a removed one, inside its support, whose elements
-        // `remove_function` marked already.
+        // were marked when it was removed.
         id
     }
 
@@ -491,7 +517,7 @@ impl LrSurface {
         let b = self.basis[id as usize]
             .take()
             .expect("removing a live function");
-        self.lookup.remove(&knot_key(&b));
+        self.lookup.remove(knot_hash(&b.knots_u, &b.knots_v), id);
         let sup = b.support();
         if let Some(before) = &mut self.before {
             before.functions.entry(id).or_insert_with(|| b.clone());
