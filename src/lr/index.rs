@@ -6,6 +6,13 @@
 //! Items that cover a node's whole rectangle stay in that node (`cover`) instead of
 //! being copied into every descendant, which keeps large coarse functions from being
 //! duplicated all the way down a deeply refined corner.
+//!
+//! An item with an area is kept in the cells its interior meets, not every cell its
+//! closed rectangle touches. Mesh elements and supports end on dyadic knots, as the
+//! cells do, so most items touch a cell boundary; kept in the cells beyond it too,
+//! they made a split copy so many items that cells stopped splitting and grew to
+//! hundreds of elements. A closed query still finds every item it meets: the point
+//! they share lies in a cell that the item's interior meets.
 
 const LEAF_CAPACITY: usize = 12;
 const MAX_DEPTH: u32 = 48;
@@ -71,6 +78,17 @@ fn meets_closed(a: &[f64; 4], b: &[f64; 4]) -> bool {
     a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3]
 }
 
+/// Whether a cell holds the item `r`: its interior meets the cell's, or for an item
+/// without area, its closed rectangle meets the cell.
+#[inline]
+fn holds(cell: &[f64; 4], r: &[f64; 4]) -> bool {
+    if r[0] < r[1] && r[2] < r[3] {
+        interiors_meet(cell, r)
+    } else {
+        meets_closed(cell, r)
+    }
+}
+
 #[inline]
 fn interiors_meet(a: &[f64; 4], b: &[f64; 4]) -> bool {
     a[0] < b[1] && b[0] < a[1] && a[2] < b[3] && b[2] < a[3]
@@ -102,7 +120,7 @@ impl RectIndex {
         let mut stack = Stack::root();
         while let Some(ni) = stack.pop() {
             let ni = ni as usize;
-            if !meets_closed(&self.nodes[ni].rect, &r) {
+            if !holds(&self.nodes[ni].rect, &r) {
                 continue;
             }
             if covers(&r, &self.nodes[ni].rect) {
@@ -138,7 +156,7 @@ impl RectIndex {
         let copies: usize = self.nodes[ni]
             .items
             .iter()
-            .map(|(_, r)| kids.iter().filter(|k| meets_closed(k, r)).count())
+            .map(|(_, r)| kids.iter().filter(|k| holds(k, r)).count())
             .sum();
         if 2 * copies > 3 * n {
             // Splitting would copy most items into most children: wait for more items.
@@ -162,7 +180,7 @@ impl RectIndex {
         for (id, r) in items {
             for c in first..first + 4 {
                 let node = &mut self.nodes[c as usize];
-                if !meets_closed(&node.rect, &r) {
+                if !holds(&node.rect, &r) {
                     continue;
                 }
                 if covers(&r, &node.rect) {
@@ -181,7 +199,7 @@ impl RectIndex {
         let mut stack = Stack::root();
         while let Some(ni) = stack.pop() {
             let node = &mut self.nodes[ni as usize];
-            if !meets_closed(&node.rect, &r) {
+            if !holds(&node.rect, &r) {
                 continue;
             }
             if let Some(p) = node.cover.iter().position(|x| x.0 == id) {
@@ -197,8 +215,11 @@ impl RectIndex {
         }
     }
 
-    /// Calls `f(id, rect)` for every item whose closed rectangle contains `(u, v)`
-    /// (an item may be reported more than once).
+    /// Calls `f(id, rect)` for items whose closed rectangle contains `(u, v)` (an item may
+    /// be reported more than once): at least every item that contains it half-open,
+    /// `[min, max)` in each direction, or closed at the upper end of the index's rectangle.
+    /// Items that only touch the point from below may be missed: on a cell's split line
+    /// the walk takes the upper side.
     pub fn for_point(&self, u: f64, v: f64, mut f: impl FnMut(u32, &[f64; 4])) {
         let p = [u, u, v, v];
         let mut ni = 0usize;
@@ -215,7 +236,8 @@ impl RectIndex {
                 }
                 return;
             }
-            // On a split line, either side would do: items touching it are in both.
+            // On a split line, take the upper side: an item containing the point
+            // half-open reaches above it, so its interior meets that side.
             let c = node.child as usize;
             let [_, um, _, vm] = [0.0, self.nodes[c].rect[1], 0.0, self.nodes[c].rect[3]];
             ni = c + usize::from(u >= um) + 2 * usize::from(v >= vm);
@@ -251,11 +273,13 @@ impl RectIndex {
         }
     }
 
-    /// Calls `f(id, rect)` for every item whose interior meets the interior of `q` (an
-    /// item may be reported more than once). For the elements under a support this
-    /// skips the ring of elements that only touch its boundary, and the cells beyond it.
+    /// Calls `f(id, rect)` for every item whose interior meets the interior of `q`, which
+    /// must have an area (an item may be reported more than once). For the elements
+    /// under a support this skips the ring of elements that only touch its boundary, and
+    /// the cells beyond it.
     #[inline]
     pub fn for_each_overlapping(&self, q: &[f64; 4], mut f: impl FnMut(u32, &[f64; 4])) {
+        debug_assert!(q[0] < q[1] && q[2] < q[3], "{q:?} has no area");
         if !interiors_meet(&self.nodes[0].rect, q) {
             return;
         }

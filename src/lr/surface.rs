@@ -757,8 +757,145 @@ impl LrSurface {
 
 #[cfg(test)]
 mod tests {
+    use super::super::element::interiors_meet;
     use super::super::knots::End;
+    use super::super::refine::{RefineOptions, Strategy};
     use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn meets_closed(a: &[f64; 4], b: &[f64; 4]) -> bool {
+        a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3]
+    }
+
+    fn sorted(mut ids: Vec<u32>) -> Vec<u32> {
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    }
+
+    /// Every query of the three indexes against a scan of the elements, functions and
+    /// lines, for rectangles and points on the mesh's own knot values (so that most of
+    /// them touch items on their boundary, as refinement's queries do) and between them.
+    fn check_indexes(s: &LrSurface, rng: &mut ChaCha8Rng) {
+        let mut us: Vec<f64> = s.elements.iter().flat_map(|e| [e.rect[0], e.rect[1]]).collect();
+        let mut vs: Vec<f64> = s.elements.iter().flat_map(|e| [e.rect[2], e.rect[3]]).collect();
+        for k in [&mut us, &mut vs] {
+            k.sort_by(f64::total_cmp);
+            k.dedup();
+            let mids: Vec<f64> = k.windows(2).map(|w| 0.5 * w[0] + 0.5 * w[1]).collect();
+            k.extend(mids);
+        }
+        let pick = |rng: &mut ChaCha8Rng, k: &[f64]| k[rng.random_range(0..k.len())];
+        let elements: Vec<(u32, [f64; 4])> = (0..s.elements.len() as u32)
+            .map(|e| (e, s.elements[e as usize].rect))
+            .collect();
+        let functions: Vec<(u32, [f64; 4])> = s.basis().map(|(i, b)| (i, b.support())).collect();
+        let scan = |items: &[(u32, [f64; 4])], keep: &dyn Fn(&[f64; 4]) -> bool| -> Vec<u32> {
+            items.iter().filter(|(_, r)| keep(r)).map(|(i, _)| *i).collect()
+        };
+        let mut queries: Vec<[f64; 4]> = Vec::new();
+        queries.extend(elements.iter().map(|(_, r)| *r));
+        queries.extend(functions.iter().map(|(_, r)| *r));
+        for _ in 0..200 {
+            let (a, b) = (pick(rng, &us), pick(rng, &us));
+            let (c, d) = (pick(rng, &vs), pick(rng, &vs));
+            queries.push([a.min(b), a.max(b), c.min(d), c.max(d)]);
+        }
+        for q in &queries {
+            for (index, items) in [(&s.element_index, &elements), (&s.basis_index, &functions)] {
+                let mut got = Vec::new();
+                index.for_each_meeting(q, |i, _| got.push(i));
+                assert_eq!(sorted(got), scan(items, &|r| meets_closed(r, q)), "meeting {q:?}");
+                if !(q[0] < q[1] && q[2] < q[3]) {
+                    continue;
+                }
+                let mut got = Vec::new();
+                index.for_each_overlapping(q, |i, _| got.push(i));
+                assert_eq!(sorted(got), scan(items, &|r| interiors_meet(r, q)), "overlapping {q:?}");
+            }
+        }
+        let d = s.domain;
+        for _ in 0..300 {
+            let (u, v) = (pick(rng, &us), pick(rng, &vs));
+            let half_open = |r: &[f64; 4]| {
+                r[0] <= u
+                    && (u < r[1] || (u == r[1] && r[1] == d[1]))
+                    && r[2] <= v
+                    && (v < r[3] || (v == r[3] && r[3] == d[3]))
+            };
+            let mut got = Vec::new();
+            s.element_index.for_point(u, v, |i, r| {
+                assert!(meets_closed(r, &[u, u, v, v]), "({u}, {v}): {r:?}");
+                got.push(i);
+            });
+            let got = sorted(got);
+            let want = scan(&elements, &|r| half_open(r));
+            assert!(want.iter().all(|i| got.contains(i)), "({u}, {v}): {got:?} {want:?}");
+            assert_eq!(s.element_at(u, v), want.first().map(|&e| e as usize));
+        }
+        let lines: Vec<(u32, MeshLine)> = (0..s.lines.len() as u32)
+            .filter_map(|i| s.lines[i as usize].map(|l| (i, l)))
+            .collect();
+        for dir in [Dir::U, Dir::V] {
+            let k = if dir == Dir::U { &us } else { &vs };
+            for _ in 0..100 {
+                let (a, b) = (pick(rng, k), pick(rng, k));
+                let mut got = Vec::new();
+                s.line_index.for_each_between(dir, a, b, |i| got.push(i));
+                let want: Vec<u32> = lines
+                    .iter()
+                    .filter(|(_, l)| l.const_dir == dir && a < l.value && l.value < b)
+                    .map(|(i, _)| *i)
+                    .collect();
+                assert_eq!(sorted(got), want, "{dir} lines in ({a}, {b})");
+                let got = sorted(s.line_index.at(dir, a).to_vec());
+                let want: Vec<u32> = lines
+                    .iter()
+                    .filter(|(_, l)| l.const_dir == dir && l.value == a)
+                    .map(|(i, _)| *i)
+                    .collect();
+                assert_eq!(got, want, "{dir} lines at {a}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_indexes_answer_as_scans_of_the_mesh_through_random_refinements() {
+        for (order, strategy, multiplicity, seed) in [
+            (3, Strategy::FullSpan, 1, 1),
+            (4, Strategy::MinSpan, 1, 2),
+            (2, Strategy::FullSpan, 2, 3),
+        ] {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let k: Vec<f64> = std::iter::repeat_n(0.0, order)
+                .chain((1..6).map(f64::from))
+                .chain(std::iter::repeat_n(6.0, order))
+                .collect();
+            let n = (k.len() - order) * (k.len() - order);
+            let mut s = LrSurface::from_tensor([order; 2], &k, &k, &vec![0.5; n], 1).expect("tensor");
+            let opts = RefineOptions {
+                strategy,
+                multiplicity,
+                ..RefineOptions::default()
+            };
+            for call in 0..40 {
+                // Mostly near one corner, so the mesh is graded as in adaptive fitting.
+                let ids: Vec<usize> = (0..3)
+                    .map(|_| {
+                        let e = rng.random_range(0..s.num_elements());
+                        let r = s.elements[e].rect;
+                        if r[0] < 2.0 || rng.random_range(0..4) == 0 { e } else { 0 }
+                    })
+                    .collect();
+                s.refine_elements(&ids, &opts).expect("refine");
+                if call % 8 == 7 {
+                    check_indexes(&s, &mut rng);
+                }
+            }
+            assert!(s.num_basis() > 300, "{}", s.num_basis());
+        }
+    }
 
     #[test]
     fn a_stale_support_list_is_not_reported_as_outside_the_domain() {
