@@ -279,7 +279,9 @@ impl LrSurface {
         let only_v = (eu1 - eu0) >= opts.max_aspect_ratio * (ev1 - ev0);
         let (mut u0, mut u1, mut v0, mut v1) = (eu0, eu1, ev0, ev1);
         // Ties are broken by visiting order; LRSplines visits by its hash key.
-        funcs.sort_by_key(|f| f.lrsplines_order_key());
+        // The key takes a log2 per knot: computed once per function, not per comparison
+        // (both sorts are stable, so the order is the same).
+        funcs.sort_by_cached_key(|f| f.lrsplines_order_key());
         if opts.strategy == Strategy::MinSpan {
             // The smallest supported function in each direction; among equals, the one
             // whose knots sit most symmetrically around the element.
