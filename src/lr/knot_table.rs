@@ -123,7 +123,10 @@ mod tests {
                         slots[id as usize] = None;
                     }
                     (None, _) => {
-                        let id = slots.iter().position(Option::is_none).unwrap_or(slots.len());
+                        let id = slots
+                            .iter()
+                            .position(Option::is_none)
+                            .unwrap_or(slots.len());
                         if id == slots.len() {
                             slots.push(None);
                         }

@@ -63,7 +63,7 @@ impl LineIndex {
     /// `lo` and `hi`, by increasing value (each line once).
     #[inline]
     pub fn for_each_between(&self, dir: Dir, lo: f64, hi: f64, mut f: impl FnMut(u32)) {
-        if !(lo < hi) {
+        if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
             return;
         }
         let range = (Bound::Excluded(key(lo)), Bound::Excluded(key(hi)));

@@ -218,7 +218,12 @@ impl LrSurface {
             let f = self.take_function(b);
             let s = f.support();
             region = Some(region.map_or(s, |r| {
-                [r[0].min(s[0]), r[1].max(s[1]), r[2].min(s[2]), r[3].max(s[3])]
+                [
+                    r[0].min(s[0]),
+                    r[1].max(s[1]),
+                    r[2].min(s[2]),
+                    r[3].max(s[3]),
+                ]
             }));
             queue.extend(Piece::of(&f, coefs.len() as u32).split(d, new.value));
             coefs.push(f.coef);

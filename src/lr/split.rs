@@ -87,7 +87,7 @@ impl Piece {
     }
 
     /// The basis function this piece is, with coefficient `coef`.
-    pub(crate) fn to_function(&self, coef: &[f64]) -> BasisFunction {
+    pub(crate) fn function(&self, coef: &[f64]) -> BasisFunction {
         BasisFunction {
             knots_u: self.knots(0).to_vec(),
             knots_v: self.knots(1).to_vec(),
@@ -121,7 +121,10 @@ mod tests {
             t
         };
         for _ in 0..20_000 {
-            let (pu, pv) = (rng.random_range(2..=MAX_ORDER), rng.random_range(2..=MAX_ORDER));
+            let (pu, pv) = (
+                rng.random_range(2..=MAX_ORDER),
+                rng.random_range(2..=MAX_ORDER),
+            );
             let f = BasisFunction {
                 knots_u: knots(&mut rng, pu),
                 knots_v: knots(&mut rng, pv),
@@ -145,7 +148,7 @@ mod tests {
             let (k1, a1, k2, a2) = split_1d(t, x);
             let [c1, c2] = piece.split(dir, x);
             for (c, k, a) in [(c1, k1, a1), (c2, k2, a2)] {
-                let g = c.to_function(&f.coef);
+                let g = c.function(&f.coef);
                 let (want_u, want_v) = if dir == 0 {
                     (&k, &f.knots_v)
                 } else {

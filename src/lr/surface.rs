@@ -8,8 +8,8 @@ use super::basis::BasisFunction;
 use super::element::{Element, contains_rect};
 use super::index::RectIndex;
 use super::knot_table::{KnotTable, knot_hash};
-use super::line_index::LineIndex;
 use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity, key};
+use super::line_index::LineIndex;
 use super::split::Piece;
 
 /// Orders above this are refused: evaluation keeps its recursion tables on the stack.
@@ -454,7 +454,7 @@ impl LrSurface {
         let h = knot_hash(p.knots(0), p.knots(1));
         match self.merge(h, p.knots(0), p.knots(1), p.weight, coef) {
             Some(id) => id,
-            None => self.insert_new(h, p.to_function(coef)),
+            None => self.insert_new(h, p.function(coef)),
         }
     }
 
@@ -778,8 +778,16 @@ mod tests {
     /// lines, for rectangles and points on the mesh's own knot values (so that most of
     /// them touch items on their boundary, as refinement's queries do) and between them.
     fn check_indexes(s: &LrSurface, rng: &mut ChaCha8Rng) {
-        let mut us: Vec<f64> = s.elements.iter().flat_map(|e| [e.rect[0], e.rect[1]]).collect();
-        let mut vs: Vec<f64> = s.elements.iter().flat_map(|e| [e.rect[2], e.rect[3]]).collect();
+        let mut us: Vec<f64> = s
+            .elements
+            .iter()
+            .flat_map(|e| [e.rect[0], e.rect[1]])
+            .collect();
+        let mut vs: Vec<f64> = s
+            .elements
+            .iter()
+            .flat_map(|e| [e.rect[2], e.rect[3]])
+            .collect();
         for k in [&mut us, &mut vs] {
             k.sort_by(f64::total_cmp);
             k.dedup();
@@ -792,7 +800,11 @@ mod tests {
             .collect();
         let functions: Vec<(u32, [f64; 4])> = s.basis().map(|(i, b)| (i, b.support())).collect();
         let scan = |items: &[(u32, [f64; 4])], keep: &dyn Fn(&[f64; 4]) -> bool| -> Vec<u32> {
-            items.iter().filter(|(_, r)| keep(r)).map(|(i, _)| *i).collect()
+            items
+                .iter()
+                .filter(|(_, r)| keep(r))
+                .map(|(i, _)| *i)
+                .collect()
         };
         let mut queries: Vec<[f64; 4]> = Vec::new();
         queries.extend(elements.iter().map(|(_, r)| *r));
@@ -806,13 +818,21 @@ mod tests {
             for (index, items) in [(&s.element_index, &elements), (&s.basis_index, &functions)] {
                 let mut got = Vec::new();
                 index.for_each_meeting(q, |i, _| got.push(i));
-                assert_eq!(sorted(got), scan(items, &|r| meets_closed(r, q)), "meeting {q:?}");
+                assert_eq!(
+                    sorted(got),
+                    scan(items, &|r| meets_closed(r, q)),
+                    "meeting {q:?}"
+                );
                 if !(q[0] < q[1] && q[2] < q[3]) {
                     continue;
                 }
                 let mut got = Vec::new();
                 index.for_each_overlapping(q, |i, _| got.push(i));
-                assert_eq!(sorted(got), scan(items, &|r| interiors_meet(r, q)), "overlapping {q:?}");
+                assert_eq!(
+                    sorted(got),
+                    scan(items, &|r| interiors_meet(r, q)),
+                    "overlapping {q:?}"
+                );
             }
         }
         let d = s.domain;
@@ -831,7 +851,10 @@ mod tests {
             });
             let got = sorted(got);
             let want = scan(&elements, &|r| half_open(r));
-            assert!(want.iter().all(|i| got.contains(i)), "({u}, {v}): {got:?} {want:?}");
+            assert!(
+                want.iter().all(|i| got.contains(i)),
+                "({u}, {v}): {got:?} {want:?}"
+            );
             assert_eq!(s.element_at(u, v), want.first().map(|&e| e as usize));
         }
         let lines: Vec<(u32, MeshLine)> = (0..s.lines.len() as u32)
@@ -873,7 +896,8 @@ mod tests {
                 .chain(std::iter::repeat_n(6.0, order))
                 .collect();
             let n = (k.len() - order) * (k.len() - order);
-            let mut s = LrSurface::from_tensor([order; 2], &k, &k, &vec![0.5; n], 1).expect("tensor");
+            let mut s =
+                LrSurface::from_tensor([order; 2], &k, &k, &vec![0.5; n], 1).expect("tensor");
             let opts = RefineOptions {
                 strategy,
                 multiplicity,
@@ -885,7 +909,11 @@ mod tests {
                     .map(|_| {
                         let e = rng.random_range(0..s.num_elements());
                         let r = s.elements[e].rect;
-                        if r[0] < 2.0 || rng.random_range(0..4) == 0 { e } else { 0 }
+                        if r[0] < 2.0 || rng.random_range(0..4) == 0 {
+                            e
+                        } else {
+                            0
+                        }
                     })
                     .collect();
                 s.refine_elements(&ids, &opts).expect("refine");
