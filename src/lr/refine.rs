@@ -11,8 +11,9 @@
 //! span, minimum span, structured mesh; Johannessen, Kvamsdal, Dokken 2014), so the same
 //! sequence of calls gives the same mesh in both libraries.
 
-use super::basis::{BasisFunction, split_1d};
+use super::basis::BasisFunction;
 use super::knots::{Dir, MeshLine, canon, midpoint};
+use super::split::Piece;
 use super::surface::{Before, LrSurface};
 
 /// How refinement chooses lines (Johannessen et al. 2014).
@@ -129,20 +130,17 @@ impl LrSurface {
         };
         let (start, stop) = (line.start, line.stop);
         let mut new = line;
-        let mut ids: Vec<u32> = Vec::new();
-        self.line_index.for_each_meeting(&line.rect(), |i, _| {
-            let m = self.lines[i as usize].expect("indexed");
-            if m.const_dir == line.const_dir
-                && m.value == line.value
-                && m.start <= stop
-                && m.stop >= start
-            {
-                ids.push(i);
-            }
-        });
-        ids.sort_unstable();
-        ids.dedup();
-        ids.sort_by_key(|&i| self.line_seq[i as usize]);
+        let mut ids: Vec<u32> = self
+            .line_index
+            .at(line.const_dir, line.value)
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let m = self.lines[i as usize].expect("indexed");
+                m.start <= stop && m.stop >= start
+            })
+            .collect();
+        ids.sort_unstable_by_key(|&i| self.line_seq[i as usize]);
         for i in ids {
             let m = self.lines[i as usize].expect("indexed");
             if m.start <= start && m.stop >= stop {
@@ -162,9 +160,8 @@ impl LrSurface {
                 if m2.stop < stop {
                     m2.stop = new.stop;
                 }
-                self.line_index.remove(i, m.rect());
+                // Same direction and value: the line index is unchanged.
                 self.lines[i as usize] = Some(m2);
-                self.line_index.insert(i, m2.rect());
                 self.note_line_ends(&m2);
             } else {
                 if m.start < start {
@@ -209,36 +206,58 @@ impl LrSurface {
         });
         hit.sort_unstable();
         hit.dedup();
-        let mut queue: Vec<BasisFunction> = Vec::new();
+        // The coefficients of the removed functions, which all their pieces share.
+        let mut coefs: Vec<Vec<f64>> = Vec::with_capacity(hit.len());
+        let mut queue: Vec<Piece> = Vec::new();
+        // The elements under the removed functions are marked once, as the box around
+        // all of them: the supports along one line overlap several deep, so marking
+        // each would visit most elements several times. Marking more elements than
+        // changed costs only their refresh, which gives them the same list.
+        let mut region: Option<[f64; 4]> = None;
         for b in hit {
-            let f = self.remove_function(b);
-            split_into(&f, d, new.value, &mut queue);
+            let f = self.take_function(b);
+            let s = f.support();
+            region = Some(region.map_or(s, |r| {
+                [
+                    r[0].min(s[0]),
+                    r[1].max(s[1]),
+                    r[2].min(s[2]),
+                    r[3].max(s[3]),
+                ]
+            }));
+            queue.extend(Piece::of(&f, coefs.len() as u32).split(d, new.value));
+            coefs.push(f.coef);
         }
-        while let Some(f) = queue.pop() {
-            match self.crossing_line(&f) {
-                Some((dir, x)) => split_into(&f, dir, x, &mut queue),
+        if let Some(r) = region {
+            self.mark_region(&r);
+        }
+        while let Some(p) = queue.pop() {
+            match self.crossing_line(&p) {
+                Some((dir, x)) => queue.extend(p.split(dir, x)),
                 None => {
-                    self.add_function(f);
+                    self.add_piece(&p, &coefs[p.source as usize]);
                 }
             }
         }
     }
 
     /// The first line (by id) that crosses `f`'s support where `f` lacks multiplicity.
-    fn crossing_line(&self, f: &BasisFunction) -> Option<(usize, f64)> {
+    fn crossing_line(&self, f: &Piece) -> Option<(usize, f64)> {
         let s = f.support();
         let mut first: Option<(u32, MeshLine)> = None;
-        self.line_index.for_each_meeting(&s, |i, _| {
-            if first.is_some_and(|(j, _)| j <= i) {
-                return;
-            }
-            if let Some(m) = self.lines[i as usize]
-                && m.crosses(&s)
-                && f.multiplicity(m.const_dir.index(), m.value) < m.multiplicity
-            {
-                first = Some((i, m));
-            }
-        });
+        for (dir, lo, hi) in [(Dir::U, s[0], s[1]), (Dir::V, s[2], s[3])] {
+            self.line_index.for_each_between(dir, lo, hi, |i| {
+                if first.is_some_and(|(j, _)| j <= i) {
+                    return;
+                }
+                if let Some(m) = self.lines[i as usize]
+                    && m.crosses(&s)
+                    && f.multiplicity(m.const_dir.index(), m.value) < m.multiplicity
+                {
+                    first = Some((i, m));
+                }
+            });
+        }
         first.map(|(_, m)| (m.const_dir.index(), m.value))
     }
 
@@ -265,7 +284,9 @@ impl LrSurface {
         let only_v = (eu1 - eu0) >= opts.max_aspect_ratio * (ev1 - ev0);
         let (mut u0, mut u1, mut v0, mut v1) = (eu0, eu1, ev0, ev1);
         // Ties are broken by visiting order; LRSplines visits by its hash key.
-        funcs.sort_by_key(|f| f.lrsplines_order_key());
+        // The key takes a log2 per knot: computed once per function, not per comparison
+        // (both sorts are stable, so the order is the same).
+        funcs.sort_by_cached_key(|f| f.lrsplines_order_key());
         if opts.strategy == Strategy::MinSpan {
             // The smallest supported function in each direction; among equals, the one
             // whose knots sit most symmetrically around the element.
@@ -543,42 +564,27 @@ impl LrSurface {
             let (mut cu, mut cv) = (Vec::new(), Vec::new());
             for e in cand {
                 let [u0, u1, v0, v1] = self.elements[e as usize].rect;
-                let ends = |edge: [f64; 4],
-                            dir: Dir,
-                            lo: f64,
-                            hi: f64,
-                            at_stop: bool,
-                            at: f64|
-                 -> Vec<f64> {
-                    // One value per line (the index may report a line twice; two
-                    // lines may share a value, and then it counts twice).
-                    let mut ids: Vec<u32> = Vec::new();
-                    self.line_index.for_each_meeting(&edge, |i, _| {
+                // The values of the lines of `dir` strictly inside (lo, hi) that stop
+                // (or start) at `at`: one per line, so two lines at one value count twice.
+                let ends = |dir: Dir, lo: f64, hi: f64, at_stop: bool, at: f64| -> Vec<f64> {
+                    let mut x: Vec<f64> = Vec::new();
+                    self.line_index.for_each_between(dir, lo, hi, |i| {
                         if let Some(m) = self.lines[i as usize]
-                            && m.const_dir == dir
-                            && lo < m.value
-                            && m.value < hi
                             && if at_stop { m.stop == at } else { m.start == at }
                         {
-                            ids.push(i);
+                            x.push(m.value);
                         }
                     });
-                    ids.sort_unstable();
-                    ids.dedup();
-                    let mut x: Vec<f64> = ids
-                        .iter()
-                        .filter_map(|&i| self.lines[i as usize].map(|m| m.value))
-                        .collect();
                     x.sort_by(f64::total_cmp);
                     x
                 };
-                let left = ends([u0, u0, v0, v1], Dir::V, v0, v1, true, u0);
-                let right = ends([u1, u1, v0, v1], Dir::V, v0, v1, false, u1);
+                let left = ends(Dir::V, v0, v1, true, u0);
+                let right = ends(Dir::V, v0, v1, false, u1);
                 for v in left.iter().filter(|v| right.contains(v)) {
                     cv.push(MeshLine::const_v(*v, u0, u1, mult));
                 }
-                let bottom = ends([u0, u1, v0, v0], Dir::U, u0, u1, true, v0);
-                let top = ends([u0, u1, v1, v1], Dir::U, u0, u1, false, v1);
+                let bottom = ends(Dir::U, u0, u1, true, v0);
+                let top = ends(Dir::U, u0, u1, false, v1);
                 for u in top.iter().filter(|u| bottom.contains(u)) {
                     cu.push(MeshLine::const_u(*u, v0, v1, mult));
                 }
@@ -590,21 +596,6 @@ impl LrSurface {
                 break;
             }
         }
-    }
-}
-
-fn split_into(f: &BasisFunction, dir: usize, x: f64, out: &mut Vec<BasisFunction>) {
-    let k = if dir == 0 { &f.knots_u } else { &f.knots_v };
-    let (k1, a1, k2, a2) = split_1d(k, x);
-    for (kn, a) in [(k1, a1), (k2, a2)] {
-        let mut g = f.clone();
-        g.weight = f.weight * a;
-        if dir == 0 {
-            g.knots_u = kn;
-        } else {
-            g.knots_v = kn;
-        }
-        out.push(g);
     }
 }
 

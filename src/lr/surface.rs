@@ -7,7 +7,10 @@ use std::collections::HashMap;
 use super::basis::BasisFunction;
 use super::element::{Element, contains_rect};
 use super::index::RectIndex;
+use super::knot_table::{KnotTable, knot_hash};
 use super::knots::{Dir, EndMultiplicity, MeshLine, canon, check_end_multiplicity, key};
+use super::line_index::LineIndex;
+use super::split::Piece;
 
 /// Orders above this are refused: evaluation keeps its recursion tables on the stack.
 pub const MAX_ORDER: usize = 15;
@@ -129,8 +132,8 @@ pub struct LrSurface {
     pub(crate) basis: Vec<Option<BasisFunction>>,
     pub(crate) free: Vec<u32>,
     pub(crate) n_basis: usize,
-    /// Exact knot bits -> slab id, to merge a new function into an identical one.
-    pub(crate) lookup: HashMap<Vec<u64>, u32>,
+    /// Slab ids by exact knots, to merge a new function into an identical one.
+    pub(crate) lookup: KnotTable,
     pub(crate) basis_index: RectIndex,
     pub(crate) elements: Vec<Element>,
     pub(crate) element_index: RectIndex,
@@ -140,7 +143,7 @@ pub struct LrSurface {
     pub(crate) line_free: Vec<u32>,
     pub(crate) line_seq: Vec<u64>,
     pub(crate) next_seq: u64,
-    pub(crate) line_index: RectIndex,
+    pub(crate) line_index: LineIndex,
     /// Elements whose support list must be rebuilt before it is next read.
     pub(crate) dirty: Vec<u32>,
     pub(crate) dirty_flag: Vec<bool>,
@@ -174,12 +177,9 @@ pub(crate) struct Before {
     pub(crate) functions: HashMap<u32, BasisFunction>,
 }
 
-pub(crate) fn knot_key(b: &BasisFunction) -> Vec<u64> {
-    b.knots_u
-        .iter()
-        .chain(b.knots_v.iter())
-        .map(|&x| key(x))
-        .collect()
+/// Whether two knot vectors are the same bits (-0.0 as 0.0).
+fn same_knots(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(&x, &y)| key(x) == key(y))
 }
 
 fn check_knots(dir: usize, order: usize, t: &[f64]) -> Result<(), BuildError> {
@@ -311,7 +311,7 @@ impl LrSurface {
             basis: Vec::new(),
             free: Vec::new(),
             n_basis: 0,
-            lookup: HashMap::new(),
+            lookup: KnotTable::new(),
             basis_index: RectIndex::new(domain),
             elements: Vec::new(),
             element_index: RectIndex::new(domain),
@@ -319,7 +319,7 @@ impl LrSurface {
             line_free: Vec::new(),
             line_seq: Vec::new(),
             next_seq: 0,
-            line_index: RectIndex::new(domain),
+            line_index: LineIndex::new(),
             dirty: Vec::new(),
             dirty_flag: Vec::new(),
             born: Vec::new(),
@@ -441,18 +441,45 @@ impl LrSurface {
     /// Adds a function, merging it into an identical one (same knots) if present:
     /// `c = (w1 c1 + w2 c2) / (w1 + w2)`, `w = w1 + w2`, so `w c` adds up.
     pub(crate) fn add_function(&mut self, b: BasisFunction) -> u32 {
-        let k = knot_key(&b);
-        if let Some(&id) = self.lookup.get(&k) {
-            let old = self.basis[id as usize]
-                .as_mut()
-                .expect("lookup points at a live function");
-            let w = old.weight + b.weight;
-            for (c, n) in old.coef.iter_mut().zip(&b.coef) {
-                *c = (old.weight * *c + b.weight * n) / w;
-            }
-            old.weight = w;
-            return id;
+        let h = knot_hash(&b.knots_u, &b.knots_v);
+        match self.merge(h, &b.knots_u, &b.knots_v, b.weight, &b.coef) {
+            Some(id) => id,
+            None => self.insert_new(h, b),
         }
+    }
+
+    /// [`Self::add_function`] for a piece of a split function with coefficient `coef`;
+    /// only a piece that is a new function allocates.
+    pub(crate) fn add_piece(&mut self, p: &Piece, coef: &[f64]) -> u32 {
+        let h = knot_hash(p.knots(0), p.knots(1));
+        match self.merge(h, p.knots(0), p.knots(1), p.weight, coef) {
+            Some(id) => id,
+            None => self.insert_new(h, p.function(coef)),
+        }
+    }
+
+    /// Merges weight `weight` and coefficient `coef` into the function with knots
+    /// `ku` x `kv` (hash `h`), if there is one, and returns its id.
+    fn merge(&mut self, h: u64, ku: &[f64], kv: &[f64], weight: f64, coef: &[f64]) -> Option<u32> {
+        let basis = &self.basis;
+        let id = self.lookup.find(h, |id| {
+            basis[id as usize]
+                .as_ref()
+                .is_some_and(|f| same_knots(&f.knots_u, ku) && same_knots(&f.knots_v, kv))
+        })?;
+        let old = self.basis[id as usize]
+            .as_mut()
+            .expect("lookup points at a live function");
+        let w = old.weight + weight;
+        for (c, n) in old.coef.iter_mut().zip(coef) {
+            *c = (old.weight * *c + weight * n) / w;
+        }
+        old.weight = w;
+        Some(id)
+    }
+
+    /// Adds `b` (knot hash `h`), which no function equals, under the lowest free id.
+    fn insert_new(&mut self, h: u64, b: BasisFunction) -> u32 {
         let sup = b.support();
         let id = match self.free.pop() {
             Some(id) => {
@@ -467,21 +494,30 @@ impl LrSurface {
             }
         };
         self.fresh.push(id);
-        self.lookup.insert(k, id);
+        self.lookup.insert(h, id);
         self.basis_index.insert(id, sup);
         self.n_basis += 1;
         // No elements are marked here. Surfaces are built with their functions before
         // their elements (each pushed element is marked), and in refinement a new
         // function is a child of a removed one, inside its support, whose elements
-        // `remove_function` marked already.
+        // were marked when it was removed.
         id
     }
 
+    #[cfg(test)]
     pub(crate) fn remove_function(&mut self, id: u32) -> BasisFunction {
+        let b = self.take_function(id);
+        self.mark_region(&b.support());
+        b
+    }
+
+    /// [`Self::remove_function`] without marking the elements under the function, for a
+    /// caller that removes several and marks the region they cover once.
+    pub(crate) fn take_function(&mut self, id: u32) -> BasisFunction {
         let b = self.basis[id as usize]
             .take()
             .expect("removing a live function");
-        self.lookup.remove(&knot_key(&b));
+        self.lookup.remove(knot_hash(&b.knots_u, &b.knots_v), id);
         let sup = b.support();
         if let Some(before) = &mut self.before {
             before.functions.entry(id).or_insert_with(|| b.clone());
@@ -491,7 +527,6 @@ impl LrSurface {
         let at = self.free.partition_point(|&x| x > id);
         self.free.insert(at, id);
         self.n_basis -= 1;
-        self.mark_region(&sup);
         b
     }
 
@@ -544,13 +579,13 @@ impl LrSurface {
             }
         };
         self.next_seq += 1;
-        self.line_index.insert(id, l.rect());
+        self.line_index.insert(id, &l);
         id
     }
 
     pub(crate) fn remove_line(&mut self, id: u32) {
         if let Some(l) = self.lines[id as usize].take() {
-            self.line_index.remove(id, l.rect());
+            self.line_index.remove(id, &l);
             self.line_free.push(id);
         }
     }
@@ -562,11 +597,12 @@ impl LrSurface {
         }
     }
 
-    fn mark_region(&mut self, r: &[f64; 4]) {
-        let (index, elements) = (&self.element_index, &self.elements);
+    /// Marks every element whose interior meets `r`.
+    pub(crate) fn mark_region(&mut self, r: &[f64; 4]) {
+        let index = &self.element_index;
         let (flags, dirty) = (&mut self.dirty_flag, &mut self.dirty);
-        index.for_each_meeting(r, |e, _| {
-            if !flags[e as usize] && super::element::interiors_meet(&elements[e as usize].rect, r) {
+        index.for_each_overlapping(r, |e, _| {
+            if !flags[e as usize] {
                 flags[e as usize] = true;
                 dirty.push(e);
             }
@@ -603,7 +639,7 @@ impl LrSurface {
             };
             let sup = f.support();
             let (elements, flags) = (&mut self.elements, &self.dirty_flag);
-            self.element_index.for_each_meeting(&sup, |e, r| {
+            self.element_index.for_each_overlapping(&sup, |e, r| {
                 // Only touched elements are rebuilt: every element under a new function
                 // was touched when the function it came from was removed.
                 if flags[e as usize] && contains_rect(&sup, r) {
@@ -721,8 +757,173 @@ impl LrSurface {
 
 #[cfg(test)]
 mod tests {
+    use super::super::element::interiors_meet;
     use super::super::knots::End;
+    use super::super::refine::{RefineOptions, Strategy};
     use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn meets_closed(a: &[f64; 4], b: &[f64; 4]) -> bool {
+        a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3]
+    }
+
+    fn sorted(mut ids: Vec<u32>) -> Vec<u32> {
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    }
+
+    /// Every query of the three indexes against a scan of the elements, functions and
+    /// lines, for rectangles and points on the mesh's own knot values (so that most of
+    /// them touch items on their boundary, as refinement's queries do) and between them.
+    fn check_indexes(s: &LrSurface, rng: &mut ChaCha8Rng) {
+        let mut us: Vec<f64> = s
+            .elements
+            .iter()
+            .flat_map(|e| [e.rect[0], e.rect[1]])
+            .collect();
+        let mut vs: Vec<f64> = s
+            .elements
+            .iter()
+            .flat_map(|e| [e.rect[2], e.rect[3]])
+            .collect();
+        for k in [&mut us, &mut vs] {
+            k.sort_by(f64::total_cmp);
+            k.dedup();
+            let mids: Vec<f64> = k.windows(2).map(|w| 0.5 * w[0] + 0.5 * w[1]).collect();
+            k.extend(mids);
+        }
+        let pick = |rng: &mut ChaCha8Rng, k: &[f64]| k[rng.random_range(0..k.len())];
+        let elements: Vec<(u32, [f64; 4])> = (0..s.elements.len() as u32)
+            .map(|e| (e, s.elements[e as usize].rect))
+            .collect();
+        let functions: Vec<(u32, [f64; 4])> = s.basis().map(|(i, b)| (i, b.support())).collect();
+        let scan = |items: &[(u32, [f64; 4])], keep: &dyn Fn(&[f64; 4]) -> bool| -> Vec<u32> {
+            items
+                .iter()
+                .filter(|(_, r)| keep(r))
+                .map(|(i, _)| *i)
+                .collect()
+        };
+        let mut queries: Vec<[f64; 4]> = Vec::new();
+        queries.extend(elements.iter().map(|(_, r)| *r));
+        queries.extend(functions.iter().map(|(_, r)| *r));
+        for _ in 0..200 {
+            let (a, b) = (pick(rng, &us), pick(rng, &us));
+            let (c, d) = (pick(rng, &vs), pick(rng, &vs));
+            queries.push([a.min(b), a.max(b), c.min(d), c.max(d)]);
+        }
+        for q in &queries {
+            for (index, items) in [(&s.element_index, &elements), (&s.basis_index, &functions)] {
+                let mut got = Vec::new();
+                index.for_each_meeting(q, |i, _| got.push(i));
+                assert_eq!(
+                    sorted(got),
+                    scan(items, &|r| meets_closed(r, q)),
+                    "meeting {q:?}"
+                );
+                if !(q[0] < q[1] && q[2] < q[3]) {
+                    continue;
+                }
+                let mut got = Vec::new();
+                index.for_each_overlapping(q, |i, _| got.push(i));
+                assert_eq!(
+                    sorted(got),
+                    scan(items, &|r| interiors_meet(r, q)),
+                    "overlapping {q:?}"
+                );
+            }
+        }
+        let d = s.domain;
+        for _ in 0..300 {
+            let (u, v) = (pick(rng, &us), pick(rng, &vs));
+            let half_open = |r: &[f64; 4]| {
+                r[0] <= u
+                    && (u < r[1] || (u == r[1] && r[1] == d[1]))
+                    && r[2] <= v
+                    && (v < r[3] || (v == r[3] && r[3] == d[3]))
+            };
+            let mut got = Vec::new();
+            s.element_index.for_point(u, v, |i, r| {
+                assert!(meets_closed(r, &[u, u, v, v]), "({u}, {v}): {r:?}");
+                got.push(i);
+            });
+            let got = sorted(got);
+            let want = scan(&elements, &|r| half_open(r));
+            assert!(
+                want.iter().all(|i| got.contains(i)),
+                "({u}, {v}): {got:?} {want:?}"
+            );
+            assert_eq!(s.element_at(u, v), want.first().map(|&e| e as usize));
+        }
+        let lines: Vec<(u32, MeshLine)> = (0..s.lines.len() as u32)
+            .filter_map(|i| s.lines[i as usize].map(|l| (i, l)))
+            .collect();
+        for dir in [Dir::U, Dir::V] {
+            let k = if dir == Dir::U { &us } else { &vs };
+            for _ in 0..100 {
+                let (a, b) = (pick(rng, k), pick(rng, k));
+                let mut got = Vec::new();
+                s.line_index.for_each_between(dir, a, b, |i| got.push(i));
+                let want: Vec<u32> = lines
+                    .iter()
+                    .filter(|(_, l)| l.const_dir == dir && a < l.value && l.value < b)
+                    .map(|(i, _)| *i)
+                    .collect();
+                assert_eq!(sorted(got), want, "{dir} lines in ({a}, {b})");
+                let got = sorted(s.line_index.at(dir, a).to_vec());
+                let want: Vec<u32> = lines
+                    .iter()
+                    .filter(|(_, l)| l.const_dir == dir && l.value == a)
+                    .map(|(i, _)| *i)
+                    .collect();
+                assert_eq!(got, want, "{dir} lines at {a}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_indexes_answer_as_scans_of_the_mesh_through_random_refinements() {
+        for (order, strategy, multiplicity, seed) in [
+            (3, Strategy::FullSpan, 1, 1),
+            (4, Strategy::MinSpan, 1, 2),
+            (2, Strategy::FullSpan, 2, 3),
+        ] {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let k: Vec<f64> = std::iter::repeat_n(0.0, order)
+                .chain((1..6).map(f64::from))
+                .chain(std::iter::repeat_n(6.0, order))
+                .collect();
+            let n = (k.len() - order) * (k.len() - order);
+            let mut s =
+                LrSurface::from_tensor([order; 2], &k, &k, &vec![0.5; n], 1).expect("tensor");
+            let opts = RefineOptions {
+                strategy,
+                multiplicity,
+                ..RefineOptions::default()
+            };
+            for call in 0..40 {
+                // Mostly near one corner, so the mesh is graded as in adaptive fitting.
+                let ids: Vec<usize> = (0..3)
+                    .map(|_| {
+                        let e = rng.random_range(0..s.num_elements());
+                        let r = s.elements[e].rect;
+                        if r[0] < 2.0 || rng.random_range(0..4) == 0 {
+                            e
+                        } else {
+                            0
+                        }
+                    })
+                    .collect();
+                s.refine_elements(&ids, &opts).expect("refine");
+                if call % 8 == 7 {
+                    check_indexes(&s, &mut rng);
+                }
+            }
+            assert!(s.num_basis() > 300, "{}", s.num_basis());
+        }
+    }
 
     #[test]
     fn a_stale_support_list_is_not_reported_as_outside_the_domain() {
