@@ -149,6 +149,14 @@ pub fn split_1d(t: &[f64], x: f64) -> (Vec<f64>, f64, Vec<f64>, f64) {
     ext.extend_from_slice(&t[..pos]);
     ext.push(x);
     ext.extend_from_slice(&t[pos..]);
+    let (a1, a2) = split_weights(t, x);
+    (ext[..=k].to_vec(), a1, ext[1..].to_vec(), a2)
+}
+
+/// The weights `a1`, `a2` of the two children of inserting `x` into the local knots `t`
+/// ([`split_1d`]).
+pub(crate) fn split_weights(t: &[f64], x: f64) -> (f64, f64) {
+    let k = t.len() - 1;
     let a1 = if x <= t[k - 1] {
         (x - t[0]) / (t[k - 1] - t[0])
     } else {
@@ -159,7 +167,7 @@ pub fn split_1d(t: &[f64], x: f64) -> (Vec<f64>, f64, Vec<f64>, f64) {
     } else {
         1.0
     };
-    (ext[..=k].to_vec(), a1, ext[1..].to_vec(), a2)
+    (a1, a2)
 }
 
 impl BasisFunction {

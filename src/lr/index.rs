@@ -248,29 +248,8 @@ impl RectIndex {
     /// reported more than once (it sits in every leaf it meets). Nothing is allocated, so
     /// callers that only mark or test what they are given pay for the visit alone.
     #[inline]
-    pub fn for_each_meeting(&self, q: &[f64; 4], mut f: impl FnMut(u32, &[f64; 4])) {
-        if !meets_closed(&self.nodes[0].rect, q) {
-            return;
-        }
-        let mut stack = Stack::root();
-        while let Some(ni) = stack.pop() {
-            let node = &self.nodes[ni as usize];
-            for (id, r) in &node.cover {
-                f(*id, r);
-            }
-            for (id, r) in &node.items {
-                if meets_closed(r, q) {
-                    f(*id, r);
-                }
-            }
-            if node.child != u32::MAX {
-                for c in node.child..node.child + 4 {
-                    if meets_closed(&self.nodes[c as usize].rect, q) {
-                        stack.push(c);
-                    }
-                }
-            }
-        }
+    pub fn for_each_meeting(&self, q: &[f64; 4], f: impl FnMut(u32, &[f64; 4])) {
+        self.visit(q, meets_closed, f);
     }
 
     /// Calls `f(id, rect)` for every item whose interior meets the interior of `q`, which
@@ -278,26 +257,37 @@ impl RectIndex {
     /// under a support this skips the ring of elements that only touch its boundary, and
     /// the cells beyond it.
     #[inline]
-    pub fn for_each_overlapping(&self, q: &[f64; 4], mut f: impl FnMut(u32, &[f64; 4])) {
+    pub fn for_each_overlapping(&self, q: &[f64; 4], f: impl FnMut(u32, &[f64; 4])) {
         debug_assert!(q[0] < q[1] && q[2] < q[3], "{q:?} has no area");
-        if !interiors_meet(&self.nodes[0].rect, q) {
+        self.visit(q, interiors_meet, f);
+    }
+
+    /// The walk of both: the cells and items `meets(rect, q)` accepts. An item covering a
+    /// cell the walk enters meets `q` as the cell does, so it is reported untested.
+    #[inline]
+    fn visit(
+        &self,
+        q: &[f64; 4],
+        meets: impl Fn(&[f64; 4], &[f64; 4]) -> bool,
+        mut f: impl FnMut(u32, &[f64; 4]),
+    ) {
+        if !meets(&self.nodes[0].rect, q) {
             return;
         }
         let mut stack = Stack::root();
         while let Some(ni) = stack.pop() {
             let node = &self.nodes[ni as usize];
-            // An item covering a node whose interior meets `q` meets it too.
             for (id, r) in &node.cover {
                 f(*id, r);
             }
             for (id, r) in &node.items {
-                if interiors_meet(r, q) {
+                if meets(r, q) {
                     f(*id, r);
                 }
             }
             if node.child != u32::MAX {
                 for c in node.child..node.child + 4 {
-                    if interiors_meet(&self.nodes[c as usize].rect, q) {
+                    if meets(&self.nodes[c as usize].rect, q) {
                         stack.push(c);
                     }
                 }

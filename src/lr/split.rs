@@ -10,7 +10,7 @@
 //! function allocates. The arithmetic is [`super::basis::split_1d`]'s, operation for
 //! operation, so the weights are the same bits.
 
-use super::basis::BasisFunction;
+use super::basis::{BasisFunction, split_weights};
 use super::surface::MAX_ORDER;
 
 /// A function's knots and weight, and the removed function whose coefficient it has.
@@ -68,16 +68,7 @@ impl Piece {
         ext[..pos].copy_from_slice(&t[..pos]);
         ext[pos] = x;
         ext[pos + 1..=k + 1].copy_from_slice(&t[pos..]);
-        let a1 = if x <= t[k - 1] {
-            (x - t[0]) / (t[k - 1] - t[0])
-        } else {
-            1.0
-        };
-        let a2 = if x >= t[1] {
-            (t[k] - x) / (t[k] - t[1])
-        } else {
-            1.0
-        };
+        let (a1, a2) = split_weights(t, x);
         let (mut first, mut second) = (*self, *self);
         first.knots[dir][..=k].copy_from_slice(&ext[..=k]);
         second.knots[dir][..=k].copy_from_slice(&ext[1..=k + 1]);
