@@ -41,6 +41,12 @@ pub struct SynthArgs {
     /// Migration between epochs, metres: MIN,MAX.
     #[arg(long, default_value = "3,20", value_parser = pair(','))]
     migration: [f64; 2],
+    /// Wavelengths the large dunes draw from, metres: MIN,MAX.
+    #[arg(long, default_value = "250,1000", value_parser = pair(','))]
+    wavelength: [f64; 2],
+    /// The most a train's migration turns away from its crest normal, degrees.
+    #[arg(long, default_value_t = 35.0)]
+    obliquity: f64,
     /// Depth noise at nadir in 50 m of water, metres (standard deviation).
     #[arg(long, default_value_t = 0.05)]
     sigma: f64,
@@ -86,6 +92,8 @@ pub fn run(args: SynthArgs) -> Result<ExitCode, CliError> {
         points: args.points,
         epochs: args.epochs,
         migration: args.migration,
+        large_wavelength: args.wavelength,
+        obliquity: args.obliquity,
         noise_sigma: args.sigma,
         spike_fraction: args.spikes,
         gaps: synth::GapSpec {

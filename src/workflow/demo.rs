@@ -357,8 +357,9 @@ fn report(
         s,
         "The whole workflow on a synthetic multibeam survey with a known migration: {} epochs \
          of a {} x {} m dune field (seed {}, about {} soundings an epoch, {} large dune \
-         trains, no small dunes), fitted to {} m, gridded at {} m, correlated pair by pair \
-         and against the first epoch, drawn by the oracle{}. The pipeline's own report, with \
+         trains of {} to {} m wavelength, no small dunes), fitted to {} m, gridded at {} m, \
+         correlated pair by pair and against the first epoch with {} px windows, drawn by \
+         the oracle{}. The pipeline's own report, with \
          every stage's figures, is [pipeline/report.md](pipeline/report.md).\n",
         spec.epochs,
         spec.extent[0],
@@ -366,8 +367,11 @@ fn report(
         spec.seed,
         spec.points,
         spec.large_trains,
+        spec.large_wavelength[0],
+        spec.large_wavelength[1],
         opts.tolerance,
         opts.resolution,
+        opts.correlate.window,
         if o.gpu.is_ok() {
             " and by the GPU path"
         } else {

@@ -28,24 +28,23 @@ use crate::terrain::{Extent, read_points, trim};
 /// The correlation's settings for the pipeline.
 pub type CorrelateSettings = CorrelateOptions;
 
-/// The correlation settings the pipeline uses unless told otherwise: windows of 31
-/// pixels (62 m at a 2 m DEM), a search of 12 pixels (24 m at 2 m, two intervals of the
+/// The correlation settings the pipeline uses unless told otherwise: windows of 51
+/// pixels (102 m at a 2 m DEM), a search of 12 pixels (24 m at 2 m, two intervals of the
 /// fastest synthetic large dunes) and a node every 4 pixels. The rest is
 /// [`CorrelateOptions::default`].
 ///
-/// The window does not resolve the demo's 260 to 380 m dunes (docs/workflow.md, "Why
-/// the demo's correlation fails"): on a dune's long stoss flank a 62 m window is close
-/// to a quadratic, and a shifted quadratic differs from itself by a plane, which the
-/// plane-removed NCC discards; along straight crests nothing changes at all. Windows of
-/// 71 to 81 px cut the error across the crests by a factor of about 3 but leave the
-/// error along them, keep a half to a third as many nodes on the demo's 600 x 400 m
-/// grid and take several times as long, so 31 stays the default. The correlation's
-/// spread test (`max_spread`), which flags the matches the windows do not pin along
-/// the crests, is left off: on the demo it keeps under half of the valid nodes.
+/// A window must span about a dune wavelength to see the dunes move: over a fraction of
+/// one, a dune's long stoss flank is close to a quadratic, and a shifted quadratic
+/// differs from itself by a plane, which the plane-removed NCC discards. 51 px resolves
+/// the demo's 60 to 120 m dunes (`tests/demo_scene.rs`: no valid node more than a pixel
+/// off); on the 250 m to 1 km dunes of the generator's default, 31 px windows left 39 %
+/// of the valid nodes more than a pixel off (docs/workflow.md, "The earlier demo
+/// scene"). The correlation's spread test (`max_spread`) is left off: on the demo no
+/// valid node is a pixel off without it, and at 3 px it keeps a sixth of them.
 #[must_use]
 pub fn default_correlate() -> CorrelateOptions {
     CorrelateOptions {
-        window: 31,
+        window: 51,
         search: 12,
         step: 4,
         ..CorrelateOptions::default()

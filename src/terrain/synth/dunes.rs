@@ -16,7 +16,8 @@
 //!   half-cosine) and falls over the rest (a steep one), so the lee face, looking along
 //!   `+k`, is the steep one; it is C1 with flat crests and troughs. Near a defect the
 //!   height fades to zero (over 0.4 λ), where the phase is undefined.
-//! - **Heights and wavelengths**: large trains draw λ log-uniformly in 250 m to 1 km,
+//! - **Heights and wavelengths**: large trains draw λ log-uniformly in the spec's
+//!   `large_wavelength` (250 m to 1 km by default),
 //!   small trains in 100 to 200 m; `h = 0.0677 λ^0.8098` (the empirical height of marine
 //!   dunes) times a random factor, clamped to 2 to 30 m.
 //! - **Dune fields and flat patches**: each large train lives in an elliptical field
@@ -27,8 +28,8 @@
 //! - **Migration**: a train at epoch `e` is its epoch-0 self translated by `e·m` (field,
 //!   crests, forks and all), `m` its migration vector: large trains draw |m| from the
 //!   lower 60 % of the spec's migration range, small trains from the upper 60 %, and the
-//!   direction is `k` turned by up to 35° either way, so part of the motion runs along
-//!   the crests. A small train's field moves with its host.
+//!   direction is `k` turned by up to the spec's `obliquity` (35° by default) either
+//!   way, so part of the motion runs along the crests. A small train's field moves with its host.
 //!
 //! **The true displacement** between epochs `a` and `b` at `p` is what a correlation of
 //! the two DEMs measures where it works: the motion of the large dunes there. With
@@ -124,7 +125,8 @@ pub struct Train {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TrainKind {
-    /// Wavelengths of 250 m to 1 km; they set the displacement truth.
+    /// The spec's `large_wavelength` (250 m to 1 km by default); they set the
+    /// displacement truth.
     Large,
     /// Wavelengths of 100 to 200 m, riding on a large train.
     Small,
@@ -233,7 +235,8 @@ impl Truth {
         let [m0, m1] = spec.migration;
         let span = m1 - m0;
         for _ in 0..spec.large_trains {
-            let wavelength = log_uniform(&mut rng, 250.0, 1000.0);
+            let [lo, hi] = spec.large_wavelength;
+            let wavelength = log_uniform(&mut rng, lo, hi);
             let direction: f64 = regional + rng.random_range(-40.0..=40.0);
             trains.push(draw_train(
                 &mut rng,
@@ -406,7 +409,7 @@ fn draw_train(
         TrainKind::Small => Vec::new(),
     };
     let magnitude = rng.random_range(speed[0]..=speed[1]);
-    let turn = direction + rng.random_range(-35.0..=35.0);
+    let turn = direction + rng.random_range(-spec.obliquity..=spec.obliquity);
     let t = turn.to_radians();
     Train {
         kind,

@@ -62,8 +62,14 @@ pub struct SynthSpec {
     /// Range of the regional depth of the dune troughs (negative: below sea level),
     /// metres; the seabed tilts across the extent between the two. Default -70 to -50.
     pub depth: [f64; 2],
-    /// Trains of large dunes (wavelengths 250 m to 1 km). Default 3.
+    /// Trains of large dunes. Default 3.
     pub large_trains: usize,
+    /// Range the large trains draw their wavelengths from (log-uniformly), metres.
+    /// Default 250 m to 1 km.
+    pub large_wavelength: [f64; 2],
+    /// The most a train's migration turns away from its crest normal, either way,
+    /// degrees: the part of the motion that runs along the crests. Default 35.
+    pub obliquity: f64,
     /// Trains of small dunes (wavelengths 100 to 200 m) riding on large ones. Default 2.
     pub small_trains: usize,
     /// Heading of the survey lines, degrees counter-clockwise from +x. Default 15.
@@ -97,6 +103,8 @@ impl Default for SynthSpec {
             spike_fraction: 5e-4,
             depth: [-70.0, -50.0],
             large_trains: 3,
+            large_wavelength: [250.0, 1000.0],
+            obliquity: 35.0,
             small_trains: 2,
             line_heading: 15.0,
             swath_angle: 60.0,
@@ -177,6 +185,21 @@ impl SynthSpec {
                 "large_trains",
                 self.large_trains.to_string(),
                 "1 to 16 trains",
+            );
+        }
+        let [l0, l1] = self.large_wavelength;
+        if !(l0.is_finite() && l1.is_finite() && 10.0 <= l0 && l0 <= l1 && l1 <= 10_000.0) {
+            return bad(
+                "large_wavelength",
+                format!("{l0} to {l1}"),
+                "a range 10 <= min <= max <= 10000 m",
+            );
+        }
+        if !(0.0..=90.0).contains(&self.obliquity) {
+            return bad(
+                "obliquity",
+                self.obliquity.to_string(),
+                "an angle from 0 to 90 degrees",
             );
         }
         if self.small_trains > 16 {
@@ -294,6 +317,20 @@ mod tests {
             ..SynthSpec::default()
         };
         assert!(s.validate().unwrap_err().to_string().contains("depth"));
+        s = SynthSpec {
+            large_wavelength: [120.0, 60.0],
+            ..SynthSpec::default()
+        };
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("large_wavelength") && e.contains("120 to 60"),
+            "{e}"
+        );
+        s = SynthSpec {
+            obliquity: f64::NAN,
+            ..SynthSpec::default()
+        };
+        assert!(s.validate().unwrap_err().to_string().contains("obliquity"));
     }
 
     #[test]
