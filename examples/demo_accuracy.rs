@@ -1,5 +1,5 @@
 //! The demo's displacement against its truth, for options the demo does not use: the
-//! measurements of docs/workflow.md ("What a validity test can and cannot do here").
+//! measurements of docs/workflow.md ("The demo" and "The earlier demo scene").
 //!
 //! `cargo run --release --example demo_accuracy -- DIR [key=value ...]` correlates the
 //! DEMs `DIR/dem-K.tif` of a `dunetess demo` run (its `pipeline/` folder) again for
