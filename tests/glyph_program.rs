@@ -17,6 +17,7 @@ fn uniforms(eye: Vec3, target: Vec3) -> GlyphUniforms {
         proj: Mat4::perspective_rh_gl(50f32.to_radians(), 1.0, 0.1, 1000.0),
         viewport: [512.0, 512.0],
         lod_factor: 4.0,
+        point_below: 0.0,
         max_length: 8.0,
         range: Range { min: 0.0, max: 2.0 },
         color_map: ColorMap::Viridis,
@@ -303,4 +304,125 @@ fn raised_and_tilted_glyphs_are_culled_by_where_they_are_not_by_the_plane() {
         ..instance3(Vec3::new(3.0, 0.0, 0.0))
     };
     assert!(controls(&flat_away, &u).iter().all(|c| c.outer == [0.0; 4]));
+}
+
+/// [`above`] with glyphs shorter on screen than `px` drawn as points.
+fn with_points(px: f32) -> GlyphUniforms {
+    GlyphUniforms {
+        point_below: px,
+        ..above()
+    }
+}
+
+/// The window position of a clip-space vertex.
+fn window(clip: glam::Vec4, u: &GlyphUniforms) -> Vec2 {
+    Vec2::new(
+        (clip.x / clip.w + 1.0) * 0.5 * u.viewport[0],
+        (clip.y / clip.w + 1.0) * 0.5 * u.viewport[1],
+    )
+}
+
+#[test]
+fn a_glyph_shorter_than_point_below_is_one_diamond_of_at_least_a_pixel() {
+    use dunetess::glyph::control::{ends, screen_px};
+    let d = Vec2::new(1.0, 2.0);
+    for size in [0.004f32, 0.02, 0.035] {
+        let g = GlyphInstance {
+            size,
+            ..instance(d)
+        };
+        let u = with_points(3.0);
+        let v = vertex(Vec3::ZERO, &g, &u, 0);
+        let (tail, tip) = ends(&v);
+        let length_px = screen_px(tail, tip, &u).unwrap();
+        assert!(length_px < 3.0, "size {size}: {length_px} px");
+        let c = controls(&g, &u);
+        assert_eq!((c[0].outer, c[0].inner), ([1.0; 4], [1.0; 2]), "the point");
+        assert!(
+            c[1..].iter().all(|c| c.outer == [0.0; 4]),
+            "the rest culled"
+        );
+        // The corners, (u, v) = (0, 0), (1, 0), (1, 1), (0, 1): below, right of, above
+        // and left of the midpoint, each at the half-diagonal.
+        let vs = patch_vertices(&g, &u, 0);
+        let corner = |s: f32, t: f32| {
+            let (clip, var) = evaluate(&vs, &c[0].patch, [s, t, 0.0], &u);
+            assert_eq!(&var.0[3..6], &[0.0, 0.0, 1.0], "the normal faces the eye");
+            window(clip, &u)
+        };
+        let [b, r, a, l] = [
+            corner(0.0, 0.0),
+            corner(1.0, 0.0),
+            corner(1.0, 1.0),
+            corner(0.0, 1.0),
+        ];
+        let want = (0.4 * length_px).max(1.0);
+        for (span, name) in [(a.y - b.y, "vertical"), (r.x - l.x, "horizontal")] {
+            assert!(
+                (span - 2.0 * want).abs() < 1e-3,
+                "size {size}: {name} diagonal {span} px, want {}",
+                2.0 * want
+            );
+        }
+        assert!(
+            (a.x - b.x).abs() < 1e-3 && (r.y - l.y).abs() < 1e-3,
+            "a diamond"
+        );
+        // Counter-clockwise on screen: front-facing under the layer's back-face culling.
+        assert!((r - b).perp_dot(a - b) > 0.0);
+        // With the rule off the same glyph keeps all ten patches.
+        let whole = controls(&g, &with_points(0.0));
+        assert!(
+            whole.iter().all(|c| c.outer[1] >= 1.0),
+            "size {size}: whole"
+        );
+    }
+    // A glyph longer than the limit is drawn whole.
+    let g = GlyphInstance {
+        size: 0.2,
+        ..instance(d)
+    };
+    assert!(
+        controls(&g, &with_points(3.0))
+            .iter()
+            .all(|c| c.outer[1] >= 1.0)
+    );
+}
+
+#[test]
+fn a_diamond_of_half_diagonal_one_pixel_covers_a_pixel_wherever_it_lies() {
+    use dunetess::raster::Rect;
+    use dunetess::raster::triangle::{FillRule, Triangle};
+    // Every point of the plane is within 1 (the sum of the axis distances) of a pixel
+    // centre, so the diamond always holds one; on its boundary the fill rule decides,
+    // which the half-pixel offsets and the sub-pixel grid's steps exercise.
+    let clip = Rect {
+        x0: 0,
+        y0: 0,
+        x1: 64,
+        y1: 64,
+    };
+    let mut offsets: Vec<f32> = (0..=64).map(|k| k as f32 / 64.0).collect();
+    offsets.extend((0..97).map(|k| (k as f32 * 0.618_034).fract()));
+    for rule in [FillRule::TopLeft, FillRule::BottomLeft] {
+        for &fx in &offsets {
+            for &fy in &offsets {
+                let (x, y) = (20.0 + fx, 30.0 + fy);
+                let [b, r, a, l] = [[x, y - 1.0], [x + 1.0, y], [x, y + 1.0], [x - 1.0, y]];
+                // Either diagonal may split the quad.
+                for tris in [[[b, r, a], [b, a, l]], [[b, r, l], [r, a, l]]] {
+                    let mut covered = 0;
+                    for t in tris {
+                        if let Some(t) = Triangle::setup(t, rule) {
+                            t.rasterize(clip, |_, _, _| covered += 1);
+                        }
+                    }
+                    assert!(
+                        covered >= 1,
+                        "{rule:?}: the diamond at ({x}, {y}) covers nothing"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -232,9 +232,7 @@ fn expected_position(
             )
         })
         .collect();
-    let patch = dunetess::glyph::GlyphPatch {
-        primitive_id: part as u32,
-    };
+    let patch = dunetess::glyph::control::control(&vs, part as u32, &layer.uniforms).patch;
     let [u, w] = v.tess_coord;
     dunetess::glyph::evaluate::evaluate(&vs, &patch, [u, w, 0.0], &layer.uniforms)
         .0

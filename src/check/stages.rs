@@ -21,7 +21,7 @@ use crate::glyph::control::control;
 use crate::glyph::evaluate::evaluate;
 use crate::glyph::geometry::{CUBE, PATCH_VERTICES, PATCHES_PER_GLYPH};
 use crate::glyph::vertex::vertex;
-use crate::glyph::{GlyphLayer, GlyphPatch, GlyphVertex};
+use crate::glyph::{GlyphLayer, GlyphVertex};
 use crate::gpu::glyph_stages::{CapturedVertex, LEVELS_PER_PATCH, StageCapture};
 
 /// The distance between `a` and `b` in representable f32 values.
@@ -225,9 +225,8 @@ fn compare_vertices(layer: &GlyphLayer, captured: &[CapturedVertex]) -> VertexAg
                         vs
                     }
                 };
-                let patch = GlyphPatch {
-                    primitive_id: v.patch % PATCHES_PER_GLYPH,
-                };
+                // The patch output (whether the glyph is a point) is the control stage's.
+                let patch = control(&vs, v.patch % PATCHES_PER_GLYPH, &layer.uniforms).patch;
                 let [u, w] = v.tess_coord;
                 let (position, varyings) = evaluate(&vs, &patch, [u, w, 0.0], &layer.uniforms);
                 let o = varyings.0;

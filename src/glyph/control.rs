@@ -23,6 +23,20 @@
 //! - A sphere centre on or behind the eye plane has no screen size; such an edge takes
 //!   the maximum level (the glyph is at the camera; clipping does the rest).
 //! - A tail of length 0 is culled (the degenerate rule of [`super::vertex`]).
+//! - **Points.** A glyph whose length on screen (from the tail's end to the tip,
+//!   measured as Cantlay's sphere on that segment) is under `point_below` pixels is a
+//!   point: the head's cap (part 0) alone is kept, at level 1 (two triangles), and the
+//!   evaluation stage makes of it a diamond (a square turned by 45°) facing the camera
+//!   at the glyph's midpoint. Its half-diagonal is 0.4 times the glyph's screen length
+//!   (the area of an arrow whose tail is two head heights long) and never under one
+//!   pixel, since every point of the plane lies within one pixel, in the sum of the
+//!   axis distances, of a pixel centre: a far glyph still covers a pixel and keeps its
+//!   colour and id. A diamond rather than an axis-aligned square, because an
+//!   implementation may rasterize axis-aligned rectangles by a path of their own
+//!   (llvmpipe does, and there assigns centres on the edges otherwise). The other nine
+//!   patches are culled; a point whose midpoint lies outside the frustum is culled too.
+//!   At a few pixels an arrow shows its colour more than its direction, and its ten
+//!   patches at level 1 are twenty triangles for a handful of pixels.
 
 use glam::{Vec3, Vec4};
 
@@ -65,6 +79,18 @@ pub fn outside_mask(c: Vec4) -> u32 {
 // GLSL's min(max(level, 1), 64) at the end; f32::clamp would pass a NaN through.
 #[allow(clippy::manual_clamp)]
 pub fn cantlay(a: Vec3, b: Vec3, u: &GlyphUniforms) -> f32 {
+    let Some(px) = screen_px(a, b, u) else {
+        return MAX_LEVEL;
+    };
+    let level = px / u.lod_factor;
+    level.max(1.0).min(MAX_LEVEL)
+}
+
+/// The screen diameter in pixels of the sphere on the world-space segment `a`-`b`
+/// (its midpoint the centre, its length the diameter), as Cantlay projects it; `None`
+/// where the sphere's centre is on or behind the eye plane.
+#[must_use]
+pub fn screen_px(a: Vec3, b: Vec3, u: &GlyphUniforms) -> Option<f32> {
     let mid = (a + b) * 0.5;
     let e = b - a;
     let diameter = libm::sqrtf((e.x * e.x + e.y * e.y) + e.z * e.z);
@@ -73,13 +99,52 @@ pub fn cantlay(a: Vec3, b: Vec3, u: &GlyphUniforms) -> f32 {
     let c0 = mat_vec(&u.proj, v0);
     let c1 = mat_vec(&u.proj, v1);
     if !(c0.w > 0.0 && c1.w > 0.0) {
-        return MAX_LEVEL;
+        return None;
     }
     let sx = (c1.x / c1.w - c0.x / c0.w) * (u.viewport[0] * 0.5);
     let sy = (c1.y / c1.w - c0.y / c0.w) * (u.viewport[1] * 0.5);
-    let px = libm::sqrtf(sx * sx + sy * sy);
-    let level = px / u.lod_factor;
-    level.max(1.0).min(MAX_LEVEL)
+    Some(libm::sqrtf(sx * sx + sy * sy))
+}
+
+/// The glyph's two ends in the world: the tail's end and the head's tip.
+#[must_use]
+pub fn ends(g: &GlyphVertex) -> (Vec3, Vec3) {
+    let tail = to_world(
+        Vec3::new(0.0, -1.0, 0.0),
+        false,
+        g.length,
+        g.size,
+        g.dir,
+        g.tilt,
+        g.center,
+    );
+    let tip = to_world(
+        Vec3::new(0.0, 1.0, 0.0),
+        true,
+        g.length,
+        g.size,
+        g.dir,
+        g.tilt,
+        g.center,
+    );
+    (tail, tip)
+}
+
+/// For a glyph drawn as a point, the half-diagonal of its diamond in normalised device
+/// coordinates (x, y): 0.4 times the glyph's screen length, at least one pixel. `None`
+/// for a glyph drawn whole (under `point_below` only, and never one whose centre is at
+/// or behind the eye plane).
+#[must_use]
+pub fn point(g: &GlyphVertex, u: &GlyphUniforms) -> Option<[f32; 2]> {
+    if u.point_below > 0.0 {
+        let (tail, tip) = ends(g);
+        let px = screen_px(tail, tip, u)?;
+        if px < u.point_below {
+            let r = (px * 0.4).max(1.0);
+            return Some([r * 2.0 / u.viewport[0], r * 2.0 / u.viewport[1]]);
+        }
+    }
+    None
 }
 
 /// `glyph.tesc`'s `main` (invocation 0's share) for one patch.
@@ -91,13 +156,29 @@ pub fn control(
 ) -> PatchControl<GlyphPatch> {
     let part = primitive_id % PATCHES_PER_GLYPH;
     let head = is_head(part);
-    let patch = GlyphPatch { primitive_id };
+    let patch = GlyphPatch::whole(primitive_id);
     let culled = PatchControl {
         outer: [0.0; 4],
         inner: [0.0; 2],
         patch,
     };
     let g = &v[0];
+    if let Some(point) = point(g, u) {
+        let (tail, tip) = ends(g);
+        let mid = (tail + tip) * 0.5;
+        let clip = mat_vec(&u.proj, mat_vec(&u.view, mid.extend(1.0)));
+        if part != 0 || outside_mask(clip) != 0 {
+            return culled;
+        }
+        return PatchControl {
+            outer: [1.0; 4],
+            inner: [1.0; 2],
+            patch: GlyphPatch {
+                primitive_id,
+                point,
+            },
+        };
+    }
     if !head && (g.length <= 0.0 || g.length.is_nan()) {
         return culled;
     }

@@ -21,10 +21,18 @@
 //! tilt included): the tail's scale is (1/2, L, 1/2), which leaves radial and axial
 //! normals unchanged, and the head is scaled uniformly.
 //!
+//! A glyph the control stage made a point ([`super::control`]) is a diamond facing the
+//! camera instead: its corners at the glyph's midpoint in clip space plus `(u - v, u +
+//! v - 1)` times the half-diagonal (normalised device units) times `w`, so that the
+//! divide leaves it in pixels; its normal faces the eye, `(0, 0, 1)`. The map from
+//! `(u, v)` is a rotation by 45° (and a scale), so the primitive generator's
+//! counter-clockwise triangles stay front-facing.
+//!
 //! Varyings: eye-space position (3), eye-space normal (3), colour value, id, certainty.
 
 use glam::{Vec3, Vec4};
 
+use super::control::ends;
 use super::geometry::{PATCHES_PER_GLYPH, is_cap, is_head};
 use super::program::{GlyphPatch, GlyphUniforms, GlyphVertex};
 use super::transform::{mat_vec, mat3_vec, rotate, to_world};
@@ -84,14 +92,23 @@ pub fn evaluate(
     let part = patch.primitive_id % PATCHES_PER_GLYPH;
     let (head, cap) = (is_head(part), is_cap(part));
     let [u, w, _] = tess_coord;
-    let p = bilinear([v[0].local, v[1].local, v[2].local, v[3].local], u, w);
-    let (local, n) = surface(p, u, w, cap, head);
     let g = &v[0];
-    let world = to_world(local, head, g.length, g.size, g.dir, g.tilt, g.center);
-    let nw = rotate(n, g.dir, g.tilt);
-    let eye = mat_vec(&un.view, world.extend(1.0));
-    let ne = mat3_vec(&un.view, nw);
-    let position = mat_vec(&un.proj, eye);
+    let (eye, ne, position) = if patch.point[0] > 0.0 {
+        let (tail, tip) = ends(g);
+        let mid = (tail + tip) * 0.5;
+        let eye = mat_vec(&un.view, mid.extend(1.0));
+        let c = mat_vec(&un.proj, eye);
+        let x = c.x + ((u - w) * patch.point[0]) * c.w;
+        let y = c.y + (((u + w) - 1.0) * patch.point[1]) * c.w;
+        (eye, Vec3::new(0.0, 0.0, 1.0), Vec4::new(x, y, c.z, c.w))
+    } else {
+        let p = bilinear([v[0].local, v[1].local, v[2].local, v[3].local], u, w);
+        let (local, n) = surface(p, u, w, cap, head);
+        let world = to_world(local, head, g.length, g.size, g.dir, g.tilt, g.center);
+        let nw = rotate(n, g.dir, g.tilt);
+        let eye = mat_vec(&un.view, world.extend(1.0));
+        (eye, mat3_vec(&un.view, nw), mat_vec(&un.proj, eye))
+    };
     let mut out = [0.0; MAX_VARYINGS];
     out[..9].copy_from_slice(&[
         eye.x,

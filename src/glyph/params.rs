@@ -11,6 +11,7 @@
 //! spacing_mode = "power_of_two"   # default | power_of_two | whole_fraction
 //! goal_spacing = 32               # px between glyph centres
 //! lod_factor = 4                  # px per tessellated edge
+//! point_below = 3                 # px: shorter glyphs are drawn as points (0: never)
 //! global_scale = 1.0
 //! length_scale = 1.0
 //! color_source = "length"         # or { channel = "correlation" }
@@ -152,6 +153,12 @@ pub struct GlyphParams {
     /// Target on-screen length of one tessellated edge, in pixels: the divisor of
     /// Cantlay's sphere diameter. Smaller is smoother. Default 4.
     pub lod_factor: f32,
+    /// A glyph whose length on screen (tail end to tip, projected as Cantlay's sphere
+    /// is) is under this many pixels is drawn as a point: one square facing the camera,
+    /// [`super::control`] says of which size, instead of its ten patches: below about
+    /// three pixels an arrow's head is a pixel and its direction does not show. 0 draws
+    /// every glyph whole. Default 3.
+    pub point_below: f32,
     /// Multiplies the glyph's size, which otherwise follows the spacing
     /// ([`super::SIZE_PER_SPACING`]). Default 1.
     pub global_scale: f32,
@@ -188,6 +195,7 @@ impl Default for GlyphParams {
             spacing_mode: SpacingMode::Default,
             goal_spacing: 40.0,
             lod_factor: 4.0,
+            point_below: 3.0,
             global_scale: 1.0,
             length_scale: 1.0,
             color_source: ColorSource::Length,
@@ -260,6 +268,13 @@ impl GlyphParams {
             return Err(ParamError {
                 field: "length_scale",
                 value: self.length_scale,
+                expected: ParamDomain::NonNegative,
+            });
+        }
+        if !(self.point_below.is_finite() && self.point_below >= 0.0) {
+            return Err(ParamError {
+                field: "point_below",
+                value: self.point_below,
                 expected: ParamDomain::NonNegative,
             });
         }

@@ -206,6 +206,7 @@ pub fn place(
         proj,
         viewport: [vp.x, vp.y],
         lod_factor: params.lod_factor,
+        point_below: params.point_below,
         max_length,
         range,
         color_map: params.color_map,
@@ -737,6 +738,7 @@ mod tests {
                 proj,
                 viewport: [vp.x, vp.y],
                 lod_factor: 4.0,
+                point_below: 0.0,
                 max_length,
                 range: Range { min: 0.0, max: 1.0 },
                 color_map: crate::color::ColorMap::Viridis,
@@ -770,7 +772,7 @@ mod tests {
                         vertex::vertex(local, &inst, &uniforms, 0)
                     })
                     .collect();
-                let patch = GlyphPatch { primitive_id: part };
+                let patch = GlyphPatch::whole(part);
                 for a in 0..=8 {
                     for b in 0..=8 {
                         let t = [a as f32 / 8.0, b as f32 / 8.0, 0.0];

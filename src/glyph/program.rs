@@ -45,6 +45,9 @@ pub struct GlyphUniforms {
     pub viewport: [f32; 2],
     /// Pixels per tessellated edge ([`super::GlyphParams::lod_factor`]).
     pub lod_factor: f32,
+    /// Glyphs shorter than this on screen, in pixels, are points
+    /// ([`super::GlyphParams::point_below`]; `u_point_below`).
+    pub point_below: f32,
     /// The longest tail in glyph units ([`super::GlyphParams::max_length`]).
     pub max_length: f32,
     /// The colour range.
@@ -185,12 +188,27 @@ pub struct GlyphVertex {
     pub id: f32,
 }
 
-/// The control stage's per-patch output: the evaluation stage's `gl_PrimitiveID`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The control stage's per-patch output: the evaluation stage's `gl_PrimitiveID` and
+/// the `patch out` that says whether the glyph is a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlyphPatch {
     /// `gl_PrimitiveID`: the patch's index in the draw; modulo
     /// [`super::geometry::PATCHES_PER_GLYPH`] it says which part of the glyph the patch is.
     pub primitive_id: u32,
+    /// `p_point`: for a glyph drawn as a point, the half-diagonal of its diamond in
+    /// normalised device coordinates, x and y; (0, 0) for a glyph drawn whole.
+    pub point: [f32; 2],
+}
+
+impl GlyphPatch {
+    /// The patch `primitive_id` of a glyph drawn whole.
+    #[must_use]
+    pub fn whole(primitive_id: u32) -> GlyphPatch {
+        GlyphPatch {
+            primitive_id,
+            point: [0.0; 2],
+        }
+    }
 }
 
 /// The arrow glyph program (`src/gpu/shaders/glyph.*`'s twin) with its uniforms bound:

@@ -236,6 +236,7 @@ pub(super) unsafe fn bind_layer(
         gl.uniform_matrix_4_f32_slice(loc("u_proj").as_ref(), false, &u.proj.to_cols_array());
         gl.uniform_2_f32(loc("u_viewport").as_ref(), u.viewport[0], u.viewport[1]);
         gl.uniform_1_f32(loc("u_lod_factor").as_ref(), u.lod_factor);
+        gl.uniform_1_f32(loc("u_point_below").as_ref(), u.point_below);
         gl.uniform_1_f32(loc("u_max_length").as_ref(), u.max_length);
         gl.uniform_2_f32(loc("u_range").as_ref(), u.range.min, u.range.max);
         gl.uniform_1_i32(

@@ -70,6 +70,7 @@ pub(super) fn close_up_layer(shot: Shot, lod_factor: f32) -> GlyphLayer {
             proj: Mat4::perspective_rh_gl(shot.fov_deg.to_radians(), aspect, 0.5, 40.0),
             viewport: [shot.width as f32, shot.height as f32],
             lod_factor,
+            point_below: 0.0,
             max_length: 8.0,
             range: Range { min: 0.0, max: 1.0 },
             color_map: ColorMap::Viridis,

@@ -2,7 +2,9 @@
 // Arrow glyph, tessellation control stage: the twin of src/glyph/control.rs (paper
 // section 3.3.2, "Tessellation Control Shader", step 3, Fig. 8). Head or tail and cap
 // or side from gl_PrimitiveID % 10; frustum culling by level 0; per-edge levels by
-// Cantlay's sphere projection over the LOD factor. See control.rs for the reasons.
+// Cantlay's sphere projection over the LOD factor; a glyph shorter on screen than
+// u_point_below px is a point (part 0 alone, made a square by the evaluation stage).
+// See control.rs for the reasons.
 
 layout(vertices = 4) out;
 
@@ -10,6 +12,7 @@ uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform vec2 u_viewport;
 uniform float u_lod_factor;
+uniform float u_point_below;
 
 in vec3 v_local[];
 in vec3 v_center[];
@@ -30,6 +33,8 @@ out float c_color_t[];
 out float c_certainty[];
 out float c_size[];
 out float c_id[];
+// For a glyph drawn as a point, the half-diagonal of its diamond in NDC; (0, 0) otherwise.
+patch out vec2 p_point;
 
 #ifdef CAPTURE_STAGES
 // What this stage hands the primitive generator, per patch (instance * 10 + part):
@@ -51,8 +56,11 @@ int outside_mask(vec4 c)
     return m;
 }
 
-float cantlay(vec3 a, vec3 b)
+// The screen diameter in pixels of the sphere on the segment a-b; false where its centre
+// is on or behind the eye plane.
+bool screen_px(vec3 a, vec3 b, out float px)
 {
+    px = 0.0;
     precise vec3 mid = (a + b) * 0.5;
     precise vec3 e = b - a;
     precise float diameter = sqrt((e.x * e.x + e.y * e.y) + e.z * e.z);
@@ -61,11 +69,21 @@ float cantlay(vec3 a, vec3 b)
     precise vec4 c0 = mat_vec(u_proj, v0);
     precise vec4 c1 = mat_vec(u_proj, v1);
     if (!(c0.w > 0.0 && c1.w > 0.0)) {
-        return MAX_LEVEL;
+        return false;
     }
     precise float sx = (c1.x / c1.w - c0.x / c0.w) * (u_viewport.x * 0.5);
     precise float sy = (c1.y / c1.w - c0.y / c0.w) * (u_viewport.y * 0.5);
-    precise float px = sqrt(sx * sx + sy * sy);
+    precise float d = sqrt(sx * sx + sy * sy);
+    px = d;
+    return true;
+}
+
+float cantlay(vec3 a, vec3 b)
+{
+    float px;
+    if (!screen_px(a, b, px)) {
+        return MAX_LEVEL;
+    }
     precise float level = px / u_lod_factor;
     return min(max(level, 1.0), MAX_LEVEL);
 }
@@ -105,6 +123,7 @@ void main()
     if (gl_InvocationID != 0) {
         return;
     }
+    p_point = vec2(0.0);
 
     int part = gl_PrimitiveID % 10;
     bool head = part < 5;
@@ -114,6 +133,24 @@ void main()
     vec2 tilt = v_tilt[0];
     vec3 center = v_center[0];
     float size = v_size[0];
+
+    if (u_point_below > 0.0) {
+        vec3 tail;
+        vec3 tip;
+        glyph_ends(len, size, dir, tilt, center, tail, tip);
+        float px;
+        if (screen_px(tail, tip, px) && px < u_point_below) {
+            precise float r = max(px * 0.4, 1.0);
+            precise vec3 mid = (tail + tip) * 0.5;
+            if (part != 0 || outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(mid, 1.0)))) != 0) {
+                emit(vec4(0.0), vec2(0.0));
+                return;
+            }
+            p_point = vec2(r * 2.0 / u_viewport.x, r * 2.0 / u_viewport.y);
+            emit(vec4(1.0), vec2(1.0));
+            return;
+        }
+    }
 
     bool culled = !head && !(len > 0.0);
     int inside = 63;

@@ -3,7 +3,8 @@
 // section 3.3.2, "Tessellation Evaluation Shader", steps 4-5). Bilinear interpolation,
 // projection onto the unit circle in x-z, cap blend with alpha = max(|2u-1|, |2v-1|),
 // head taper by (1 - y), exact cone normal (x/r, 1, z/r)/sqrt(2); then the instance
-// transform and the camera.
+// transform and the camera. A glyph the control stage made a point is a diamond facing
+// the camera at the glyph's midpoint instead.
 
 layout(quads, equal_spacing, ccw) in;
 
@@ -19,6 +20,7 @@ in float c_color_t[];
 in float c_certainty[];
 in float c_size[];
 in float c_id[];
+patch in vec2 p_point;
 
 out vec3 e_eye;
 out vec3 e_normal;
@@ -42,6 +44,28 @@ void main()
     bool cap = part == 0 || part == 5;
     float u = gl_TessCoord.x;
     float v = gl_TessCoord.y;
+
+    if (p_point.x > 0.0) {
+        vec3 tail;
+        vec3 tip;
+        glyph_ends(c_length[0], c_size[0], c_dir[0], c_tilt[0], c_center[0], tail, tip);
+        precise vec3 mid = (tail + tip) * 0.5;
+        precise vec4 peye = mat_vec(u_view, vec4(mid, 1.0));
+        precise vec4 c = mat_vec(u_proj, peye);
+        precise float x = c.x + ((u - v) * p_point.x) * c.w;
+        precise float y = c.y + (((u + v) - 1.0) * p_point.y) * c.w;
+        e_eye = peye.xyz;
+        e_normal = vec3(0.0, 0.0, 1.0);
+        e_color_t = c_color_t[0];
+        e_certainty = c_certainty[0];
+        e_id = c_id[0];
+#ifdef CAPTURE_STAGES
+        e_tess_coord = vec2(u, v);
+        e_patch = (uint(c_id[0]) - 1u) * 10u + uint(part);
+#endif
+        gl_Position = vec4(x, y, c.z, c.w);
+        return;
+    }
 
     precise vec3 a = c_local[0] + (c_local[1] - c_local[0]) * u;
     precise vec3 b = c_local[3] + (c_local[2] - c_local[3]) * u;

@@ -55,3 +55,10 @@ vec3 to_world(vec3 p, bool head, float len, float size, vec2 dir, vec2 tilt, vec
     precise vec3 w = center + rotate(s, dir, tilt);
     return w;
 }
+
+// The glyph's two ends in the world: the tail's end and the head's tip.
+void glyph_ends(float len, float size, vec2 dir, vec2 tilt, vec3 center, out vec3 tail, out vec3 tip)
+{
+    tail = to_world(vec3(0.0, -1.0, 0.0), false, len, size, dir, tilt, center);
+    tip = to_world(vec3(0.0, 1.0, 0.0), true, len, size, dir, tilt, center);
+}
