@@ -347,7 +347,10 @@ fn a_glyph_shorter_than_point_below_is_one_diamond_of_at_least_a_pixel() {
         let vs = patch_vertices(&g, &u, 0);
         let corner = |s: f32, t: f32| {
             let (clip, var) = evaluate(&vs, &c[0].patch, [s, t, 0.0], &u);
-            assert_eq!(&var.0[3..6], &[0.0, 0.0, 1.0], "the normal faces the eye");
+            // The normal of the tail's upper side: world +z for a flat glyph.
+            let up = u.view.transform_vector3(Vec3::Z);
+            let n = Vec3::from_slice(&var.0[3..6]);
+            assert!((n - up).length() < 1e-6, "normal {n}, want {up}");
             window(clip, &u)
         };
         let [b, r, a, l] = [

@@ -14,6 +14,8 @@
 //!   (`glyphs-fig*.png`).
 //! - [`chart::write_lod_tradeoff`]: the glyphs' speed against accuracy
 //!   (`glyphs-lod-tradeoff.png`), from `glyph-lod-tradeoff.csv` ([`lod`]).
+//! - [`points::write_point_tradeoff`]: what drawing short glyphs as points costs and
+//!   saves (`glyphs-point-tradeoff.png`), measured as it is drawn (nothing is timed).
 //! - [`lr::write_lr_figures`]: the LR B-spline mesh and refinement cost (`lr-*.png`).
 //! - [`surface::write_surface_figures`]: the surface program's Fig. 2 on the lidar
 //!   surface (`surface-fig2-*.png`), and [`surface::tradeoff_chart`]: its speed against
@@ -25,6 +27,9 @@
 //! - [`correlation::write_correlation_compare`]: `dunetess correlate` against OpenPIV and
 //!   scikit-image by RMS error against time (`correlation-compare.png`), from the CSV of
 //!   `benches/correlation_compare.py`.
+//! - [`scaling::write_glyph_scaling`]: the glyph frame's time, triangles and memory from
+//!   a thousand to half a million glyphs (`glyph-scaling.png`), from the CSV of
+//!   `benches/glyph_scaling.sh`.
 //! - [`crests::write_crest_chart`]: a pipeline run's dune crests per epoch on one map
 //!   (`crests.png`; drawn by the workflow from its DEMs, not by `write_all`).
 //! - [`write_all`]: all of them.
@@ -32,11 +37,14 @@
 pub mod chart;
 pub mod correlation;
 pub mod crests;
+pub mod csv;
 mod draw;
 pub mod glyphs;
 pub mod lod;
 mod loglog;
 pub mod lr;
+pub mod points;
+pub mod scaling;
 pub mod surface;
 pub mod terrain_models;
 mod tess;
@@ -50,7 +58,7 @@ pub use tess::write_tessellation_figures;
 
 /// The CSV files in the data folder that charts are drawn from, each with its chart and
 /// the command that writes it.
-pub const CHART_SOURCES: [ChartSource; 6] = [
+pub const CHART_SOURCES: [ChartSource; 7] = [
     ChartSource {
         csv: lod::CSV_NAME,
         chart: chart::CHART_NAME,
@@ -81,6 +89,11 @@ pub const CHART_SOURCES: [ChartSource; 6] = [
         chart: correlation::CHART_NAME,
         command: "python3 benches/correlation_compare.py --dunetess target/release/dunetess --csv docs/correlation-compare.csv",
     },
+    ChartSource {
+        csv: scaling::CSV_NAME,
+        chart: scaling::CHART_NAME,
+        command: "sh benches/glyph_scaling.sh target/release/dunetess docs/glyph-scaling.csv /tmp/threads.csv",
+    },
 ];
 
 /// A chart drawn from a benchmark's CSV file.
@@ -103,11 +116,13 @@ pub fn write_all(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let mut written = write_tessellation_figures(dir)?;
     written.extend(write_glyph_figures(dir)?);
     written.extend(chart::write_lod_tradeoff(dir, data)?);
+    written.push(points::write_point_tradeoff(dir)?);
     written.extend(lr::write_lr_figures(dir, data)?);
     written.extend(surface::write_surface_figures(dir)?);
     written.extend(surface::tradeoff_chart::write_surface_tradeoff(dir, data)?);
     written.extend(terrain_models::write_terrain_models(dir, data)?);
     written.extend(correlation::write_correlation_compare(dir, data)?);
+    written.extend(scaling::write_glyph_scaling(dir, data)?);
     Ok(written)
 }
 
@@ -199,6 +214,23 @@ pub enum FigureError {
         path: PathBuf,
         /// What is wrong, and where.
         source: correlation::CompareCsvError,
+    },
+    /// A figure's built-in glyph scene could not be placed.
+    #[error("{}: {source}", .path.display())]
+    Glyphs {
+        /// The figure.
+        path: PathBuf,
+        /// Why (boxed: the error is large and the figure never fails this way in
+        /// practice).
+        source: Box<crate::glyph::GlyphLayerError>,
+    },
+    /// A chart's CSV does not parse.
+    #[error("{}: {source}", .path.display())]
+    ChartCsv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        source: csv::CsvError,
     },
     /// A surface sweep's CSV does not parse.
     #[error("{}: {source}", .path.display())]

@@ -24,7 +24,9 @@
 //! A glyph the control stage made a point ([`super::control`]) is a diamond facing the
 //! camera instead: its corners at the glyph's midpoint in clip space plus `(u - v, u +
 //! v - 1)` times the half-diagonal (normalised device units) times `w`, so that the
-//! divide leaves it in pixels; its normal faces the eye, `(0, 0, 1)`. The map from
+//! divide leaves it in pixels; its normal is the glyph's local +z (the middle of the
+//! tail's upper side, which is what a flat glyph seen from above shows most), so that
+//! it is lit as the arrow's largest face would be. The map from
 //! `(u, v)` is a rotation by 45° (and a scale), so the primitive generator's
 //! counter-clockwise triangles stay front-facing.
 //!
@@ -100,7 +102,8 @@ pub fn evaluate(
         let c = mat_vec(&un.proj, eye);
         let x = c.x + ((u - w) * patch.point[0]) * c.w;
         let y = c.y + (((u + w) - 1.0) * patch.point[1]) * c.w;
-        (eye, Vec3::new(0.0, 0.0, 1.0), Vec4::new(x, y, c.z, c.w))
+        let top = rotate(Vec3::new(0.0, 0.0, 1.0), g.dir, g.tilt);
+        (eye, mat3_vec(&un.view, top), Vec4::new(x, y, c.z, c.w))
     } else {
         let p = bilinear([v[0].local, v[1].local, v[2].local, v[3].local], u, w);
         let (local, n) = surface(p, u, w, cap, head);

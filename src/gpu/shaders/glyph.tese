@@ -55,7 +55,8 @@ void main()
         precise float x = c.x + ((u - v) * p_point.x) * c.w;
         precise float y = c.y + (((u + v) - 1.0) * p_point.y) * c.w;
         e_eye = peye.xyz;
-        e_normal = vec3(0.0, 0.0, 1.0);
+        precise vec3 top = rotate(vec3(0.0, 0.0, 1.0), c_dir[0], c_tilt[0]);
+        e_normal = mat3_vec(u_view, top);
         e_color_t = c_color_t[0];
         e_certainty = c_certainty[0];
         e_id = c_id[0];

@@ -1,0 +1,149 @@
+//! The chart of docs/performance.md's "As the work grows", `glyph-scaling.png`: the glyph
+//! frame from a thousand to half a million glyphs, frame time, triangles generated and
+//! peak memory against the glyphs placed, both axes logarithmic. It is drawn from the
+//! CSV that `benches/glyph_scaling.sh` writes; nothing is timed here, so the same file
+//! gives the same bytes.
+
+use std::io;
+use std::path::{Path, PathBuf};
+
+use super::csv::{CsvError, parse};
+use super::draw::{ACCENT, INK, WIRE};
+use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
+use super::loglog::{Axes, Line, decades, plot};
+use super::{FigureError, write_png};
+
+/// The CSV's name in the data folder.
+pub const CSV_NAME: &str = "glyph-scaling.csv";
+/// The chart's file name.
+pub const CHART_NAME: &str = "glyph-scaling.png";
+/// The CSV's header line (without its newline), as the script writes it.
+pub const CSV_HEADER: &str = "goal_spacing,width,height,glyphs,triangles,rasterized,fragments,placement_ms,oracle_ms,llvmpipe_ms,peak_mb,oracle_peak_mb";
+
+/// One scene of the sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScalingRow {
+    /// Glyphs placed.
+    pub glyphs: f64,
+    /// Triangles the primitive generator emitted.
+    pub triangles: f64,
+    /// The oracle's frame, ms (median).
+    pub oracle_ms: f64,
+    /// llvmpipe's frame, ms (median).
+    pub llvmpipe_ms: f64,
+    /// Peak memory of the process with both paths, MB.
+    pub peak_mb: f64,
+    /// Peak memory of the oracle alone, MB.
+    pub oracle_peak_mb: f64,
+}
+
+/// Reads the sweep's CSV; the error names the line and the cell.
+pub fn parse_csv(text: &str) -> Result<Vec<ScalingRow>, CsvError> {
+    parse(text, CSV_HEADER, |c| {
+        Ok(ScalingRow {
+            glyphs: c.number("glyphs", 1.0)?,
+            triangles: c.number("triangles", 1.0)?,
+            oracle_ms: c.number("oracle_ms", f64::MIN_POSITIVE)?,
+            llvmpipe_ms: c.number("llvmpipe_ms", f64::MIN_POSITIVE)?,
+            peak_mb: c.number("peak_mb", f64::MIN_POSITIVE)?,
+            oracle_peak_mb: c.number("oracle_peak_mb", f64::MIN_POSITIVE)?,
+        })
+    })
+}
+
+/// Draws the chart into `dir` from `data/glyph-scaling.csv`; `None` (and nothing
+/// written) when there is no such file.
+pub fn write_glyph_scaling(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
+    let path = data.join(CSV_NAME);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(FigureError::Read { path, source }),
+    };
+    let rows = parse_csv(&text).map_err(|source| FigureError::ChartCsv {
+        path: path.clone(),
+        source,
+    })?;
+    write_chart(dir, &rows).map(Some)
+}
+
+/// Draws `rows` as [`CHART_NAME`] in `dir`: three log-log panels against the glyphs
+/// placed, oracle in orange and llvmpipe (or the process with both paths) in blue.
+pub fn write_chart(dir: &Path, rows: &[ScalingRow]) -> Result<PathBuf, FigureError> {
+    super::create_dir(dir)?;
+    let (pw, ph) = (330.0f32, 250.0f32);
+    let left = 70.0;
+    let cell_w = left + pw + MARGIN * 2.0;
+    let top = MARGIN + 4.0 * TEXT_LINE;
+    let ch = top + ph + 3.0 * TEXT_LINE + MARGIN;
+    let cw = MARGIN + 3.0 * cell_w;
+    let mut c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
+        path: dir.join(CHART_NAME),
+        width,
+        height,
+    })?;
+    c.text(
+        MARGIN,
+        MARGIN,
+        TEXT,
+        "the glyph frame as the work grows (benches/glyph_scaling.sh)",
+        INK,
+    );
+    let lx = MARGIN + c.text(MARGIN, MARGIN + TEXT_LINE, TEXT, "oracle", ACCENT) + 20.0;
+    c.text(lx, MARGIN + TEXT_LINE, TEXT, "llvmpipe / both paths", WIRE);
+    let line = |f: fn(&ScalingRow) -> f64, color| Line {
+        pts: rows.iter().map(|r| (r.glyphs, f(r))).collect(),
+        color,
+    };
+    let panels: [(&str, Vec<Line>); 3] = [
+        (
+            "frame (ms)",
+            vec![line(|r| r.oracle_ms, ACCENT), line(|r| r.llvmpipe_ms, WIRE)],
+        ),
+        ("triangles generated", vec![line(|r| r.triangles, INK)]),
+        (
+            "peak memory (MB)",
+            vec![
+                line(|r| r.oracle_peak_mb, ACCENT),
+                line(|r| r.peak_mb, WIRE),
+            ],
+        ),
+    ];
+    let [x0, x1] = decades(rows.iter().map(|r| r.glyphs));
+    for (k, (title, lines)) in panels.iter().enumerate() {
+        let [y0, y1] = decades(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
+        let a = Axes {
+            x: MARGIN + k as f32 * cell_w + left,
+            y: top,
+            w: pw,
+            h: ph,
+            decades: [x0, x1, y0, y1],
+        };
+        plot(&mut c, a, lines, "glyphs placed, log scale", title);
+    }
+    write_png(&c.pixmap, dir, CHART_NAME)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn committed_csv_parses() {
+        let rows = parse_csv(include_str!("../../docs/glyph-scaling.csv")).unwrap();
+        assert_eq!(rows.len(), 5);
+        assert!(rows.windows(2).all(|w| w[0].glyphs < w[1].glyphs));
+    }
+
+    #[test]
+    fn errors_name_the_line_and_the_column() {
+        let e = parse_csv("x\n").unwrap_err().to_string();
+        assert!(e.contains("line 1") && e.contains("header"), "{e}");
+        let bad = format!("{CSV_HEADER}\n48,1920,1080,716,-1,0,0,1,1,1,1,1\n");
+        let e = parse_csv(&bad).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("triangles"), "{e}");
+        let short = format!("{CSV_HEADER}\n48,1920\n");
+        let e = parse_csv(&short).unwrap_err().to_string();
+        assert!(e.contains("line 2") && e.contains("2 columns"), "{e}");
+    }
+}
