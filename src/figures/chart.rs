@@ -3,7 +3,6 @@
 //! factor, drawn from the CSV file the benchmark writes ([`lod`](super::lod) says what
 //! is in it and why the timing is not taken here). The same file gives the same bytes.
 
-use std::io;
 use std::path::{Path, PathBuf};
 
 use super::draw::{ACCENT, Canvas, GREY, INK, Rgba, WIRE, text_width};
@@ -17,11 +16,8 @@ pub const CHART_NAME: &str = "glyphs-lod-tradeoff.png";
 /// Draws the chart into `dir` from `data/glyph-lod-tradeoff.csv`; `None` (and nothing
 /// written) when there is no such file, as in a checkout without the benchmark's output.
 pub fn write_lod_tradeoff(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let path = data.join(CSV_NAME);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(FigureError::Read { path, source }),
+    let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
+        return Ok(None);
     };
     let rows = parse_csv(&text).map_err(|source| FigureError::Csv {
         path: path.clone(),
@@ -34,17 +30,7 @@ pub fn write_lod_tradeoff(dir: &Path, data: &Path) -> Result<Option<PathBuf>, Fi
 /// glyph and frame time against the LOD factor on a log axis.
 pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureError> {
     super::create_dir(dir)?;
-    let (pw, ph) = (330.0f32, 250.0f32);
-    let left = 70.0;
-    let cell_w = left + pw + MARGIN * 2.0;
-    let top = MARGIN + 3.0 * TEXT_LINE;
-    let ch = top + ph + 3.0 * TEXT_LINE + MARGIN;
-    let cw = MARGIN + 3.0 * cell_w;
-    let mut c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
-        path: dir.join(CHART_NAME),
-        width,
-        height,
-    })?;
+    let (mut c, panels) = three_panels(dir, CHART_NAME, 3.0)?;
     let xs: Vec<f32> = rows.iter().map(|r| r.measured.lod_factor).collect();
     let series: [(&str, &str, Vec<f64>, bool, Rgba); 3] = [
         (
@@ -77,19 +63,13 @@ pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureErr
     let heading = format!("speed against accuracy: 640x480, {glyphs} glyphs");
     c.text(MARGIN, MARGIN, TEXT, &heading, INK);
     for (k, (title, unit, ys, log_y, color)) in series.iter().enumerate() {
-        let x = MARGIN + k as f32 * cell_w + left;
-        let area = Area {
-            x,
-            y: top,
-            w: pw,
-            h: ph,
-        };
+        let area = panels.area(k);
         let t = if unit.is_empty() {
             title.to_string()
         } else {
             format!("{title} ({unit})")
         };
-        c.text(x, top - 2.0 * TEXT_LINE + 4.0, TEXT, &t, INK);
+        c.text(area.x, panels.top - 2.0 * TEXT_LINE + 4.0, TEXT, &t, INK);
         plot(
             &mut c,
             area,
@@ -101,6 +81,48 @@ pub fn write_lod_chart(dir: &Path, rows: &[LodRow]) -> Result<PathBuf, FigureErr
         );
     }
     write_png(&c.pixmap, dir, CHART_NAME)
+}
+
+/// Three plots side by side, each 330 x 250 with room on its left for the tick labels,
+/// under a heading of some lines of text: the layout of the trade-off charts.
+pub(super) struct Panels {
+    /// Where the plots' data areas start, from the top.
+    pub(super) top: f32,
+    cell_w: f32,
+    left: f32,
+}
+
+impl Panels {
+    /// The data area of plot `k` (0 to 2).
+    pub(super) fn area(&self, k: usize) -> Area {
+        Area {
+            x: MARGIN + k as f32 * self.cell_w + self.left,
+            y: self.top,
+            w: 330.0,
+            h: 250.0,
+        }
+    }
+}
+
+/// A canvas for three panels under `heading_lines` lines of text, and their layout; the
+/// error names `dir/name`.
+pub(super) fn three_panels(
+    dir: &Path,
+    name: &str,
+    heading_lines: f32,
+) -> Result<(Canvas, Panels), FigureError> {
+    let (pw, ph) = (330.0f32, 250.0f32);
+    let left = 70.0;
+    let cell_w = left + pw + MARGIN * 2.0;
+    let top = MARGIN + heading_lines * TEXT_LINE;
+    let ch = top + ph + 3.0 * TEXT_LINE + MARGIN;
+    let cw = MARGIN + 3.0 * cell_w;
+    let c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
+        path: dir.join(name),
+        width,
+        height,
+    })?;
+    Ok((c, Panels { top, cell_w, left }))
 }
 
 /// A plot's data area, in canvas pixels.

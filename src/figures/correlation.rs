@@ -4,7 +4,6 @@
 //! is drawn from the CSV that `benches/correlation_compare.py` writes; nothing is timed
 //! here, so the same file gives the same bytes.
 
-use std::io;
 use std::path::{Path, PathBuf};
 
 use super::draw::{ACCENT, GREY, INK, Rgba, WIRE};
@@ -134,11 +133,8 @@ fn parse_row(line: usize, text: &str) -> Result<CompareRow, CompareCsvError> {
 /// Draws the chart into `dir` from `data/correlation-compare.csv`; `None` (and nothing
 /// written) when there is no such file.
 pub fn write_correlation_compare(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let path = data.join(CSV_NAME);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(FigureError::Read { path, source }),
+    let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
+        return Ok(None);
     };
     let rows = parse_csv(&text).map_err(|source| FigureError::CompareCsv {
         path: path.clone(),

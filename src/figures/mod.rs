@@ -242,6 +242,20 @@ pub enum FigureError {
     },
 }
 
+/// The text of the chart data file `data/name` with its path, or `None` where there is no
+/// such file (a checkout without that benchmark's output draws no chart from it).
+pub(crate) fn read_chart_data(
+    data: &Path,
+    name: &str,
+) -> Result<Option<(PathBuf, String)>, FigureError> {
+    let path = data.join(name);
+    match fs::read_to_string(&path) {
+        Ok(t) => Ok(Some((path, t))),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
+        Err(source) => Err(FigureError::Read { path, source }),
+    }
+}
+
 /// Encodes `pixmap` and writes it to `dir/name` through a temporary file in the same
 /// directory (a rename within one directory is atomic, so readers never see a partial
 /// file).

@@ -19,9 +19,9 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
-use super::chart::{Area, Series, plot};
+use super::chart::{Series, plot, three_panels};
 use super::draw::{ACCENT, GREY, INK};
-use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
+use super::glyphs::{MARGIN, TEXT, TEXT_LINE};
 use super::{FigureError, write_png};
 use crate::glyph::control::point;
 use crate::glyph::geometry::CUBE;
@@ -234,17 +234,7 @@ pub fn write_point_chart(
     rows: &[(PointRow, PointRow)],
 ) -> Result<PathBuf, FigureError> {
     super::create_dir(dir)?;
-    let (pw, ph) = (330.0f32, 250.0f32);
-    let left = 70.0;
-    let cell_w = left + pw + MARGIN * 2.0;
-    let top = MARGIN + 3.0 * TEXT_LINE;
-    let ch = top + ph + 3.0 * TEXT_LINE + MARGIN;
-    let cw = MARGIN + 3.0 * cell_w;
-    let mut c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
-        path: dir.join(CHART_NAME),
-        width,
-        height,
-    })?;
+    let (mut c, layout) = three_panels(dir, CHART_NAME, 3.0)?;
     let xs: Vec<f32> = rows.iter().map(|r| r.0.goal_spacing).collect();
     type Value = fn(&PointRow) -> f64;
     let panels: [(&str, Value); 3] = [
@@ -257,14 +247,8 @@ pub fn write_point_chart(
         format!("glyphs shorter than {point_below} px as points (orange) or whole (grey): 960x540");
     c.text(MARGIN, MARGIN, TEXT, &heading, INK);
     for (k, (title, value)) in panels.iter().enumerate() {
-        let x = MARGIN + k as f32 * cell_w + left;
-        let area = Area {
-            x,
-            y: top,
-            w: pw,
-            h: ph,
-        };
-        c.text(x, top - 2.0 * TEXT_LINE + 4.0, TEXT, title, INK);
+        let area = layout.area(k);
+        c.text(area.x, layout.top - 2.0 * TEXT_LINE + 4.0, TEXT, title, INK);
         let ys: Vec<f64> = rows.iter().map(|r| value(&r.1)).collect();
         let base: Vec<f64> = rows.iter().map(|r| value(&r.0)).collect();
         plot(

@@ -4,12 +4,12 @@
 //! CSV that `benches/glyph_scaling.sh` writes; nothing is timed here, so the same file
 //! gives the same bytes.
 
-use std::io;
 use std::path::{Path, PathBuf};
 
+use super::chart::three_panels;
 use super::csv::{CsvError, parse};
 use super::draw::{ACCENT, INK, WIRE};
-use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
+use super::glyphs::{MARGIN, TEXT, TEXT_LINE};
 use super::loglog::{Axes, Line, decades, plot};
 use super::{FigureError, write_png};
 
@@ -54,11 +54,8 @@ pub fn parse_csv(text: &str) -> Result<Vec<ScalingRow>, CsvError> {
 /// Draws the chart into `dir` from `data/glyph-scaling.csv`; `None` (and nothing
 /// written) when there is no such file.
 pub fn write_glyph_scaling(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let path = data.join(CSV_NAME);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(FigureError::Read { path, source }),
+    let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
+        return Ok(None);
     };
     let rows = parse_csv(&text).map_err(|source| FigureError::ChartCsv {
         path: path.clone(),
@@ -71,17 +68,7 @@ pub fn write_glyph_scaling(dir: &Path, data: &Path) -> Result<Option<PathBuf>, F
 /// placed, oracle in orange and llvmpipe (or the process with both paths) in blue.
 pub fn write_chart(dir: &Path, rows: &[ScalingRow]) -> Result<PathBuf, FigureError> {
     super::create_dir(dir)?;
-    let (pw, ph) = (330.0f32, 250.0f32);
-    let left = 70.0;
-    let cell_w = left + pw + MARGIN * 2.0;
-    let top = MARGIN + 4.0 * TEXT_LINE;
-    let ch = top + ph + 3.0 * TEXT_LINE + MARGIN;
-    let cw = MARGIN + 3.0 * cell_w;
-    let mut c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
-        path: dir.join(CHART_NAME),
-        width,
-        height,
-    })?;
+    let (mut c, layout) = three_panels(dir, CHART_NAME, 4.0)?;
     c.text(
         MARGIN,
         MARGIN,
@@ -112,11 +99,12 @@ pub fn write_chart(dir: &Path, rows: &[ScalingRow]) -> Result<PathBuf, FigureErr
     let [x0, x1] = decades(rows.iter().map(|r| r.glyphs));
     for (k, (title, lines)) in panels.iter().enumerate() {
         let [y0, y1] = decades(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
+        let p = layout.area(k);
         let a = Axes {
-            x: MARGIN + k as f32 * cell_w + left,
-            y: top,
-            w: pw,
-            h: ph,
+            x: p.x,
+            y: p.y,
+            w: p.w,
+            h: p.h,
             decades: [x0, x1, y0, y1],
         };
         plot(&mut c, a, lines, "glyphs placed, log scale", title);

@@ -12,7 +12,6 @@
 //! left out of the chart (its error would be measured on the few points it covers); the
 //! table in the docs keeps it.
 
-use std::io;
 use std::path::{Path, PathBuf};
 
 use super::draw::{ACCENT, GREY, INK, Rgba, WIRE};
@@ -55,11 +54,8 @@ fn label(m: Model) -> &'static str {
 /// Draws the chart into `dir` from `data/terrain-models.csv`; `None` (and nothing
 /// written) when there is no such file.
 pub fn write_terrain_models(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let path = data.join(CSV_NAME);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(FigureError::Read { path, source }),
+    let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
+        return Ok(None);
     };
     let rows = parse_csv(&text).map_err(|source| FigureError::ModelCsv {
         path: path.clone(),

@@ -7,13 +7,12 @@
 //! The error panel carries the line y = x: the tolerance is a bound, so the measured
 //! error should stay under it; how far under is what the bound costs in triangles.
 
-use std::io;
 use std::path::{Path, PathBuf};
 
 use super::tradeoff::{SweepRow, parse_csv};
-use crate::figures::chart::{Area, Series, plot};
+use crate::figures::chart::{Series, plot, three_panels};
 use crate::figures::draw::{ACCENT, INK, Rgba, WIRE};
-use crate::figures::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
+use crate::figures::glyphs::{MARGIN, TEXT, TEXT_LINE};
 use crate::figures::{FigureError, write_png};
 
 /// The CSV of the dune bench scene (`benches/scenes/surface-dunes.toml`) in the data
@@ -40,11 +39,8 @@ pub fn write_surface_tradeoff(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, F
         (DUNES_CSV, DUNES_CHART, "dune field"),
         (LIDAR_CSV, LIDAR_CHART, "lidar dem"),
     ] {
-        let path = data.join(csv);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
-            Err(source) => return Err(FigureError::Read { path, source }),
+        let Some((path, text)) = crate::figures::read_chart_data(data, csv)? else {
+            continue;
         };
         let rows = parse_csv(&text).map_err(|source| FigureError::SurfaceCsv {
             path: path.clone(),
@@ -63,17 +59,7 @@ pub fn write_chart(
     rows: &[SweepRow],
 ) -> Result<PathBuf, FigureError> {
     crate::figures::create_dir(dir)?;
-    let (pw, ph) = (330.0f32, 250.0f32);
-    let left = 70.0;
-    let cell_w = left + pw + MARGIN * 2.0;
-    let top = MARGIN + 4.0 * TEXT_LINE;
-    let ch = top + ph + 3.0 * TEXT_LINE + MARGIN;
-    let cw = MARGIN + 3.0 * cell_w;
-    let mut c = canvas(cw as u32, ch as u32).map_err(|(width, height)| FigureError::Canvas {
-        path: dir.join(name),
-        width,
-        height,
-    })?;
+    let (mut c, layout) = three_panels(dir, name, 4.0)?;
     let xs: Vec<f32> = rows.iter().map(|r| r.tolerance_px).collect();
     let nan = f64::NAN;
     let triangles: Vec<f64> = rows.iter().map(|r| r.triangles as f64).collect();
@@ -149,13 +135,8 @@ pub fn write_chart(
         ),
     ];
     for (k, (title, series, diagonal)) in panels.into_iter().enumerate() {
-        let x = MARGIN + k as f32 * cell_w + left;
-        let area = Area {
-            x,
-            y: top,
-            w: pw,
-            h: ph,
-        };
+        let area = layout.area(k);
+        let (x, top) = (area.x, layout.top);
         c.text(x, top - 3.0 * TEXT_LINE + 4.0, TEXT, title, INK);
         // A legend line under the title: each series' name in its colour.
         let mut lx = x;
