@@ -123,6 +123,13 @@ mod tests {
         assert!(rows.windows(2).all(|w| w[0].glyphs < w[1].glyphs));
     }
 
+    proptest::proptest! {
+        #[test]
+        fn the_parser_never_panics(text in "(goal_spacing,width,height,glyphs,triangles,rasterized,fragments,placement_ms,oracle_ms,llvmpipe_ms,peak_mb,oracle_peak_mb\n)?[-a-z0-9.,e\n ]{0,300}") {
+            let _ = parse_csv(&text);
+        }
+    }
+
     #[test]
     fn errors_name_the_line_and_the_column() {
         let e = parse_csv("x\n").unwrap_err().to_string();
