@@ -26,9 +26,9 @@
 //! v - 1)` times the half-diagonal (normalised device units) times `w`, so that the
 //! divide leaves it in pixels; its normal is the glyph's local +z (the middle of the
 //! tail's upper side, which is what a flat glyph seen from above shows most), so that
-//! it is lit as the arrow's largest face would be. The map from
-//! `(u, v)` is a rotation by 45° (and a scale), so the primitive generator's
-//! counter-clockwise triangles stay front-facing.
+//! it is lit as the arrow's largest face would be. The map from `(u, v)` is a rotation
+//! by 45° (and a scale), so the primitive generator's counter-clockwise triangles stay
+//! front-facing.
 //!
 //! Varyings: eye-space position (3), eye-space normal (3), colour value, id, certainty.
 
