@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::csv::{CsvError, parse};
 use super::draw::{ACCENT, GREY, INK, Rgba, WIRE};
 use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
 use super::loglog::{Axes, decades, frame};
@@ -35,112 +36,28 @@ pub struct CompareRow {
     pub seconds: f64,
 }
 
-/// What is wrong with the comparison's CSV; lines are 1-based.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum CompareCsvError {
-    /// No header line.
-    #[error("empty file")]
-    Empty,
-    /// The first line is not [`CSV_HEADER`].
-    #[error("line 1: header {found:?}, expected {CSV_HEADER:?}")]
-    Header {
-        /// The line found.
-        found: String,
-    },
-    /// A row without the six columns.
-    #[error("line {line}: {columns} columns, expected 6: {text:?}")]
-    Columns {
-        /// The line.
-        line: usize,
-        /// Columns found.
-        columns: usize,
-        /// The row.
-        text: String,
-    },
-    /// A cell that does not hold what its column needs.
-    #[error("line {line}: {column} {value:?}, expected {expected}")]
-    Cell {
-        /// The line.
-        line: usize,
-        /// The column's name.
-        column: &'static str,
-        /// The cell.
-        value: String,
-        /// What it should be.
-        expected: &'static str,
-    },
-}
+/// What is wrong with the comparison's CSV (the charts' shared error, lines 1-based).
+pub type CompareCsvError = CsvError;
 
 /// Reads the comparison's CSV; the error names the line and the cell.
 pub fn parse_csv(text: &str) -> Result<Vec<CompareRow>, CompareCsvError> {
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == CSV_HEADER => {}
-        Some((_, h)) => return Err(CompareCsvError::Header { found: h.into() }),
-        None => return Err(CompareCsvError::Empty),
-    }
-    lines
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| parse_row(i + 1, l))
-        .collect()
-}
-
-fn parse_row(line: usize, text: &str) -> Result<CompareRow, CompareCsvError> {
-    let cells: Vec<&str> = text.trim_end().split(',').collect();
-    let [pair, method, rms, over, valid, seconds] = cells[..] else {
-        return Err(CompareCsvError::Columns {
-            line,
-            columns: cells.len(),
-            text: text.into(),
-        });
-    };
-    let bad = |column: &'static str, value: &str, expected: &'static str| CompareCsvError::Cell {
-        line,
-        column,
-        value: value.into(),
-        expected,
-    };
-    let name = |column: &'static str, v: &str| {
-        if v.trim().is_empty() {
-            Err(bad(column, v, "a name"))
-        } else {
-            Ok(v.trim().to_string())
-        }
-    };
     // Both axes are logarithmic: a zero or negative value has no place on them.
-    let positive = |column: &'static str, v: &str| {
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite() && *x > 0.0)
-            .ok_or_else(|| bad(column, v, "a finite number above 0"))
-    };
-    let share = |column: &'static str, v: &str| {
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| (0.0..=1.0).contains(x))
-            .ok_or_else(|| bad(column, v, "a share from 0 to 1"))
-    };
-    Ok(CompareRow {
-        pair: name("pair", pair)?,
-        method: name("method", method)?,
-        rms_px: positive("rms_px", rms)?,
-        share_over_1px: share("share_over_1px", over)?,
-        valid_fraction: share("valid_fraction", valid)?,
-        seconds: positive("seconds", seconds)?,
+    parse(text, CSV_HEADER, |c| {
+        Ok(CompareRow {
+            pair: c.name("pair")?,
+            method: c.name("method")?,
+            rms_px: c.number("rms_px", f64::MIN_POSITIVE)?,
+            share_over_1px: c.share("share_over_1px")?,
+            valid_fraction: c.share("valid_fraction")?,
+            seconds: c.number("seconds", f64::MIN_POSITIVE)?,
+        })
     })
 }
 
 /// Draws the chart into `dir` from `data/correlation-compare.csv`; `None` (and nothing
 /// written) when there is no such file.
 pub fn write_correlation_compare(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
-        return Ok(None);
-    };
-    let rows = parse_csv(&text).map_err(|source| FigureError::CompareCsv {
-        path: path.clone(),
-        source,
-    })?;
-    write_chart(dir, &rows).map(Some)
+    super::chart_from_csv(dir, data, CSV_NAME, parse_csv, write_chart)
 }
 
 /// The methods' colours in their order of first appearance, from a fixed palette.

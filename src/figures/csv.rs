@@ -50,29 +50,60 @@ pub struct Cells<'a> {
 }
 
 impl Cells<'_> {
-    /// The cell of column `name` as a finite number of at least `min`.
+    /// The cell of column `name`, trimmed.
     ///
     /// # Panics
     /// If `name` is not a column of the header (a bug in the chart's code).
-    pub fn number(&self, name: &'static str, min: f64) -> Result<f64, CsvError> {
+    fn cell(&self, name: &'static str) -> &str {
         let k = self
             .names
             .iter()
             .position(|n| *n == name)
             .expect("a column of the header");
-        let v = self.cells[k].trim();
+        self.cells[k].trim()
+    }
+
+    fn bad(&self, column: &'static str, value: &str, expected: &'static str) -> CsvError {
+        CsvError::Cell {
+            line: self.line,
+            column,
+            value: value.into(),
+            expected,
+        }
+    }
+
+    /// The cell of column `name` as a name: any text but none.
+    pub fn name(&self, name: &'static str) -> Result<String, CsvError> {
+        let v = self.cell(name);
+        if v.is_empty() {
+            Err(self.bad(name, v, "a name"))
+        } else {
+            Ok(v.to_string())
+        }
+    }
+
+    /// The cell of column `name` as a share, from 0 to 1.
+    pub fn share(&self, name: &'static str) -> Result<f64, CsvError> {
+        let v = self.cell(name);
+        v.parse::<f64>()
+            .ok()
+            .filter(|x| (0.0..=1.0).contains(x))
+            .ok_or_else(|| self.bad(name, v, "a share from 0 to 1"))
+    }
+
+    /// The cell of column `name` as a finite number of at least `min`.
+    pub fn number(&self, name: &'static str, min: f64) -> Result<f64, CsvError> {
+        let v = self.cell(name);
         v.parse::<f64>()
             .ok()
             .filter(|x| x.is_finite() && *x >= min)
-            .ok_or_else(|| CsvError::Cell {
-                line: self.line,
-                column: name,
-                value: v.into(),
-                expected: if min > 0.0 {
+            .ok_or_else(|| {
+                let expected = if min > 0.0 {
                     "a finite number above 0"
                 } else {
                     "a finite number, 0 or more"
-                },
+                };
+                self.bad(name, v, expected)
             })
     }
 }

@@ -207,14 +207,6 @@ pub enum FigureError {
         /// What is wrong, and where.
         source: crate::terrain::compare::ModelCsvError,
     },
-    /// The correlation comparison's CSV does not parse.
-    #[error("{}: {source}", .path.display())]
-    CompareCsv {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, and where.
-        source: correlation::CompareCsvError,
-    },
     /// A figure's built-in glyph scene could not be placed.
     #[error("{}: {source}", .path.display())]
     Glyphs {
@@ -254,6 +246,22 @@ pub(crate) fn read_chart_data(
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
         Err(source) => Err(FigureError::Read { path, source }),
     }
+}
+
+/// Draws into `dir` the chart `draw` makes of the rows `parse` reads from `data/name`;
+/// `None` (and nothing written) where there is no such file. The error names the file.
+pub(crate) fn chart_from_csv<T>(
+    dir: &Path,
+    data: &Path,
+    name: &str,
+    parse: fn(&str) -> Result<Vec<T>, csv::CsvError>,
+    draw: fn(&Path, &[T]) -> Result<PathBuf, FigureError>,
+) -> Result<Option<PathBuf>, FigureError> {
+    let Some((path, text)) = read_chart_data(data, name)? else {
+        return Ok(None);
+    };
+    let rows = parse(&text).map_err(|source| FigureError::ChartCsv { path, source })?;
+    draw(dir, &rows).map(Some)
 }
 
 /// Encodes `pixmap` and writes it to `dir/name` through a temporary file in the same

@@ -54,14 +54,7 @@ pub fn parse_csv(text: &str) -> Result<Vec<ScalingRow>, CsvError> {
 /// Draws the chart into `dir` from `data/glyph-scaling.csv`; `None` (and nothing
 /// written) when there is no such file.
 pub fn write_glyph_scaling(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
-    let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
-        return Ok(None);
-    };
-    let rows = parse_csv(&text).map_err(|source| FigureError::ChartCsv {
-        path: path.clone(),
-        source,
-    })?;
-    write_chart(dir, &rows).map(Some)
+    super::chart_from_csv(dir, data, CSV_NAME, parse_csv, write_chart)
 }
 
 /// Draws `rows` as [`CHART_NAME`] in `dir`: three log-log panels against the glyphs
