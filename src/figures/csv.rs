@@ -45,7 +45,7 @@ pub enum CsvError {
 /// One row's cells, with the line they came from, for the row parser.
 pub struct Cells<'a> {
     line: usize,
-    names: Vec<&'static str>,
+    names: &'a [&'static str],
     cells: Vec<&'a str>,
 }
 
@@ -141,7 +141,7 @@ pub fn parse<T>(
             }
             row(&Cells {
                 line: i + 1,
-                names: names.clone(),
+                names: &names,
                 cells,
             })
         })

@@ -130,18 +130,29 @@ pub fn ends(g: &GlyphVertex) -> (Vec3, Vec3) {
     (tail, tip)
 }
 
-/// For a glyph drawn as a point, the half-diagonal of its diamond in normalised device
-/// coordinates (x, y): 0.4 times the glyph's screen length, at least one pixel. `None`
-/// for a glyph drawn whole (under `point_below` only, and never one whose centre is at
-/// or behind the eye plane).
+/// A glyph drawn as a point: where it is and how large.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// The half-diagonal of its diamond in normalised device coordinates (x, y): 0.4
+    /// times the glyph's screen length, at least one pixel.
+    pub half: [f32; 2],
+    /// The glyph's midpoint in the world, the diamond's centre.
+    pub mid: Vec3,
+}
+
+/// The point a glyph is drawn as; `None` for a glyph drawn whole (under `point_below`
+/// only, and never one whose centre is at or behind the eye plane).
 #[must_use]
-pub fn point(g: &GlyphVertex, u: &GlyphUniforms) -> Option<[f32; 2]> {
+pub fn point(g: &GlyphVertex, u: &GlyphUniforms) -> Option<Point> {
     if u.point_below > 0.0 {
         let (tail, tip) = ends(g);
         let px = screen_px(tail, tip, u)?;
         if px < u.point_below {
             let r = (px * 0.4).max(1.0);
-            return Some([r * 2.0 / u.viewport[0], r * 2.0 / u.viewport[1]]);
+            return Some(Point {
+                half: [r * 2.0 / u.viewport[0], r * 2.0 / u.viewport[1]],
+                mid: (tail + tip) * 0.5,
+            });
         }
     }
     None
@@ -163,10 +174,8 @@ pub fn control(
         patch,
     };
     let g = &v[0];
-    if let Some(point) = point(g, u) {
-        let (tail, tip) = ends(g);
-        let mid = (tail + tip) * 0.5;
-        let clip = mat_vec(&u.proj, mat_vec(&u.view, mid.extend(1.0)));
+    if let Some(p) = point(g, u) {
+        let clip = mat_vec(&u.proj, mat_vec(&u.view, p.mid.extend(1.0)));
         if part != 0 || outside_mask(clip) != 0 {
             return culled;
         }
@@ -175,7 +184,7 @@ pub fn control(
             inner: [1.0; 2],
             patch: GlyphPatch {
                 primitive_id,
-                point,
+                point: p.half,
             },
         };
     }
