@@ -97,7 +97,9 @@ def run_dunetess(exe, a, b, out):
                     str(SEARCH), "--step", str(STEP)], check=True, capture_output=True)
     dt = time.perf_counter() - t
     ch = read_exr(out)
-    return ch["dx"], ch["dy"], ch["valid"] == 0, dt
+    # The reason code, 0 for a valid node ("valid" in files written before the rename).
+    reason = ch["reason"] if "reason" in ch else ch["valid"]
+    return ch["dx"], ch["dy"], reason == 0, dt
 
 
 def run_openpiv(za, zb):

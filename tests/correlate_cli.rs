@@ -98,9 +98,11 @@ fn the_field_its_levels_and_the_report_are_written_and_read_as_the_glyph_layer_r
     let field = dunetess::field::exr::read_field(&out, [0.0, 0.0, 128.0, 128.0]).unwrap();
     // EXR stores channels sorted by name.
     let names: Vec<&str> = field.channels().iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["correlation", "east", "north", "valid"]);
+    // `reason`: the node's reason code, 0 for valid (named `valid` before, which said it
+    // backwards; field::exr reads the old name as the new one).
+    assert_eq!(names, ["correlation", "east", "north", "reason"]);
     // dx is 1.5 px and east 3 m wherever the node is valid (code 0).
-    let valid = field.channel("valid").unwrap();
+    let valid = field.channel("reason").unwrap();
     let east = field.channel("east").unwrap();
     let mut n = 0;
     for (i, &v) in valid.iter().enumerate() {

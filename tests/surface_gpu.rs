@@ -70,18 +70,44 @@ fn refined_surface(order: usize) -> LrSurface {
     s
 }
 
+/// A biquadratic surface with a crease (a double knot: C0) and a C1 line (a simple
+/// knot among the uniform ones) in each direction, and ridges along the creases that
+/// only the double knots let it follow: the patch grid must put a line on each crease.
+fn creased_surface() -> LrSurface {
+    let knots = |a: f64, b: f64, crease: f64| -> Vec<f64> {
+        let mut k = knots(3, 8, a, b);
+        k.extend([crease, crease]);
+        k.sort_by(f64::total_cmp);
+        k
+    };
+    let (ku, kv) = (
+        knots(DOMAIN[0], DOMAIN[1], 22.5),
+        knots(DOMAIN[2], DOMAIN[3], 13.0),
+    );
+    let greville = |k: &[f64], i: usize| (k[i + 1] + k[i + 2]) / 2.0;
+    let (nu, nv) = (ku.len() - 3, kv.len() - 3);
+    let mut coefs = Vec::with_capacity(nu * nv);
+    for j in 0..nv {
+        for i in 0..nu {
+            let (x, y) = (greville(&ku, i), greville(&kv, j));
+            coefs.push(dune(x, y) - 0.3 * (x - 22.5).abs() - 0.2 * (y - 13.0).abs());
+        }
+    }
+    LrSurface::from_tensor([3, 3], &ku, &kv, &coefs, 1).unwrap()
+}
+
 /// The surfaces, written once per test run as `.lr` files into a directory of this
 /// test's (once: the tests run in parallel and read them).
-fn surface_files() -> (PathBuf, [String; 2]) {
-    static WRITTEN: OnceLock<(PathBuf, [String; 2])> = OnceLock::new();
+fn surface_files() -> (PathBuf, [String; 3]) {
+    static WRITTEN: OnceLock<(PathBuf, [String; 3])> = OnceLock::new();
     WRITTEN
         .get_or_init(|| {
             let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("surface_gpu");
             std::fs::create_dir_all(&dir).unwrap();
-            let names = ["dune_o3.lr".to_string(), "dune_o4.lr".to_string()];
-            for (order, name) in [(3, &names[0]), (4, &names[1])] {
-                let s = refined_surface(order);
-                std::fs::write(dir.join(name), dunetess::lr::io::write(&s)).unwrap();
+            let names = ["dune_o3.lr", "dune_o4.lr", "dune_c0.lr"].map(String::from);
+            let surfaces = [refined_surface(3), refined_surface(4), creased_surface()];
+            for (s, name) in surfaces.iter().zip(&names) {
+                std::fs::write(dir.join(name), dunetess::lr::io::write(s)).unwrap();
             }
             (dir, names)
         })
@@ -248,8 +274,9 @@ fn random_views_agree_stage_by_stage() {
     let mut failures = Vec::new();
     let mut rows = Vec::new();
     let (mut all_vertices, mut all_exact, mut max_ulps) = (0usize, 0usize, 0u32);
+    let (mut all_shared, mut all_sides) = (0usize, 0usize);
     for k in 0..VIEWS {
-        let scene = random_scene(&mut rng, k, &dir, &names[k % 2]);
+        let scene = random_scene(&mut rng, k, &dir, &names[k % names.len()]);
         let prepared = layers::prepare(&scene).unwrap();
         let layer = prepared.surface.as_ref().expect("every view has a surface");
         let capture = capture_surface_stages(&ctx, layer).expect("the capture runs");
@@ -273,6 +300,8 @@ fn random_views_agree_stage_by_stage() {
         if shared.unequal != 0 || shared.cracked != 0 {
             failures.push(format!("view {k}: shared sides differ: {shared:?}"));
         }
+        all_shared += shared.shared;
+        all_sides += shared.sides;
 
         let outcome = check::run(&ctx, &scene, false).expect("both paths run");
         let ids = outcome.ids;
@@ -333,6 +362,12 @@ fn random_views_agree_stage_by_stage() {
         100.0 * all_exact as f64 / all_vertices.max(1) as f64
     );
     assert!(all_vertices > 10_000, "{all_vertices} vertices in all");
+    // The crack check saw shared vertices and neighbouring sides (none would make its
+    // zero counts of differences mean nothing).
+    assert!(
+        all_shared > 1_000 && all_sides > 100,
+        "the crack check compared {all_shared} shared parameters and {all_sides} sides"
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

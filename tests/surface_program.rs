@@ -60,9 +60,54 @@ fn bicubic_dunes() -> Case {
     )
 }
 
-/// The three test surfaces written into `dir`, with their evaluators.
-fn written_cases(dir: &Path) -> ([Case; 3], Vec<Evaluator>) {
-    let cases = [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()];
+/// Dunes with sharp lines: a quadratic surface on 200 x 150 with, in each direction, a
+/// double knot (C0, a crease) and two simple ones (C1) among uniform knots, and the
+/// heights of the dunes plus ridges along the C0 lines (`-A |x - 100|`, `-A |y - 75|`),
+/// which only the double knots let the spline follow. The coefficients are the heights
+/// at the Greville abscissae, so each ridge sits on its crease.
+fn creased_dunes() -> Case {
+    let knots = |hi: f64, crease: f64, c1: [f64; 2]| -> Vec<f64> {
+        let mut k = vec![0.0; 3];
+        let mut inner: Vec<f64> = (1..8).map(|i| hi * f64::from(i) / 8.0).collect();
+        inner.extend([crease, crease]);
+        inner.extend(c1);
+        inner.sort_by(f64::total_cmp);
+        k.extend(inner);
+        k.extend([hi; 3]);
+        k
+    };
+    // The uniform knots (multiples of hi/8) are apart from the crease and the extra C1
+    // knots, so the crease has multiplicity exactly 2.
+    let ku = knots(200.0, 110.0, [37.0, 160.0]);
+    let kv = knots(150.0, 70.0, [20.0, 120.0]);
+    let greville = |k: &[f64], i: usize| (k[i + 1] + k[i + 2]) / 2.0;
+    let (nu, nv) = (ku.len() - 3, kv.len() - 3);
+    let mut h = Vec::with_capacity(nu * nv);
+    for j in 0..nv {
+        for i in 0..nu {
+            let (x, y) = (greville(&ku, i), greville(&kv, j));
+            h.push(
+                dunetess::surface::samples::dune_height(x, y)
+                    - 0.6 * (x - 110.0).abs()
+                    - 0.4 * (y - 70.0).abs(),
+            );
+        }
+    }
+    let s = LrSurface::from_tensor([3, 3], &ku, &kv, &h, 1).expect("creased surface");
+    case("dunes-creased.lr", s)
+}
+
+/// The test surfaces.
+const CASES: usize = 4;
+
+/// The test surfaces written into `dir`, with their evaluators.
+fn written_cases(dir: &Path) -> ([Case; CASES], Vec<Evaluator>) {
+    let cases = [
+        golden("dunes.lr"),
+        golden("lidar.lr"),
+        bicubic_dunes(),
+        creased_dunes(),
+    ];
     let evals = cases
         .iter()
         .map(|c| {
@@ -160,9 +205,14 @@ type SideVertex = (u32, u32, [u32; 4]);
 #[test]
 fn shared_edges_carry_the_same_bits_from_both_patches() {
     let dir = tempdir();
-    for (k, c) in [golden("dunes.lr"), golden("lidar.lr"), bicubic_dunes()]
-        .into_iter()
-        .enumerate()
+    for (k, c) in [
+        golden("dunes.lr"),
+        golden("lidar.lr"),
+        bicubic_dunes(),
+        creased_dunes(),
+    ]
+    .into_iter()
+    .enumerate()
     {
         write_surface(dir.path(), c.name, &c.surface);
         let mut rng = ChaCha8Rng::seed_from_u64(9 + k as u64);
@@ -256,6 +306,7 @@ fn tempdir() -> TempDir {
 /// Per view: the ray-cast reference's hits, and which of them are more than a pixel
 /// from the picture's silhouette and the surface's boundary (all 8 neighbours hit too).
 struct Reference {
+    hits: Vec<Option<dunetess::surface::raycast::Hit>>,
     interior: Vec<bool>,
 }
 
@@ -283,19 +334,97 @@ fn reference(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Reference {
             })
         })
         .collect();
-    Reference { interior }
+    Reference { hits, interior }
+}
+
+/// The view-space depth (distance in front of the eye along the view direction) of
+/// window position `(x, y, depth)`, and the world size of a pixel there.
+fn view_depth(sc: &Scene, x: f64, y: f64, depth: f64) -> (f64, f64) {
+    use glam::{DMat4, DVec4};
+    let (w, h) = (f64::from(sc.image.width), f64::from(sc.image.height));
+    let d = |m: glam::Mat4| DMat4::from_cols_array(&m.to_cols_array().map(f64::from));
+    let view = d(sc.camera.view());
+    let inv = (d(sc.camera.projection(sc.aspect())) * view).inverse();
+    let world = |x: f64, y: f64| {
+        let a = inv * DVec4::new(2.0 * x / w - 1.0, 2.0 * y / h - 1.0, 2.0 * depth - 1.0, 1.0);
+        a / a.w
+    };
+    let (p, q) = (world(x, y), world(x + 1.0, y));
+    (-(view * p).z, (p - q).truncate().length())
+}
+
+/// Pixels whose drawn surface lies behind the exact surface's first hit there: a crack
+/// that shows a farther part of the surface, which the background test cannot see.
+///
+/// A drawn point may be off the exact surface by `tolerance` pixels across the ray, and
+/// along it by what that error is in world units, so it passes when its view depth is at
+/// most the largest first-hit depth within `ceil(tolerance) + 1` pixels (near a ridge's
+/// silhouette, the lowered ridge lets the farther surface show there) plus
+/// `tolerance + 0.05` pixels in world units at its depth. Returns the failing pixels and
+/// how many were checked.
+fn behind_first_hit(
+    sc: &Scene,
+    r: &Reference,
+    depth: &[f32],
+    ids: &[u32],
+    tolerance: f32,
+) -> (Vec<(u32, u32, f64)>, usize) {
+    let (w, h) = (sc.image.width as i64, sc.image.height as i64);
+    let reach = tolerance.ceil() as i64 + 1;
+    let first: Vec<Option<f64>> = r
+        .hits
+        .iter()
+        .enumerate()
+        .map(|(k, hit)| {
+            hit.map(|hit| {
+                let (x, y) = ((k as i64 % w) as f64 + 0.5, (k as i64 / w) as f64 + 0.5);
+                view_depth(sc, x, y, hit.depth).0
+            })
+        })
+        .collect();
+    let mut bad = Vec::new();
+    let mut checked = 0;
+    for k in 0..(w * h) as usize {
+        if !r.interior[k] || ids[k] < SURFACE_IDS {
+            continue;
+        }
+        let (x, y) = (k as i64 % w, k as i64 / w);
+        let mut far = f64::NEG_INFINITY;
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let (a, b) = (x + dx, y + dy);
+                if a >= 0
+                    && b >= 0
+                    && a < w
+                    && b < h
+                    && let Some(z) = first[(b * w + a) as usize]
+                {
+                    far = far.max(z);
+                }
+            }
+        }
+        let (z, px) = view_depth(sc, x as f64 + 0.5, y as f64 + 0.5, f64::from(depth[k]));
+        checked += 1;
+        let over = (z - far) / px;
+        if over > f64::from(tolerance) + 0.05 {
+            bad.push((x as u32, y as u32, over));
+        }
+    }
+    (bad, checked)
 }
 
 /// At least 200 random views: no pixel whose centre the exact surface covers, more than
-/// a pixel from its silhouette and boundary, shows the background. Zero, not a share.
+/// a pixel from its silhouette and boundary, shows the background, nor a part of the
+/// surface behind the first hit of its ray ([`behind_first_hit`]). Zero, not a share.
 #[test]
-fn watertight_at_210_random_views() {
+fn watertight_at_212_random_views() {
     let dir = tempdir();
     let (cases, evals) = written_cases(dir.path());
     let mut rng = ChaCha8Rng::seed_from_u64(200);
     let mut interior_total = 0usize;
-    for view in 0..210 {
-        let (c, eval) = (&cases[view % 3], &evals[view % 3]);
+    let mut depth_checked = 0usize;
+    for view in 0..212 {
+        let (c, eval) = (&cases[view % CASES], &evals[view % CASES]);
         let s = &c.surface;
         let sc = scene(
             dir.path(),
@@ -326,27 +455,48 @@ fn watertight_at_210_random_views() {
             holes.first().map(|&k| (k % 96, k / 96)),
             sc.camera
         );
+        let (behind, checked) = behind_first_hit(&sc, &r, frame.framebuffer.depth(), ids, 0.5);
+        depth_checked += checked;
+        assert!(
+            behind.is_empty(),
+            "view {view} of {}: {} interior pixels show the surface behind the first hit, \
+             first (x, y, pixels behind) {:?} ({:?})",
+            c.name,
+            behind.len(),
+            behind.first(),
+            sc.camera
+        );
     }
     assert!(
         interior_total > 200 * 500,
         "only {interior_total} interior pixels checked"
     );
-    println!("210 views: {interior_total} interior pixels, 0 holes");
+    assert!(
+        depth_checked > 200 * 500,
+        "only {depth_checked} pixels checked against the first hit"
+    );
+    println!(
+        "212 views: {interior_total} interior pixels, 0 holes; {depth_checked} drawn pixels, \
+         none behind the first hit"
+    );
 }
 
 /// The screen-space error of every interior pixel: the point drawn there (from its
-/// rendered depth) against the nearest point of the exact surface, projected. At the default 0.5 px its maximum over the views stays within 0.5 px
-/// plus what rasterization allows (vertices snapped to 1/256 px and f32 depth: a few
-/// hundredths of a pixel); larger tolerances are measured and reported.
+/// rendered depth) against the nearest point of the exact surface, projected. At every
+/// tolerance of the trade-off sweep (the default 0.5 px among them) its maximum over the
+/// views, creased surface included, stays within the tolerance plus what rasterization
+/// allows (vertices snapped to 1/256 px and f32 depth: a few hundredths of a pixel).
 #[test]
-fn pixel_accurate_at_the_default_tolerance() {
+fn pixel_accurate_at_every_tolerance_of_the_sweep() {
     let dir = tempdir();
     let (cases, evals) = written_cases(dir.path());
-    for tolerance in [0.5f32, 2.0, 8.0] {
+    // The tolerances of the trade-off sweep (figures::surface::tradeoff::TOLERANCES_PX).
+    for tolerance in dunetess::figures::surface::tradeoff::TOLERANCES_PX {
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         let mut errors = Vec::new();
+        let (mut drawn, mut unmeasured) = (0usize, 0usize);
         for view in 0..36 {
-            let (c, eval) = (&cases[view % 3], &evals[view % 3]);
+            let (c, eval) = (&cases[view % CASES], &evals[view % CASES]);
             let sc = scene(
                 dir.path(),
                 c.name,
@@ -354,7 +504,10 @@ fn pixel_accurate_at_the_default_tolerance() {
                 [160, 120],
                 tolerance,
             );
-            let errs = screen_errors(&c.surface, eval, &sc);
+            let measured = screen_errors(&c.surface, eval, &sc);
+            drawn += measured.len();
+            unmeasured += measured.iter().filter(|e| e.is_none()).count();
+            let errs: Vec<f64> = measured.into_iter().flatten().collect();
             if std::env::var("SURFACE_DEBUG").is_ok() {
                 let m = errs.iter().cloned().fold(0.0, f64::max);
                 if m > tolerance as f64 {
@@ -365,23 +518,33 @@ fn pixel_accurate_at_the_default_tolerance() {
         }
         errors.sort_by(f64::total_cmp);
         let max = *errors.last().expect("errors");
-        let p99 = errors[(errors.len() as f64 * 0.99) as usize];
+        let p99 = dunetess::numeric::percentile(&errors, 0.99).expect("errors");
         println!(
-            "tolerance {tolerance} px: {} pixels, max {max:.3} px, 99th percentile {p99:.3} px",
+            "tolerance {tolerance} px: {} pixels ({unmeasured} of {drawn} drawn not measured), \
+             max {max:.3} px, 99th percentile {p99:.3} px",
             errors.len()
         );
-        if tolerance == 0.5 {
-            assert!(max <= 0.5 + 0.05, "max screen error {max} px at 0.5 px");
-        } else {
-            assert!(
-                max <= tolerance as f64 + 0.05,
-                "max screen error {max} px at {tolerance} px"
-            );
-        }
+        // Enough pixels for the maximum to mean something, and the ones the reference
+        // could not measure (the nearest point outside the domain) counted, not dropped.
+        assert!(
+            errors.len() > 36 * 2_000,
+            "only {} pixels measured at {tolerance} px",
+            errors.len()
+        );
+        assert!(
+            unmeasured * 1000 <= drawn,
+            "{unmeasured} of {drawn} drawn pixels could not be measured at {tolerance} px"
+        );
+        assert!(
+            max <= tolerance as f64 + 0.05,
+            "max screen error {max} px at {tolerance} px"
+        );
     }
 }
 
-fn screen_errors(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Vec<f64> {
+/// Per interior pixel the surface covers, its screen error, `None` where the reference
+/// cannot measure it.
+fn screen_errors(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Vec<Option<f64>> {
     use rayon::prelude::*;
     let (w, h) = (sc.image.width, sc.image.height);
     let layer = surface_layer(sc);
@@ -404,7 +567,7 @@ fn screen_errors(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Vec<f64> {
                 return None;
             }
             let (x, y) = ((k as u32 % w) as f64 + 0.5, (k as u32 / w) as f64 + 0.5);
-            rc.screen_error(x, y, depth[k] as f64)
+            Some(rc.screen_error(x, y, depth[k] as f64))
         })
         .collect()
 }

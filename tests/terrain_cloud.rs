@@ -285,3 +285,68 @@ fn unmodified_bytes_read_like_the_file() {
     let c = parse_las(norway_bytes(), Path::new("mem.laz"), None).unwrap();
     assert_eq!(c, read_points(&data(NORWAY), None).unwrap());
 }
+
+/// A LAZ file cut short says so and what its header promised, not the decoder's "failed
+/// to fill whole buffer".
+#[test]
+fn a_laz_file_cut_short_says_so_and_what_its_header_declares() {
+    let bytes = norway_bytes();
+    let cut = &bytes[..bytes.len() * 7 / 10];
+    let e = parse_las(cut, Path::new("cut.laz"), None).unwrap_err();
+    let CloudError::Truncated { read, declared, .. } = e else {
+        panic!("expected Truncated, got {e}");
+    };
+    assert_eq!(declared, 5_658);
+    // Cut short, a LAZ file has lost the chunk table at its end, without which the
+    // decoder cannot start: how many points precede the cut is not known.
+    assert_eq!(read, None);
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("cut.laz: the file ends before the 5658 points its header declares"),
+        "{msg}"
+    );
+}
+
+/// The same for an uncompressed LAS file, cut inside its point records: the count read
+/// is every whole record before the cut.
+#[test]
+fn a_las_file_cut_short_says_how_many_of_its_points_it_holds() {
+    let cloud_bytes = {
+        let mut reader = las::Reader::new(std::io::Cursor::new(norway_bytes().to_vec())).unwrap();
+        let mut header = las::Builder::from(reader.header().version());
+        header.point_format = *reader.header().point_format();
+        header.point_format.is_compressed = false;
+        header.transforms = *reader.header().transforms();
+        let points = reader.read_points(1_000).unwrap();
+        let mut w = las::Writer::new(
+            std::io::Cursor::new(Vec::new()),
+            header.into_header().unwrap(),
+        )
+        .unwrap();
+        for p in points.points() {
+            w.write_point(p.unwrap()).unwrap();
+        }
+        w.into_inner().unwrap().into_inner()
+    };
+    let whole = parse_las(&cloud_bytes, Path::new("all.las"), None).unwrap();
+    assert_eq!(whole.len(), 1_000);
+    let cut = &cloud_bytes[..cloud_bytes.len() - 10];
+    let e = parse_las(cut, Path::new("cut.las"), None).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("the file ends after 999 of the 1000 points its header declares"),
+        "{e}"
+    );
+}
+
+/// An XYZ file cut inside its last point says so, rather than that the line is no point.
+#[test]
+fn an_xyz_file_cut_inside_its_last_line_says_it_is_cut_short() {
+    let text = "1 2 3\n4 5 6\n7 8";
+    let e = parse_xyz(text.as_bytes(), Path::new("cut.xyz")).unwrap_err();
+    assert!(matches!(e, CloudError::CutShort { line: 3, .. }), "{e}");
+    assert!(e.to_string().contains("cut short"), "{e}");
+    // The same line with its line end is a plain syntax error: the file is whole.
+    let e = parse_xyz(b"1 2 3\n4 5 6\n7 8\n", Path::new("whole.xyz")).unwrap_err();
+    assert!(matches!(e, CloudError::Syntax { line: 3, .. }), "{e}");
+}

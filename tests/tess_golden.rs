@@ -171,15 +171,35 @@ fn llvmpipe_still_emits_the_recorded_captures() {
     if blessing() {
         return; // the other test is recording right now, from this very GL
     }
-    let Some(ctx) = context_or_skip("llvmpipe_still_emits_the_recorded_captures") else {
+    let Some(mut ctx) = context_or_skip("llvmpipe_still_emits_the_recorded_captures") else {
         return;
     };
     if !ctx.renderer().starts_with("llvmpipe") {
-        eprintln!(
-            "recording is of llvmpipe; {} not compared with it",
-            ctx.renderer()
-        );
-        return;
+        // The context prefers a hardware device; the recording is llvmpipe's, which Mesa
+        // still offers on its surfaceless platform beside the device's driver.
+        let device = ctx.renderer().to_string();
+        drop(ctx);
+        match dunetess::gpu::GlContext::surfaceless() {
+            Ok(sw) if sw.renderer().starts_with("llvmpipe") => ctx = sw,
+            other => {
+                let found = match &other {
+                    Ok(sw) => sw.renderer().to_string(),
+                    Err(e) => e.to_string(),
+                };
+                let text = format!(
+                    "NOT CHECKED: llvmpipe_still_emits_the_recorded_captures\n\
+                     The recording is of llvmpipe; this machine's GL is {device}, and the\n\
+                     surfaceless platform gave: {found}.\n\
+                     The live tests (tests/tess_gpu.rs) compare {device} with the oracle."
+                );
+                dunetess::gpu::say_loudly(&text);
+                assert!(
+                    !dunetess::gpu::gl_required(),
+                    "{text}\n(install Mesa's llvmpipe, or unset DUNETESS_REQUIRE_GL)"
+                );
+                return;
+            }
+        }
     }
     let mut cap = TessCapture::new(&ctx).expect("capture programs");
     let (_, records) = read_golden();

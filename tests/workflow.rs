@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use dunetess::terrain::synth::{Format, SynthSpec, generate, write_survey};
-use dunetess::workflow::{PipelineOptions, WorkflowError, run};
+use dunetess::workflow::{WorkflowError, WorkflowOptions, run};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
@@ -49,8 +49,8 @@ fn surveys() -> &'static (Vec<PathBuf>, PathBuf) {
     })
 }
 
-fn options(surveys: Vec<PathBuf>, out: PathBuf) -> PipelineOptions {
-    let mut o = PipelineOptions::new(surveys, 4.0, out);
+fn options(surveys: Vec<PathBuf>, out: PathBuf) -> WorkflowOptions {
+    let mut o = WorkflowOptions::new(surveys, 4.0, out);
     o.tolerance = 0.1;
     // A 4 m DEM of 300 x 200 m is 75 x 50 cells: windows of 11 cells (44 m) and a
     // search of 4 (16 m) leave room for two levels.
@@ -262,7 +262,7 @@ fn bad_input_is_an_error_naming_it_with_nothing_written() {
     let missing = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("no-such-survey.laz");
     let tif = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("a-survey.tif");
     std::fs::write(&tif, b"not points").unwrap();
-    let cases: Vec<(PipelineOptions, &str)> = vec![
+    let cases: Vec<(WorkflowOptions, &str)> = vec![
         (
             options(vec![s[0].clone(), missing.clone()], out_dir("bad-missing")),
             "no-such-survey.laz",

@@ -44,7 +44,7 @@ pub struct Outcome {
 }
 
 /// The two paths' id buffers compared exactly.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct IdAgreement {
     /// Pixels compared.
     pub pixels: usize,

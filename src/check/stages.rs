@@ -66,7 +66,7 @@ pub fn culled(levels: &[f32; LEVELS_PER_PATCH]) -> bool {
 }
 
 /// The control stage compared patch by patch.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct LevelAgreement {
     /// Patches compared (every patch of every instance).
     pub patches: usize,
@@ -81,7 +81,7 @@ pub struct LevelAgreement {
 }
 
 /// ULP statistics of one quantity over the compared vertices.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct UlpStats {
     /// The largest difference of any component.
     pub max: u32,
@@ -107,7 +107,7 @@ impl UlpStats {
 }
 
 /// The evaluation stage compared vertex by vertex.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct VertexAgreement {
     /// Vertices captured.
     pub vertices: usize,
@@ -140,7 +140,7 @@ impl VertexAgreement {
 }
 
 /// Both stages' agreement on one layer.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct StageReport {
     /// The control stage.
     pub levels: LevelAgreement,

@@ -27,7 +27,7 @@ use crate::surface::evaluate::evaluate;
 use crate::surface::program::{SurfaceBuffersRef, SurfaceVertex, control, vertex};
 
 /// The edge pass compared edge by edge.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct EdgeAgreement {
     /// Edges compared (every edge of the grid).
     pub edges: usize,
@@ -39,7 +39,7 @@ pub struct EdgeAgreement {
 }
 
 /// The evaluation stage compared vertex by vertex.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct SurfaceVertexAgreement {
     /// Vertices captured.
     pub vertices: usize,
@@ -75,7 +75,7 @@ impl SurfaceVertexAgreement {
 }
 
 /// The three stages' agreement on one surface layer.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SurfaceStageReport {
     /// The edge pass.
     pub edges: EdgeAgreement,

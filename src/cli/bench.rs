@@ -85,9 +85,11 @@ pub enum SweepError {
     },
 }
 
+/// The median time ([`crate::numeric::percentile`], nearest rank); at least one frame
+/// is always timed.
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
-    v[v.len() / 2]
+    crate::numeric::percentile(&v, 0.5).expect("at least one frame")
 }
 
 fn ms(d: Duration) -> f64 {

@@ -17,10 +17,10 @@ use crate::compare::{
 
 /// The subcommand's `--help` examples.
 pub const EXAMPLES: &str = "Examples:
-  dunetess compare oracle.png gpu.png
-  dunetess compare oracle.png gpu.png --diff gpu.diff.png --threshold 2
-  dunetess compare oracle.png gpu.png --flip --flip-map gpu.flip.png --flip-max 0.01
-  dunetess compare oracle.png gpu.png --exact-min 0.999 --max-diff 3 --tolerant-max 0
+  dunetess compare golden/images/vortex.png out/vortex.png
+  dunetess compare golden/images/vortex.png out/vortex.png --diff out/vortex.diff.png --threshold 2
+  dunetess compare golden/images/vortex.png out/vortex.png --flip --flip-map out/vortex.flip.png --flip-max 0.01
+  dunetess compare golden/images/vortex.png out/vortex.png --exact-min 0.999 --max-diff 3 --tolerant-max 0
 
 Exit status: 0 when every given tolerance holds; non-zero when one is exceeded (each is
 printed as a FAIL line) or when an image cannot be read or compared.";

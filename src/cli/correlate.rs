@@ -18,8 +18,8 @@ use crate::field::exr::ExrFieldError;
 
 /// Examples shown by `--help`.
 pub const EXAMPLES: &str = "Examples:
-  dunetess correlate epoch1.tif epoch2.tif -o disp.exr --report disp.json
-  dunetess correlate a.exr b.tif -o disp.exr --window 21 --search 12 --step 4 --levels 4";
+  dunetess correlate out/run/dem-1.tif out/run/dem-2.tif -o out/disp.exr --report out/disp.json
+  dunetess correlate out/epoch-1.exr out/run/dem-2.tif -o out/disp-fine.exr --window 21 --search 12 --step 4 --levels 4";
 
 /// `dunetess correlate ...`
 #[derive(Debug, clap::Args)]

@@ -12,7 +12,12 @@ use super::CliError;
 #[derive(Debug, Args)]
 pub struct DemoArgs {
     /// Folder to write into (created if missing).
-    #[arg(long, default_value = "out")]
+    #[arg(
+        short = 'o',
+        long = "output",
+        visible_alias = "out",
+        default_value = "out"
+    )]
     out: PathBuf,
 }
 

@@ -11,7 +11,12 @@ use super::CliError;
 #[derive(Debug, Args)]
 pub struct FiguresArgs {
     /// Folder to write into (created if missing).
-    #[arg(long, default_value = "docs/figures")]
+    #[arg(
+        short = 'o',
+        long = "output",
+        visible_alias = "out",
+        default_value = "docs/figures"
+    )]
     out: PathBuf,
     /// Folder with the benchmarks' CSV files that the charts of timings are drawn from
     /// (glyph-lod-tradeoff.csv, lr-refine-sweep.csv, surface-tradeoff.csv,

@@ -14,8 +14,8 @@ use crate::terrain::georef::write_lr;
 use crate::terrain::{CloudError, read_points};
 
 pub const EXAMPLES: &str = "Examples:
-  dunetess fit survey.laz --tolerance 0.05 -o surface.lr --report fit.json
-  dunetess fit tests/data/norway-32-1-472-150-76.laz --class 2,9 --tolerance 0.5 -o norway.lr --errors norway-errors.xyz";
+  dunetess fit out/survey/epoch-1.laz --tolerance 0.05 -o out/epoch-1.lr --report out/fit-1.json
+  dunetess fit tests/data/norway-32-1-472-150-76.laz --class 2,9 --tolerance 0.5 -o out/norway.lr --errors out/norway-errors.xyz";
 
 #[derive(Debug, Args)]
 pub struct FitArgs {

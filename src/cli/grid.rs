@@ -13,9 +13,9 @@ use crate::terrain::grid::{SampleError, sample};
 
 /// Examples shown by `--help`.
 pub const EXAMPLES: &str = "Examples:
-  dunetess grid surface.lr --resolution 1.0 -o dem.tif
-  dunetess grid surface.lr --resolution 0.5 --trim extent.geojson -o dem.exr
-  dunetess grid surface.lr --resolution 2 --crs EPSG:25832 -o dem.tif";
+  dunetess grid out/epoch-1.lr --resolution 2 -o out/epoch-1.tif
+  dunetess grid out/epoch-1.lr --resolution 1 --trim out/extent.geojson -o out/epoch-1.exr
+  dunetess grid out/norway.lr --resolution 2 --crs EPSG:25832 -o out/norway.tif";
 
 /// `dunetess grid ...`
 #[derive(Debug, clap::Args)]

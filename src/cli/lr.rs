@@ -8,13 +8,14 @@ use std::process::ExitCode;
 use crate::field::{Dem, DemError};
 use crate::lr::{BezierError, Evaluator, LrSurface, RefineOptions, Strategy, io};
 use crate::surface::samples::{self, SampleError};
+use crate::terrain::georef::{self, Georef, GeorefError};
 
 /// `dunetess lr ...`
 #[derive(Debug, clap::Args)]
 #[command(
     about = "LR B-spline surfaces: inspect, evaluate, refine, Bezier-extract .lr files; \
              make the built-in dune and DEM surfaces",
-    after_help = "Example: dunetess lr eval seabed.lr --uv 0.5,0.5 --derivs 1 --format json"
+    after_help = "Example: dunetess lr eval golden/surfaces/dunes.lr --uv 100,75 --derivs 1 --format json"
 )]
 pub struct LrArgs {
     #[command(subcommand)]
@@ -57,7 +58,7 @@ enum LrCmd {
         format: String,
     },
     /// The built-in field of sand dunes over [0, 200] x [0, 150] m, locally refined.
-    #[command(after_help = "Example: dunetess lr dunes --elements 500 --order 3 -o dunes.lr")]
+    #[command(after_help = "Example: dunetess lr dunes --elements 500 --order 3 -o out/dunes.lr")]
     Dunes {
         /// Refine until the surface has at least this many elements.
         #[arg(long)]
@@ -72,7 +73,7 @@ enum LrCmd {
     /// A single-band GeoTIFF DEM, quasi-interpolated in local coordinates (metres from
     /// its lower-left corner) and locally refined where it is furthest from the DEM.
     #[command(
-        after_help = "Example: dunetess lr from-dem tests/data/lidar-dem-minnesota-1m.tif --knot-spacing 16 --refine 3 -o lidar.lr"
+        after_help = "Example: dunetess lr from-dem tests/data/lidar-dem-minnesota-1m.tif --knot-spacing 16 --refine 3 -o out/lidar.lr"
     )]
     FromDem {
         /// The DEM: a single-band GeoTIFF.
@@ -94,7 +95,7 @@ enum LrCmd {
     /// (metres from the DEM's lower-left corner), every `--every`-th cell each way: the
     /// data a `[points]` layer shows against that surface.
     #[command(
-        after_help = "Example: dunetess lr dem-points tests/data/lidar-dem-minnesota-1m.tif --every 8 -o lidar-points.xyz"
+        after_help = "Example: dunetess lr dem-points tests/data/lidar-dem-minnesota-1m.tif --every 8 -o out/lidar-points.xyz"
     )]
     DemPoints {
         /// The DEM: a single-band GeoTIFF.
@@ -119,13 +120,13 @@ pub enum LrCliError {
         /// The system error.
         source: std::io::Error,
     },
-    /// The file is not a valid `.lr` surface.
+    /// The file is not a valid `.lr` surface, or its georeferencing lines are malformed.
     #[error("{path}: {source}")]
     Parse {
         /// Which file.
         path: PathBuf,
         /// Where and what.
-        source: io::ReadError,
+        source: GeorefError,
     },
     /// `--derivs` above 2.
     #[error("--derivs {got}: expected 0, 1 or 2")]
@@ -207,29 +208,45 @@ impl From<BezierError> for LrCliError {
     }
 }
 
-fn load(path: &PathBuf) -> Result<LrSurface, LrCliError> {
+/// Reads a `.lr` file with its georeferencing lines (a fitted surface's origin and CRS),
+/// so that a command that rewrites the surface keeps them.
+fn load_georef(path: &PathBuf) -> Result<(LrSurface, Georef), LrCliError> {
     let text = std::fs::read_to_string(path).map_err(|source| LrCliError::Io {
         path: path.clone(),
         source,
     })?;
-    io::read(&text).map_err(|source| LrCliError::Parse {
+    georef::read_lr(&text).map_err(|source| LrCliError::Parse {
         path: path.clone(),
         source,
     })
 }
 
+fn load(path: &PathBuf) -> Result<LrSurface, LrCliError> {
+    Ok(load_georef(path)?.0)
+}
+
 /// Writes `s` to `output` through a temporary file beside it, so that a failed write
 /// never leaves a partial `.lr` file under the name asked for.
-fn write_surface(s: &LrSurface, output: &Path) -> Result<(), LrCliError> {
-    let tmp = output.with_extension("lr.tmp");
-    std::fs::write(&tmp, io::write(s)).map_err(|source| LrCliError::Io {
-        path: tmp.clone(),
-        source,
-    })?;
-    std::fs::rename(&tmp, output).map_err(|source| LrCliError::Io {
+fn write_surface(s: &LrSurface, georef: &Georef, output: &Path) -> Result<(), LrCliError> {
+    let text = if *georef == Georef::default() {
+        io::write(s)
+    } else {
+        georef::write_lr(s, georef)
+    };
+    crate::atomic_file::write(output, text.as_bytes()).map_err(|source| LrCliError::Io {
         path: output.into(),
         source,
     })
+}
+
+/// `U,V` as two finite numbers; anything else (a third entry, a word) is `None`, never a
+/// point made of the entries that happened to parse.
+fn parse_uv(text: &str) -> Option<[f64; 2]> {
+    let parts: Vec<f64> = text
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect::<Option<_>>()?;
+    parts.try_into().ok()
 }
 
 /// Runs one `lr` subcommand.
@@ -273,8 +290,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             let n = [1, 3, 6][derivs] * s.dim();
             let mut rows = Vec::new();
             for p in &uv {
-                let parts: Vec<f64> = p.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-                let [u, v] = parts[..] else {
+                let Some([u, v]) = parse_uv(p) else {
                     return Err(LrCliError::Point { text: p.clone() });
                 };
                 let mut out = vec![0.0; 6 * s.dim()];
@@ -307,7 +323,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             elements,
             output,
         } => {
-            let mut s = load(&file)?;
+            let (mut s, georef) = load_georef(&file)?;
             let strategy = match strategy.as_str() {
                 "full-span" => Strategy::FullSpan,
                 "min-span" => Strategy::MinSpan,
@@ -328,7 +344,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
                     ..Default::default()
                 },
             )?;
-            write_surface(&s, &output)?;
+            write_surface(&s, &georef, &output)?;
         }
         LrCmd::Dunes {
             elements,
@@ -336,7 +352,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             output,
         } => {
             let s = samples::dune_surface(elements, order).map_err(LrCliError::Dunes)?;
-            write_surface(&s, &output)?;
+            write_surface(&s, &Georef::default(), &output)?;
         }
         LrCmd::FromDem {
             dem,
@@ -348,7 +364,7 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
             let grid = Dem::read_geotiff(&dem)?;
             let s = samples::dem_surface(&grid, knot_spacing, refine, order)
                 .map_err(|source| LrCliError::FromDem { path: dem, source })?;
-            write_surface(&s, &output)?;
+            write_surface(&s, &Georef::default(), &output)?;
         }
         LrCmd::DemPoints { dem, every, output } => {
             let grid = Dem::read_geotiff(&dem)?;
@@ -364,13 +380,12 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
                     text.push_str(&format!("{x} {y} {z}\n"));
                 }
             }
-            let tmp = output.with_extension("xyz.tmp");
-            std::fs::write(&tmp, text)
-                .and_then(|()| std::fs::rename(&tmp, &output))
-                .map_err(|source| LrCliError::Io {
+            crate::atomic_file::write(&output, text.as_bytes()).map_err(|source| {
+                LrCliError::Io {
                     path: output.clone(),
                     source,
-                })?;
+                }
+            })?;
         }
         LrCmd::Bezier {
             file,
@@ -396,4 +411,24 @@ pub fn run(args: LrArgs) -> Result<ExitCode, LrCliError> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_uv;
+
+    #[test]
+    fn uv_is_two_finite_numbers_and_nothing_else() {
+        assert_eq!(parse_uv("0.5, 0.25"), Some([0.5, 0.25]));
+        for bad in [
+            "0.5,abc,0.3",
+            "0.5",
+            "0.5,0.3,0.1",
+            "0.5,nan",
+            "0.5,",
+            "a,b",
+        ] {
+            assert_eq!(parse_uv(bad), None, "{bad}");
+        }
+    }
 }

@@ -36,7 +36,7 @@ pub struct Cli {
 enum Command {
     /// Run the whole workflow on the embedded synthetic survey (known migration) and
     /// write its figures and report to out/.
-    #[command(after_help = "Example:\n  dunetess demo\n  dunetess demo --out /tmp/dunetess-demo")]
+    #[command(after_help = "Example:\n  dunetess demo -o out/demo")]
     Demo(demo::DemoArgs),
     /// Surveys to DEMs, displacement fields and the scenes that show them, in one
     /// folder; stages whose inputs are unchanged are kept.
@@ -50,7 +50,7 @@ enum Command {
     Tess(tess::TessArgs),
     /// Render a scene with the CPU oracle.
     #[command(
-        after_help = "Example:\n  dunetess render golden/scenes/vortex.toml -o out/vortex.png --depth out/vortex-depth.exr --ids out/vortex-ids.png"
+        after_help = "Examples:\n  dunetess render golden/scenes/vortex.toml -o out/vortex.png --depth out/vortex-depth.exr --ids out/vortex-ids.png\n  dunetess render golden/scenes/surface-dunes.toml -o out/surface-dunes.png"
     )]
     Render(render::RenderArgs),
     /// Render a scene with the GLSL twins through OpenGL (EGL, headless).
@@ -59,32 +59,32 @@ enum Command {
     )]
     Gpu(render::GpuArgs),
     /// Render a scene on both paths and compare them against the scene's tolerances.
-    #[command(after_help = "Example:\n  dunetess check golden/scenes/vortex.toml --out out/check")]
+    #[command(
+        after_help = "Examples:\n  dunetess check golden/scenes/vortex.toml -o out/check\n  dunetess check --all golden/scenes --report out/check/gpu.json"
+    )]
     Check(check::CheckArgs),
     /// LR B-spline surfaces: inspect, evaluate, refine and Bezier-extract .lr files;
     /// make the built-in dune and DEM surfaces.
     #[command(
-        after_help = "Examples:\n  dunetess lr info surface.lr\n  dunetess lr eval surface.lr --uv 0.5,0.5 --derivs 1 --format json\n  dunetess lr dunes --elements 500 -o dunes.lr\n  dunetess lr from-dem dem.tif --knot-spacing 16 --refine 3 -o dem.lr"
+        after_help = "Examples:\n  dunetess lr info tests/data/lr/corner_o3_d1.lr\n  dunetess lr eval golden/surfaces/dunes.lr --uv 100,75 --derivs 1 --format json\n  dunetess lr dunes --elements 500 -o out/dunes.lr\n  dunetess lr refine out/dunes.lr --elements 0,1,2 -o out/dunes-refined.lr\n  dunetess lr bezier tests/data/lr/corner_o3_d1.lr --element 0\n  dunetess lr from-dem tests/data/lidar-dem-minnesota-1m.tif --knot-spacing 16 --refine 3 -o out/lidar.lr"
     )]
     Lr(lr::LrArgs),
     /// What the oracle drew at one pixel: a survey point with its error, the surface's
     /// parameter, element and height, a glyph, or nothing.
     #[command(
-        after_help = "Example:\n  dunetess pick golden/scenes/surface-lidar.toml --px 320,240 --format json"
+        after_help = "Example:\n  dunetess pick golden/scenes/surface-lidar.toml --px 160,120 --format json"
     )]
     Pick(pick::PickArgs),
     /// Time the oracle and the GPU path on the same scene, in one run.
     #[command(
-        after_help = "Examples:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5\n  dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep docs/surface-tradeoff-lidar.csv\n  dunetess bench --terrain-models docs/terrain-models.csv"
+        after_help = "Examples:\n  dunetess bench benches/scenes/glyphs-10k.toml --frames 5\n  dunetess bench benches/scenes/surface-lidar.toml --tolerance-sweep out/surface-tradeoff-lidar.csv\n  dunetess bench --terrain-models out/terrain-models.csv"
     )]
     Bench(bench::BenchArgs),
     /// Compare two PNG images: exact, per-channel, position-tolerant and FLIP metrics.
     #[command(after_help = compare::EXAMPLES)]
     Compare(compare::CompareArgs),
     /// Regenerate the documentation figures into docs/figures/.
-    #[command(
-        after_help = "Example:\n  dunetess figures\n  dunetess figures --out /tmp/figures --data docs"
-    )]
+    #[command(after_help = "Example:\n  dunetess figures -o out/figures --data docs")]
     Figures(figures::FiguresArgs),
     /// Make a synthetic multibeam survey of a migrating dune field, with its truth.
     #[command(after_help = synth::EXAMPLES)]
@@ -109,8 +109,9 @@ pub enum CliError {
     /// A `--outer`/`--inner` list that does not parse or fit the domain.
     #[error("{0}")]
     Levels(#[from] levels::LevelsError),
-    /// No OpenGL 4.5 context, or GL work on it failed.
-    #[error("OpenGL is not available: {0}")]
+    /// No OpenGL 4.5 context, or GL work on it failed (a shader that does not compile
+    /// is not a missing OpenGL: the GL error says which it is).
+    #[error("OpenGL: {0}")]
     Gpu(#[from] crate::gpu::GpuError),
     /// A documentation figure could not be drawn or written.
     #[error("figures: {0}")]
@@ -123,6 +124,9 @@ pub enum CliError {
         /// The file system's error.
         source: std::io::Error,
     },
+    /// `check --all` on a folder without a `*.toml` scene.
+    #[error("{}: no scene files (*.toml) to check", .0.display())]
+    NoScenes(std::path::PathBuf),
     /// The command's output could not be written (a closed pipe is no error).
     #[error("standard output: {0}")]
     Stdout(std::io::Error),
@@ -226,9 +230,12 @@ impl From<crate::workflow::WorkflowError> for CliError {
 }
 
 /// Writes `bytes` to `path` through a temporary file beside it and a rename, so that a
-/// failed run leaves no partial file ([`crate::workflow::write_atomically`]).
+/// failed run leaves no partial file ([`crate::atomic_file`]).
 fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<(), CliError> {
-    Ok(crate::workflow::write_atomically(path, bytes)?)
+    crate::atomic_file::write(path, bytes).map_err(|source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Writes a command's output to stdout. A closed pipe (`dunetess tess ... | head`) is the

@@ -5,12 +5,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use super::CliError;
-use crate::workflow::{PipelineOptions, run};
+use crate::workflow::{WorkflowOptions, run};
 
 pub const EXAMPLES: &str = "Examples:
-  dunetess synth -o survey --points 60000 --extent 600x400
-  dunetess pipeline survey/epoch-1.laz survey/epoch-2.laz --resolution 2 -o run/
-  dunetess pipeline e1.laz e2.laz e3.laz --resolution 1 --against-first -o run/";
+  dunetess pipeline out/survey/epoch-1.laz out/survey/epoch-2.laz --resolution 2 -o out/run
+  dunetess pipeline out/series/epoch-1.laz out/series/epoch-2.laz out/series/epoch-3.laz --resolution 2 --against-first -o out/series-run
+
+(out/survey and out/series as `dunetess synth --help` makes them.)";
 
 #[derive(Debug, clap::Args)]
 pub struct PipelineArgs {
@@ -42,7 +43,7 @@ pub struct PipelineArgs {
 }
 
 pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
-    let mut opts = PipelineOptions::new(args.surveys, args.resolution, args.output);
+    let mut opts = WorkflowOptions::new(args.surveys, args.resolution, args.output);
     opts.tolerance = args.tolerance;
     opts.against_first = args.against_first;
     opts.correlate.window = args.window;

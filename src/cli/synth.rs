@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use super::CliError;
 use crate::terrain::synth::{self, Format, SynthSpec};
 
-pub const EXAMPLES: &str = "Examples:\n  dunetess synth -o out/survey\n  dunetess synth -o out/big --points 1000000 --epochs 3 --seed 7\n  dunetess synth -o out/xyz --format xyz --extent 800x600 --sigma 0.1 --spikes 0.001";
+pub const EXAMPLES: &str = "Examples:\n  dunetess synth -o out/survey --points 40000 --extent 600x400\n  dunetess synth -o out/series --points 40000 --extent 600x400 --epochs 3 --seed 7\n  dunetess synth -o out/xyz --format xyz --points 20000 --extent 800x600 --sigma 0.1 --spikes 0.001";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum FormatArg {

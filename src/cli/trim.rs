@@ -10,9 +10,9 @@ use crate::terrain::{CloudError, read_points, trim};
 
 /// Examples shown by `--help`.
 pub const EXAMPLES: &str = "Examples:
-  dunetess trim survey.laz -o extent.geojson
-  dunetess trim survey.laz --class 2,9 --max-edge 5 -o extent.geojson
-  dunetess trim soundings.xyz --crs EPSG:25832 -o extent.geojson";
+  dunetess trim out/survey/epoch-1.laz -o out/extent.geojson
+  dunetess trim tests/data/norway-32-1-472-150-76.laz --class 2,9 --max-edge 5 -o out/norway-extent.geojson
+  dunetess trim out/xyz/epoch-1.xyz --crs EPSG:32630 -o out/xyz-extent.geojson";
 
 /// `dunetess trim ...`
 #[derive(Debug, clap::Args)]

@@ -10,6 +10,7 @@
 //!
 //! FLIP compares colour only: alpha is dropped (the exact and threshold metrics see it).
 
+use crate::numeric::percentile;
 use rayon::prelude::*;
 
 use super::{CompareError, Rgba8Image};
@@ -19,7 +20,7 @@ use super::{CompareError, Rgba8Image};
 pub const DEFAULT_PIXELS_PER_DEGREE: f32 = 67.0206;
 
 /// Summary of a FLIP error map; every value is in [0, 1], 0 for identical images.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct FlipStats {
     /// Mean error, the single number the FLIP authors recommend.
     pub mean: f32,
@@ -53,14 +54,6 @@ fn rgb8(img: &Rgba8Image) -> Vec<u8> {
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect()
-}
-
-/// The nearest-rank percentile p of sorted values: the smallest value with at least
-/// p * n values at or below it.
-fn percentile(sorted: &[f32], p: f64) -> f32 {
-    let n = sorted.len();
-    let rank = ((p * n as f64).ceil() as usize).clamp(1, n);
-    sorted[rank - 1]
 }
 
 /// Rows of context a band of the image needs above and below it: FLIP's spatial filter
@@ -169,9 +162,10 @@ pub fn flip(
     sorted.par_sort_unstable_by(f32::total_cmp);
     let stats = FlipStats {
         mean,
-        median: percentile(&sorted, 0.5),
-        p95: percentile(&sorted, 0.95),
-        p99: percentile(&sorted, 0.99),
+        // Nearest rank (crate::numeric), like every percentile the crate reports.
+        median: percentile(&sorted, 0.5).expect("n > 0"),
+        p95: percentile(&sorted, 0.95).expect("n > 0"),
+        p99: percentile(&sorted, 0.99).expect("n > 0"),
         max: sorted[n - 1],
         pixels_per_degree,
     };
@@ -216,14 +210,5 @@ mod tests {
                 Err(CompareError::PixelsPerDegree(_))
             ));
         }
-    }
-
-    #[test]
-    fn compare_percentile_is_nearest_rank() {
-        let v: Vec<f32> = (1..=100).map(|i| i as f32).collect();
-        assert_eq!(percentile(&v, 0.5), 50.0);
-        assert_eq!(percentile(&v, 0.95), 95.0);
-        assert_eq!(percentile(&v, 0.99), 99.0);
-        assert_eq!(percentile(&[3.0], 0.99), 3.0);
     }
 }

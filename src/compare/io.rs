@@ -22,31 +22,27 @@ pub fn read_png(path: &Path) -> Result<Rgba8Image, CompareError> {
 
 /// Writes `img` as an RGBA8 PNG at `path`, atomically (temporary file, then rename).
 pub fn write_png(path: &Path, img: &Rgba8Image) -> Result<(), CompareError> {
-    let mut tmp_name = path.file_name().unwrap_or_default().to_owned();
-    tmp_name.push(".tmp");
-    let tmp = path.with_file_name(tmp_name);
-    let written = image::save_buffer_with_format(
-        &tmp,
-        img.data(),
-        img.width(),
-        img.height(),
-        image::ExtendedColorType::Rgba8,
-        image::ImageFormat::Png,
-    );
-    if let Err(source) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(CompareError::WritePng {
+    crate::atomic_file::write_with(
+        path,
+        |tmp| {
+            image::save_buffer_with_format(
+                tmp,
+                img.data(),
+                img.width(),
+                img.height(),
+                image::ExtendedColorType::Rgba8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|source| CompareError::WritePng {
+                path: path.to_owned(),
+                source,
+            })
+        },
+        |source| CompareError::Io {
             path: path.to_owned(),
             source,
-        });
-    }
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        CompareError::Io {
-            path: path.to_owned(),
-            source,
-        }
-    })
+        },
+    )
 }
 
 /// The path of an image that belongs to `actual`, next to it: `out/frame.png` with tag

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use super::{CompareError, Rgba8Image};
 
 /// Pixels whose four bytes are equal in both images.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct ExactMatch {
     /// Pixels equal in all four channels.
     pub matching: u64,
@@ -29,7 +29,7 @@ impl ExactMatch {
 
 /// Per-channel differences: how many pixels are within the threshold, the largest
 /// difference, and how the per-pixel largest differences are spread.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct ThresholdStats {
     /// The threshold t: a pixel is within it when every channel, alpha included, differs
     /// by at most t.
@@ -40,7 +40,9 @@ pub struct ThresholdStats {
     pub total: u64,
     /// The largest difference of any channel of any pixel (0 for identical images).
     pub max_diff: u8,
-    /// `histogram[d]`: pixels whose largest channel difference is d.
+    /// `histogram[d]`: pixels whose largest channel difference is d (left out of
+    /// serialized reports: 256 counts, mostly zero, that `max_diff` and `within` sum up).
+    #[serde(skip)]
     pub histogram: [u64; 256],
 }
 
@@ -58,7 +60,7 @@ impl ThresholdStats {
 
 /// Position-tolerant comparison: a pixel matches when a pixel of the other image within
 /// 1 px (its 3x3 neighbourhood, clamped at the borders) is within the threshold.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct TolerantStats {
     /// The per-channel threshold used for a match.
     pub threshold: u8,

@@ -34,7 +34,7 @@ impl Default for CompareOptions {
 }
 
 /// Every metric of one comparison of a reference (a) with an actual image (b).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Report {
     /// Width of both images.
     pub width: u32,

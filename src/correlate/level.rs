@@ -318,9 +318,7 @@ pub(crate) fn carry(
     let idx = |p: isize, n: usize| {
         // Fine pixel -> coarse pixel -> continuous coarse node index.
         let c = (p as f64 + 0.5) * 0.5 - 0.5;
-        let t = ((c - (coarse.step / 2) as f64) / cs).clamp(0.0, (n - 1) as f64);
-        let i = (libm::floor(t) as usize).min(n.saturating_sub(2));
-        (i, t - i as f64)
+        crate::numeric::tap((c - (coarse.step / 2) as f64) / cs, n)
     };
     for l in 0..ny {
         for k in 0..nx {
@@ -363,7 +361,7 @@ pub(crate) fn carry(
     (priors, ambiguous)
 }
 
-/// The median of `v` (sorted in place), `None` when empty.
+/// The arithmetic median of `v` (sorted in place), `None` when empty.
 pub(crate) fn median(v: &mut [f64]) -> Option<f64> {
-    super::report::percentile(v, 0.5)
+    crate::numeric::median(v)
 }

@@ -121,7 +121,7 @@ impl Default for CorrelateOptions {
 }
 
 /// A node's verdict: 0 is valid, anything else says why it is not. Stored as its
-/// number in the `valid` channel.
+/// number in the `reason` channel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[repr(u8)]
 pub enum Reason {
@@ -153,7 +153,7 @@ impl Reason {
         Reason::Nodata,
     ];
 
-    /// The code stored in the `valid` channel.
+    /// The code stored in the `reason` channel.
     #[must_use]
     pub fn code(self) -> u8 {
         self as u8
@@ -535,12 +535,12 @@ impl Displacement {
     }
 
     /// The channels as the field layer stores them (rows bottom-up): `dx`, `dy`,
-    /// `east`, `north`, `correlation`, `valid` (the reason code as a float).
+    /// `east`, `north`, `correlation`, `reason` (the reason code as a float, 0 valid).
     #[must_use]
     pub fn channels(&self) -> FieldChannels {
         let flip =
             |v: &[f32]| -> Vec<f32> { v.chunks(self.width).rev().flatten().copied().collect() };
-        let valid: Vec<f32> = self.valid.iter().map(|&c| f32::from(c)).collect();
+        let reason: Vec<f32> = self.valid.iter().map(|&c| f32::from(c)).collect();
         FieldChannels {
             width: self.width,
             height: self.height,
@@ -550,7 +550,7 @@ impl Displacement {
                 ("east".into(), flip(&self.east)),
                 ("north".into(), flip(&self.north)),
                 ("correlation".into(), flip(&self.correlation)),
-                ("valid".into(), flip(&valid)),
+                ("reason".into(), flip(&reason)),
             ],
         }
     }

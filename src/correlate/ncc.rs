@@ -387,7 +387,7 @@ impl Window {
                 h[c][r] = h[r][c];
             }
         }
-        solve6(h, g)
+        crate::numeric::solve6(h, g)
     }
 
     fn finish(&self, s: &Sums) -> f64 {
@@ -567,44 +567,6 @@ struct Sums {
     bv: f64,
     bb: f64,
     ab: f64,
-}
-
-/// The solution of `h x = g` by Gaussian elimination with partial pivoting; `None`
-/// for a (nearly) singular `h`, as a window without texture in some direction gives.
-// The indices are the matrix's: row and column loops read as the textbook does, and a
-// NaN pivot must fail the test.
-#[allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
-fn solve6(mut h: [[f64; 6]; 6], mut g: [f64; 6]) -> Option<[f64; 6]> {
-    let scale = (0..6).map(|i| h[i][i].abs()).fold(0.0, f64::max);
-    if !(scale > 0.0) {
-        return None;
-    }
-    for col in 0..6 {
-        let piv = (col..6)
-            .max_by(|&a, &b| h[a][col].abs().total_cmp(&h[b][col].abs()))
-            .expect("rows remain");
-        if !(h[piv][col].abs() > 1e-12 * scale) {
-            return None;
-        }
-        h.swap(col, piv);
-        g.swap(col, piv);
-        for r in col + 1..6 {
-            let f = h[r][col] / h[col][col];
-            for c in col..6 {
-                h[r][c] -= f * h[col][c];
-            }
-            g[r] -= f * g[col];
-        }
-    }
-    let mut x = [0.0; 6];
-    for r in (0..6).rev() {
-        let mut s = g[r];
-        for c in r + 1..6 {
-            s -= h[r][c] * x[c];
-        }
-        x[r] = s / h[r][r];
-    }
-    Some(x)
 }
 
 /// `sum(u^2)` for `u` in `-hw..=hw`, over the square window.

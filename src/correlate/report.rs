@@ -111,45 +111,18 @@ impl Report {
             } else {
                 x.len() as f64 / nodes as f64
             },
-            p5_dx_px: percentile(&mut x, 0.05),
-            p95_dx_px: percentile(&mut x, 0.95),
-            median_dx_px: percentile(&mut x, 0.5),
-            p5_dy_px: percentile(&mut y, 0.05),
-            p95_dy_px: percentile(&mut y, 0.95),
-            median_dy_px: percentile(&mut y, 0.5),
-            median_east_m: percentile(&mut e, 0.5),
-            median_north_m: percentile(&mut n, 0.5),
-            median_correlation: percentile(&mut c, 0.5),
+            p5_dx_px: crate::numeric::percentile_of(&mut x, 0.05),
+            p95_dx_px: crate::numeric::percentile_of(&mut x, 0.95),
+            median_dx_px: crate::numeric::percentile_of(&mut x, 0.5),
+            p5_dy_px: crate::numeric::percentile_of(&mut y, 0.05),
+            p95_dy_px: crate::numeric::percentile_of(&mut y, 0.95),
+            median_dy_px: crate::numeric::percentile_of(&mut y, 0.5),
+            median_east_m: crate::numeric::percentile_of(&mut e, 0.5),
+            median_north_m: crate::numeric::percentile_of(&mut n, 0.5),
+            median_correlation: crate::numeric::percentile_of(&mut c, 0.5),
             invalid,
             levels: Vec::new(),
             options: options.clone(),
         }
-    }
-}
-
-/// The `q` quantile of `v` (sorted in place), linear between order statistics; `None`
-/// when empty.
-pub(crate) fn percentile(v: &mut [f64], q: f64) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let t = q * (v.len() - 1) as f64;
-    let i = libm::floor(t) as usize;
-    let j = (i + 1).min(v.len() - 1);
-    let f = t - i as f64;
-    Some(v[i] + (v[j] - v[i]) * f)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn percentiles_interpolate_between_order_statistics() {
-        let mut v = vec![4.0, 1.0, 3.0, 2.0, 5.0];
-        assert_eq!(percentile(&mut v, 0.5), Some(3.0));
-        assert_eq!(percentile(&mut v, 0.05), Some(1.2));
-        assert_eq!(percentile(&mut [], 0.5), None);
     }
 }

@@ -45,6 +45,8 @@ mod openexr;
 use tiff::decoder::{Decoder, DecodingResult, Limits, ifd::Value};
 use tiff::tags::Tag;
 
+use crate::numeric::tap;
+
 /// Most cells a DEM may have (2^28, 1 GiB of f32), checked before decoding so that a
 /// header claiming a huge grid costs nothing.
 pub const MAX_CELLS: usize = 1 << 28;
@@ -232,27 +234,14 @@ pub enum DemError {
     },
 }
 
-/// `dir/.name.tmp`: beside the final file, so the rename cannot cross file systems.
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
-}
-
-/// Renames the finished temporary file into place, or removes it after a failure.
-fn finish_temp(result: Result<(), DemError>, tmp: &Path, path: &Path) -> Result<(), DemError> {
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(tmp);
-        return Err(e);
-    }
-    std::fs::rename(tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(tmp);
-        DemError::Io {
-            path: path.into(),
-            source,
-        }
+/// Writes a DEM file through [`crate::atomic_file`], a failed rename reported on `path`.
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), DemError>,
+) -> Result<(), DemError> {
+    crate::atomic_file::write_with(path, write, |source| DemError::Io {
+        path: path.into(),
+        source,
     })
 }
 
@@ -520,14 +509,6 @@ impl Dem {
         let values = to_heights(image, nodata);
         Dem::new(width, height, values, geo, keys.crs).map_err(grid_err)
     }
-}
-
-/// The lower tap and the weight of the upper one for a continuous cell coordinate `c`
-/// on an axis of `n` cells, clamped onto the hull of the centres.
-fn tap(c: f64, n: usize) -> (usize, f64) {
-    let c = c.clamp(0.0, (n - 1) as f64);
-    let i = (c.floor() as usize).min(n.saturating_sub(2));
-    (i, c - i as f64)
 }
 
 /// A tag's numbers, whatever numeric type the file stored them as.

@@ -337,10 +337,7 @@ impl Field {
 /// the centres' hull (the border rule), split into its integer part (capped so that the
 /// second tap exists) and fraction.
 fn axis(x: f32, lo: f32, hi: f32, cells: usize) -> (usize, f32) {
-    let c = (x - lo) / (hi - lo) * cells as f32 - 0.5;
-    let c = c.clamp(0.0, (cells - 1) as f32);
-    let i = (c.floor() as usize).min(cells.saturating_sub(2));
-    (i, c - i as f32)
+    crate::numeric::tap_f32((x - lo) / (hi - lo) * cells as f32 - 0.5, cells)
 }
 
 #[cfg(test)]

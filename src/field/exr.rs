@@ -21,6 +21,17 @@ pub struct FieldChannels {
     pub channels: Vec<(String, Vec<f32>)>,
 }
 
+impl FieldChannels {
+    /// The values of the channel called `name`, where there is one.
+    #[must_use]
+    pub fn channel(&self, name: &str) -> Option<&[f32]> {
+        self.channels
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+}
+
 /// Why an EXR file of channels could not be read or written; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ExrFieldError {
@@ -71,7 +82,14 @@ fn flip_rows(values: Vec<f32>, width: usize) -> Vec<f32> {
         .collect()
 }
 
-/// Every channel of the file's first layer, rows bottom-up, in the file's order.
+/// Channels renamed since files were first written: `(old, new)`. A file with the old
+/// name reads as if written with the new one, so fields written before the rename keep
+/// working (`valid` held the correlation's reason code, 0 meaning valid, which its name
+/// said backwards).
+const RENAMED: [(&str, &str); 1] = [("valid", "reason")];
+
+/// Every channel of the file's first layer, rows bottom-up, in the file's order, renamed
+/// channels under their new names ([`RENAMED`]).
 fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
     let image = read_first_flat_layer_from_file(path).map_err(|source| ExrFieldError::Read {
         path: path.into(),
@@ -85,8 +103,13 @@ fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
         .list
         .iter()
         .map(|c| {
+            let name = c.name.to_string();
+            let name = RENAMED
+                .iter()
+                .find(|(old, _)| *old == name)
+                .map_or(name, |(_, new)| (*new).to_string());
             (
-                c.name.to_string(),
+                name,
                 flip_rows(c.sample_data.values_as_f32().collect(), width),
             )
         })
@@ -101,16 +124,14 @@ fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
 /// One named channel, rows bottom-up (a depth image's `Z`, say).
 pub fn read_channel(path: &Path, name: &'static str) -> Result<Vec<f32>, ExrFieldError> {
     let all = read_all(path)?;
-    let found = all.channels.iter().map(|(n, _)| n.clone()).collect();
-    all.channels
-        .into_iter()
-        .find(|(n, _)| n == name)
-        .map(|(_, v)| v)
-        .ok_or(ExrFieldError::MissingChannel {
+    match all.channel(name) {
+        Some(v) => Ok(v.to_vec()),
+        None => Err(ExrFieldError::MissingChannel {
             path: path.into(),
             name,
-            found,
-        })
+            found: all.channels.iter().map(|(n, _)| n.clone()).collect(),
+        }),
+    }
 }
 
 /// A displacement field: `dx` and `dy` first, then the other channels.
@@ -153,32 +174,54 @@ pub fn write(path: &Path, field: &FieldChannels) -> Result<(), ExrFieldError> {
         })
         .collect();
     let image = Image::from_channels((field.width, field.height), AnyChannels::sort(list));
-    let tmp = path.with_extension("exr.tmp");
     // Parallel compression writes blocks in the order they finish (the default line order
     // is "unspecified"), so the bytes would depend on scheduling; one thread keeps files
     // byte-identical from run to run.
-    // A failed write or rename leaves no temporary file behind (best effort: the error
-    // that matters is the one reported).
-    if let Err(source) = image.write().non_parallel().to_file(&tmp) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(ExrFieldError::Write {
+    crate::atomic_file::write_with(
+        path,
+        |tmp| {
+            image
+                .write()
+                .non_parallel()
+                .to_file(tmp)
+                .map_err(|source| ExrFieldError::Write {
+                    path: path.into(),
+                    source,
+                })
+        },
+        |source| ExrFieldError::Rename {
             path: path.into(),
+            tmp: crate::atomic_file::temp_path(path),
             source,
-        });
-    }
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        ExrFieldError::Rename {
-            path: path.into(),
-            tmp,
-            source,
-        }
-    })
+        },
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_channel_written_under_its_old_name_reads_under_its_new_one() {
+        let dir = std::env::temp_dir().join(format!("dunetess-exr-old-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("old.exr");
+        let field = FieldChannels {
+            width: 2,
+            height: 1,
+            channels: vec![
+                ("dx".into(), vec![0.5, 1.0]),
+                ("dy".into(), vec![0.0, 0.0]),
+                ("valid".into(), vec![0.0, 4.0]),
+            ],
+        };
+        write(&path, &field).unwrap();
+        let back = read(&path).unwrap();
+        let names: Vec<&str> = back.channels.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["dx", "dy", "reason"]);
+        assert_eq!(back.channels[2].1, [0.0, 4.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn channels_round_trip_with_rows_bottom_up() {

@@ -273,14 +273,10 @@ fn write_png(pixmap: &tiny_skia::Pixmap, dir: &Path, name: &str) -> Result<PathB
         path: path.clone(),
         reason: e.to_string(),
     })?;
-    let tmp = dir.join(format!(".{name}.tmp"));
-    let written = fs::write(&tmp, &bytes).and_then(|()| fs::rename(&tmp, &path));
-    if let Err(source) = written {
-        // Best effort: the error that matters is the one reported.
-        let _ = fs::remove_file(&tmp);
-        return Err(FigureError::Write { path, source });
+    match crate::atomic_file::write(&path, &bytes) {
+        Ok(()) => Ok(path),
+        Err(source) => Err(FigureError::Write { path, source }),
     }
-    Ok(path)
 }
 
 fn create_dir(dir: &Path) -> Result<(), FigureError> {

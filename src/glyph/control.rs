@@ -42,37 +42,13 @@ use glam::{Vec3, Vec4};
 
 use super::geometry::{PATCHES_PER_GLYPH, is_cap, is_head};
 use super::program::{GlyphPatch, GlyphUniforms, GlyphVertex};
-use super::transform::{mat_vec, to_world};
+use super::transform::to_world;
 use crate::pipeline::PatchControl;
+use crate::stage_math::clip::outside_mask;
+use crate::stage_math::transform::mat_vec;
 
 /// The highest level written: GL's guaranteed `GL_MAX_TESS_GEN_LEVEL`.
 pub const MAX_LEVEL: f32 = 64.0;
-
-/// Bits of the clip planes `clip` lies outside of.
-#[must_use]
-#[inline]
-pub fn outside_mask(c: Vec4) -> u32 {
-    let mut m = 0;
-    if c.x < -c.w {
-        m |= 1;
-    }
-    if c.x > c.w {
-        m |= 2;
-    }
-    if c.y < -c.w {
-        m |= 4;
-    }
-    if c.y > c.w {
-        m |= 8;
-    }
-    if c.z < -c.w {
-        m |= 16;
-    }
-    if c.z > c.w {
-        m |= 32;
-    }
-    m
-}
 
 /// Cantlay's sphere-projection level for the world-space edge `a`-`b`.
 #[must_use]

@@ -37,8 +37,9 @@ use glam::{Vec3, Vec4};
 use super::control::ends;
 use super::geometry::{PATCHES_PER_GLYPH, is_cap, is_head};
 use super::program::{GlyphPatch, GlyphUniforms, GlyphVertex};
-use super::transform::{mat_vec, mat3_vec, rotate, to_world};
+use super::transform::{rotate, to_world};
 use crate::pipeline::{MAX_VARYINGS, Varyings};
+use crate::stage_math::transform::{mat_vec, mat3_vec};
 
 /// 1/sqrt(2) rounded to f32: the cone normal's y and the scale of its x-z part. The
 /// GLSL twin writes the same literal.

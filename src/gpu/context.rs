@@ -347,6 +347,20 @@ impl GlContext {
     /// Loads libEGL, picks a platform (see [`PLATFORM_ENV`]), makes a 4.5 core context
     /// and makes it current on this thread.
     pub fn new() -> Result<GlContext, GpuError> {
+        let choice = std::env::var(PLATFORM_ENV).unwrap_or_default();
+        Self::on_platform(&choice)
+    }
+
+    /// As [`GlContext::new`], on Mesa's surfaceless platform whatever [`PLATFORM_ENV`]
+    /// says: on a machine with a GPU whose driver takes the device platform, this is
+    /// where Mesa's software rasterizer (llvmpipe) still answers.
+    pub fn surfaceless() -> Result<GlContext, GpuError> {
+        Self::on_platform("surfaceless")
+    }
+
+    /// The context on `choice`: `device`, `surfaceless`, or `auto` / empty (the device
+    /// platform's hardware first, then surfaceless).
+    fn on_platform(choice: &str) -> Result<GlContext, GpuError> {
         // SAFETY: libEGL is a system library following the EGL ABI.
         let egl = unsafe { Egl::load_required() }.map_err(GpuError::LibraryNotFound)?;
         let client_ext = egl
@@ -355,8 +369,7 @@ impl GlContext {
             .unwrap_or_default();
         let has = |name: &str| client_ext.split_whitespace().any(|e| e == name);
 
-        let choice = std::env::var(PLATFORM_ENV).unwrap_or_default();
-        let (want_device, want_surfaceless) = match choice.as_str() {
+        let (want_device, want_surfaceless) = match choice {
             "" | "auto" => (true, true),
             "device" => (true, false),
             "surfaceless" => (false, true),

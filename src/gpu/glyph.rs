@@ -21,6 +21,7 @@ use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
 use super::objects::Objects;
+use super::shared::{CLIP_GLSL, COLORMAP_GLSL, PHONG_GLSL, TRANSFORM_GLSL, spliced};
 pub use super::target::GpuImage;
 use super::target::{Target, apply_state};
 use crate::color::Range;
@@ -39,14 +40,10 @@ pub const CONTROL_SHADER: &str = include_str!("shaders/glyph.tesc");
 pub const EVALUATION_SHADER: &str = include_str!("shaders/glyph.tese");
 /// Fragment stage source without the colour map and the shading.
 pub const FRAGMENT_SHADER: &str = include_str!("shaders/glyph.frag");
-/// The colour-map snippet spliced into the fragment stages.
-pub const COLORMAP_GLSL: &str = include_str!("shaders/colormap.glsl");
-/// The head-light Phong term (the twin of [`crate::glyph::shading::phong`]), spliced
-/// into the fragment stages.
-pub const PHONG_GLSL: &str = include_str!("shaders/phong.glsl");
-/// The arithmetic the control and evaluation stages share (the twin of
-/// [`crate::glyph::transform`]), spliced into both.
-pub const TRANSFORM_GLSL: &str = include_str!("shaders/glyph_transform.glsl");
+/// The glyph's own placement arithmetic, which the control and evaluation stages share
+/// (the twin of [`crate::glyph::transform`]), spliced into both after
+/// [`TRANSFORM_GLSL`].
+pub const GLYPH_TRANSFORM_GLSL: &str = include_str!("shaders/glyph_transform.glsl");
 
 /// Tessellated vertices one draw may emit before llvmpipe slows down.
 pub(super) const VERTICES_PER_DRAW: usize = 65_000;
@@ -54,14 +51,6 @@ pub(super) const VERTICES_PER_DRAW: usize = 65_000;
 /// Bytes of one instance's attributes: centre (3), dir_and_scale (3), colour value (1),
 /// size (1), certainty value (1).
 const INSTANCE_BYTES: i32 = 36;
-
-/// `stage` with `snippet` inserted after its `#version` line: GLSL has no include, and
-/// a helper written once cannot drift between the stages that use it.
-#[must_use]
-pub fn spliced(stage: &str, snippet: &str) -> String {
-    let (version, body) = stage.split_once('\n').unwrap_or((stage, ""));
-    format!("{version}\n{snippet}\n{body}")
-}
 
 /// Compiles and links the glyph program. `capture`: the stage check's variant, which
 /// also records the control stage's levels in a storage buffer and the evaluation
@@ -74,8 +63,14 @@ pub fn build_glyph_program(ctx: &GlContext, capture: bool) -> Result<glow::Progr
         ""
     };
     let fragment = spliced(FRAGMENT_SHADER, &format!("{COLORMAP_GLSL}{PHONG_GLSL}"));
-    let control = spliced(CONTROL_SHADER, &format!("{define}{TRANSFORM_GLSL}"));
-    let evaluation = spliced(EVALUATION_SHADER, &format!("{define}{TRANSFORM_GLSL}"));
+    let control = spliced(
+        CONTROL_SHADER,
+        &format!("{define}{TRANSFORM_GLSL}{CLIP_GLSL}{GLYPH_TRANSFORM_GLSL}"),
+    );
+    let evaluation = spliced(
+        EVALUATION_SHADER,
+        &format!("{define}{TRANSFORM_GLSL}{GLYPH_TRANSFORM_GLSL}"),
+    );
     let stages: [(u32, &'static str, &str); 4] = [
         (glow::VERTEX_SHADER, "glyph vertex", VERTEX_SHADER),
         (

@@ -23,6 +23,7 @@ mod objects;
 pub mod points;
 pub mod program;
 pub mod scene;
+pub mod shared;
 pub mod surface;
 pub mod surface_overlay;
 pub mod surface_stages;
@@ -42,22 +43,31 @@ pub fn context_or_skip(test_name: &str) -> Option<GlContext> {
     match GlContext::new() {
         Ok(ctx) => Some(ctx),
         Err(e) => {
-            if std::env::var(REQUIRE_GL_ENV).is_ok_and(|v| v.trim() == "1") {
+            if gl_required() {
                 panic!("{test_name}: OpenGL is required ({REQUIRE_GL_ENV}=1) but unavailable: {e}");
             }
-            // Written to the stderr handle rather than with eprintln!, which the test harness
-            // captures and hides for passing tests: a skip must be seen.
-            let _ = writeln!(
-                std::io::stderr(),
-                "\n\
-                 ************************************************************\n\
-                 SKIPPED: no OpenGL for test '{test_name}'\n\
+            say_loudly(&format!(
+                "SKIPPED: no OpenGL for test '{test_name}'\n\
                  reason: {e}\n\
                  This test checked nothing. Set {REQUIRE_GL_ENV}=1 to make a\n\
-                 missing OpenGL fail instead of skip.\n\
-                 ************************************************************\n"
-            );
+                 missing OpenGL fail instead of skip."
+            ));
             None
         }
     }
+}
+
+/// Whether [`REQUIRE_GL_ENV`] is `1`: a test that cannot check what it exists for must
+/// then fail instead of skipping.
+#[must_use]
+pub fn gl_required() -> bool {
+    std::env::var(REQUIRE_GL_ENV).is_ok_and(|v| v.trim() == "1")
+}
+
+/// Writes `text` in a banner to the stderr handle: not with `eprintln!`, which the test
+/// harness captures and hides for passing tests, because a test that checked nothing (or
+/// less than its name says) must be seen.
+pub fn say_loudly(text: &str) {
+    let bar = "*".repeat(60);
+    let _ = writeln!(std::io::stderr(), "\n{bar}\n{text}\n{bar}\n");
 }

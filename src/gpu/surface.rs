@@ -47,9 +47,10 @@ use std::ops::Range;
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::glyph::{COLORMAP_GLSL, PHONG_GLSL, TRANSFORM_GLSL, VERTICES_PER_DRAW, spliced};
+use super::glyph::VERTICES_PER_DRAW;
 use super::glyph_stages::UNWRITTEN_LEVEL;
 use super::objects::Objects;
+use super::shared::{CLIP_GLSL, COLORMAP_GLSL, PHONG_GLSL, TRANSFORM_GLSL, spliced};
 use super::target::{GpuImage, Target};
 use crate::surface::program::{SurfaceVertex, control, vertex};
 use crate::surface::{SURFACE_IDS, SurfaceLayer, edge_pass};
@@ -68,7 +69,7 @@ pub const WIRE_FRAGMENT_SHADER: &str = include_str!("shaders/surface_wire.frag")
 /// The edge pass (compute) without the shared arithmetic.
 pub const EDGE_PASS_SHADER: &str = include_str!("shaders/surface_edges.comp");
 /// The level-of-detail bound the edge pass and the control stage share (the twin of
-/// [`crate::surface::bound`]), spliced into both after [`TRANSFORM_GLSL`].
+/// [`crate::surface::bound`]), spliced into both after [`TRANSFORM_GLSL`] and [`CLIP_GLSL`].
 pub const BOUND_GLSL: &str = include_str!("shaders/surface_bound.glsl");
 
 /// What the stage capture records of every tessellated vertex, interleaved in this
@@ -114,7 +115,7 @@ pub(super) fn build_programs(
     capture: bool,
 ) -> Result<Programs, GpuError> {
     check_limits(ctx, capture)?;
-    let shared = format!("{TRANSFORM_GLSL}{BOUND_GLSL}");
+    let shared = format!("{TRANSFORM_GLSL}{CLIP_GLSL}{BOUND_GLSL}");
     let edge_source = spliced(EDGE_PASS_SHADER, &shared);
     let edges = objects.adopt_program(super::program::link(
         ctx,
@@ -140,7 +141,7 @@ fn link_patches(
     } else {
         ""
     };
-    let shared = format!("{TRANSFORM_GLSL}{BOUND_GLSL}");
+    let shared = format!("{TRANSFORM_GLSL}{CLIP_GLSL}{BOUND_GLSL}");
     let control = spliced(CONTROL_SHADER, &format!("{define}{shared}"));
     let evaluation = spliced(EVALUATION_SHADER, &format!("{define}{TRANSFORM_GLSL}"));
     let stages: [(u32, &'static str, &str); 4] = [

@@ -10,8 +10,8 @@
 use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
-use super::glyph::{TRANSFORM_GLSL, spliced};
 use super::objects::Objects;
+use super::shared::{TRANSFORM_GLSL, spliced};
 use crate::surface::overlay::SurfaceOverlay;
 use crate::surface::overlay::stages::PATCH_VERTICES;
 use crate::surface::{SURFACE_IDS, SurfaceLayer};

@@ -1,7 +1,6 @@
 //! The framebuffer: RGBA8 colour, f32 window depth and u32 object ids, bottom row first
 //! (GL's lower-left origin), and its conversion to files.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
@@ -261,23 +260,20 @@ impl Framebuffer {
     /// not at all: it is written beside `path` and renamed.
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<(), FramebufferError> {
         let path = path.as_ref();
-        let tmp = temp_path(path);
-        image::save_buffer_with_format(
-            &tmp,
-            &self.to_rgba8_top_down(),
-            self.width,
-            self.height,
-            image::ExtendedColorType::Rgba8,
-            image::ImageFormat::Png,
-        )
-        .map_err(|source| {
-            let _ = fs::remove_file(&tmp);
-            FramebufferError::Png {
+        write_atomically(path, |tmp| {
+            image::save_buffer_with_format(
+                tmp,
+                &self.to_rgba8_top_down(),
+                self.width,
+                self.height,
+                image::ExtendedColorType::Rgba8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|source| FramebufferError::Png {
                 path: path.to_path_buf(),
                 source,
-            }
-        })?;
-        rename(&tmp, path)
+            })
+        })
     }
 
     /// Writes the depth plane as a single-channel f32 EXR (channel "Z"), top row first,
@@ -285,7 +281,6 @@ impl Framebuffer {
     pub fn write_depth_exr(&self, path: impl AsRef<Path>) -> Result<(), FramebufferError> {
         use exr::prelude::*;
         let path = path.as_ref();
-        let tmp = temp_path(path);
         let size = (self.width as usize, self.height as usize);
         let z = AnyChannel::new("Z", FlatSamples::F32(self.depth_top_down()));
         let layer = Layer::new(
@@ -296,18 +291,16 @@ impl Framebuffer {
         );
         // One thread: parallel compression may lay the chunks out in another order on
         // every run, and the file must be the same bytes (field::exr writes alike).
-        Image::from_layer(layer)
-            .write()
-            .non_parallel()
-            .to_file(&tmp)
-            .map_err(|source| {
-                let _ = fs::remove_file(&tmp);
-                FramebufferError::Exr {
+        write_atomically(path, |tmp| {
+            Image::from_layer(layer)
+                .write()
+                .non_parallel()
+                .to_file(tmp)
+                .map_err(|source| FramebufferError::Exr {
                     path: path.to_path_buf(),
                     source,
-                }
-            })?;
-        rename(&tmp, path)
+                })
+        })
     }
 }
 
@@ -319,28 +312,21 @@ fn check_size(width: u32, height: u32) -> Result<(), FramebufferSizeError> {
     }
 }
 
-/// `dir/.name.tmp`: same directory, so the rename cannot cross file systems.
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
-}
-
-fn rename(tmp: &Path, path: &Path) -> Result<(), FramebufferError> {
-    fs::rename(tmp, path).map_err(|source| {
-        let _ = fs::remove_file(tmp);
-        FramebufferError::Rename {
-            path: path.to_path_buf(),
-            source,
-        }
+/// Writes through [`crate::atomic_file`], a failed rename reported on `path`.
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), FramebufferError>,
+) -> Result<(), FramebufferError> {
+    crate::atomic_file::write_with(path, write, |source| FramebufferError::Rename {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs;
 
     #[test]
     fn a_depth_exr_is_the_same_bytes_on_every_write() {

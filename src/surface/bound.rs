@@ -111,13 +111,6 @@ pub fn level(n: f32) -> f32 {
     libm::ceilf(n).max(1.0).min(MAX_LEVEL)
 }
 
-/// Bits of the clip planes `c` lies outside of (the glyph control stage's test).
-#[must_use]
-#[inline]
-pub fn outside(c: Vec4) -> u32 {
-    crate::glyph::control::outside_mask(c)
-}
-
 /// Whether the box `lo`-`hi` lies wholly outside one clip plane.
 #[must_use]
 #[inline]
@@ -127,8 +120,8 @@ pub fn box_culled(lo: Vec3, hi: Vec3, u: &SurfaceUniforms) -> bool {
         let x = if k & 1 == 0 { lo.x } else { hi.x };
         let y = if k & 2 == 0 { lo.y } else { hi.y };
         let z = if k & 4 == 0 { lo.z } else { hi.z };
-        let c = crate::glyph::transform::mat_vec(&u.view_proj, Vec4::new(x, y, z, 1.0));
-        all &= outside(c);
+        let c = crate::stage_math::transform::mat_vec(&u.view_proj, Vec4::new(x, y, z, 1.0));
+        all &= crate::stage_math::clip::outside_mask(c);
     }
     all != 0
 }

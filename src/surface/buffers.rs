@@ -15,12 +15,19 @@
 //!   the largest second derivatives of the world position over the element and the box
 //!   of its Bezier control points (which holds the element, the convex hull property).
 //!
+//! - the creases (`creases`): the interior knot values in u and in v where some mesh line
+//!   has a multiplicity of at least the degree, so that the surface is only C0 across it
+//!   (or not even that). The patch grid puts a grid line on each ([`super::grid`]): the
+//!   error bound is a bound on second derivatives, which holds on a patch only where the
+//!   surface is C1, and a triangle spanning a kink cuts through it by up to the jump in
+//!   slope times a quarter of its width, whatever the second derivatives on either side.
+//!
 //! A surface of dimension 1 is a height field: world `(u, v, h(u, v))`. A surface of
 //! dimension 3 is drawn as it is: world `(x, y, z)(u, v)`.
 
 use rayon::prelude::*;
 
-use crate::lr::{BezierError, LrSurface};
+use crate::lr::{BezierError, Dir, LrSurface};
 
 /// The highest order per direction the GLSL evaluation stage unrolls (bicubic).
 pub const MAX_ORDER: usize = 4;
@@ -98,6 +105,10 @@ pub struct SurfaceBuffers {
     pub knots_v: Vec<f32>,
     /// The element of each knot cell, u fastest.
     pub cells: Vec<u32>,
+    /// Interior knot values, ascending, in u and in v, across which the surface is at
+    /// most C0 (see the module docs); each is bit for bit an entry of `knots_u` or
+    /// `knots_v`.
+    pub creases: [Vec<f32>; 2],
     /// Per element `[u0, v0, 1 / (u1 - u0), 1 / (v1 - v0)]`.
     pub frames: Vec<[f32; 4]>,
     /// Per element `order_u * order_v * dim` Bezier coefficients.
@@ -179,6 +190,7 @@ impl SurfaceBuffers {
             Ok(f)
         };
         let (knots_u, knots_v) = (grid(0)?, grid(2)?);
+        let creases = creases(s);
         let (nu, nv) = (knots_u.len() - 1, knots_v.len() - 1);
         let mut cells = vec![0u32; nu * nv];
         let (p, q) = (order[0], order[1]);
@@ -239,6 +251,7 @@ impl SurfaceBuffers {
             knots_u,
             knots_v,
             cells,
+            creases,
             frames,
             coefs,
             bounds,
@@ -260,6 +273,29 @@ impl SurfaceBuffers {
     pub fn num_elements(&self) -> usize {
         self.frames.len()
     }
+}
+
+/// The interior values of the mesh lines of multiplicity at least the degree in their
+/// direction (a line of constant u is a crease in u), as f32, ascending, each once.
+fn creases(s: &LrSurface) -> [Vec<f32>; 2] {
+    let d = s.domain();
+    let order = s.order();
+    let mut out = [Vec::new(), Vec::new()];
+    for line in s.lines() {
+        let k = match line.const_dir {
+            Dir::U => 0,
+            Dir::V => 1,
+        };
+        let (lo, hi) = (d[2 * k], d[2 * k + 1]);
+        if line.multiplicity as usize + 1 >= order[k] && line.value > lo && line.value < hi {
+            out[k].push(line.value as f32);
+        }
+    }
+    for c in &mut out {
+        c.sort_by(f32::total_cmp);
+        c.dedup();
+    }
+    out
 }
 
 /// The world control points of one element: for a height field the Bezier ordinates

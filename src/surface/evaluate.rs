@@ -16,8 +16,8 @@ use glam::{Vec3, Vec4};
 
 use super::buffers::{MAX_ORDER, locate};
 use super::program::{SurfaceBuffersRef, SurfaceUniforms, SurfaceVertex};
-use crate::glyph::transform::{mat_vec, mat3_vec};
 use crate::pipeline::Varyings;
+use crate::stage_math::transform::{mat_vec, mat3_vec};
 
 /// The Bernstein basis of degree `order - 1` at `s` and its derivative.
 #[must_use]

@@ -14,6 +14,15 @@
 //! `(gu[i+1], gv[j+1])`, `(gu[i], gv[j+1])` (GL's quad corner order) and reads, as GL's
 //! quad outer levels, the edges u=0 (left), v=0 (bottom), u=1 (right), v=1 (top).
 //!
+//! Creases: every interior knot value across which the surface is only C0
+//! ([`SurfaceBuffers::creases`]) is a grid line as well, merged into the regular lines
+//! (sorted, an exact duplicate kept once), so that no patch, edge or triangle spans a
+//! kink: the bounds of [`super::bound`] assume a surface with bounded second derivatives
+//! inside each patch. The grid is still a tensor grid (every edge shared whole by at most
+//! two patches), and a vertex on a crease has the knot's own f32 bits on both sides.
+//! `n` of a grid counts the patches with the crease lines; the regular part is what the
+//! subdivision rule below divides.
+//!
 //! The subdivision rule: where a visible edge or patch would need a level above 64
 //! for the view, the whole grid is divided again in that direction (every column, or
 //! every row, split into the same number of parts). The grid stays regular, so every edge
@@ -85,8 +94,21 @@ fn cells_meeting(knots: &[f32], a: f32, b: f32) -> (usize, usize) {
     (lo, hi.max(lo))
 }
 
+/// `regular` and `creases` (both ascending) merged, each value once.
+fn with_creases(regular: Vec<f32>, creases: &[f32]) -> Vec<f32> {
+    if creases.is_empty() {
+        return regular;
+    }
+    let mut all = regular;
+    all.extend_from_slice(creases);
+    all.sort_by(f32::total_cmp);
+    all.dedup();
+    all
+}
+
 impl PatchGrid {
-    /// The grid `n[0] x n[1]` over the surface's domain, with its bounds.
+    /// The regular grid `n[0] x n[1]` over the surface's domain with the surface's
+    /// crease lines added (the module docs), with its bounds.
     #[must_use]
     pub fn new(b: &SurfaceBuffers, n: [u32; 2]) -> PatchGrid {
         let lines = |lo: f64, hi: f64, k: u32| -> Vec<f32> {
@@ -101,8 +123,9 @@ impl PatchGrid {
                 .collect()
         };
         let d = b.domain;
-        let gu = lines(d[0], d[1], n[0]);
-        let gv = lines(d[2], d[3], n[1]);
+        let gu = with_creases(lines(d[0], d[1], n[0]), &b.creases[0]);
+        let gv = with_creases(lines(d[2], d[3], n[1]), &b.creases[1]);
+        let n = [gu.len() as u32 - 1, gv.len() as u32 - 1];
         let nku = b.knots_u.len() - 1;
         let union_over = |u0: f32, u1: f32, v0: f32, v1: f32| -> ElementBound {
             let (i0, i1) = cells_meeting(&b.knots_u, u0, u1);
@@ -164,8 +187,8 @@ impl PatchGrid {
         }
     }
 
-    /// The grid for a view: `base` divided again where the view needs it (the
-    /// subdivision rule of the module docs).
+    /// The grid for a view: the regular grid `base` divided again where the view needs
+    /// it (the subdivision rule of the module docs), with the crease lines.
     #[must_use]
     pub fn for_view(b: &SurfaceBuffers, base: [u32; 2], u: &SurfaceUniforms) -> PatchGrid {
         let mut n = base.map(|x| x.clamp(1, MAX_PATCHES_PER_SIDE));

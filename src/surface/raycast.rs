@@ -218,3 +218,139 @@ impl<'a> RayCaster<'a> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The reference checked against closed forms: the first root of the ray with a
+    //! plane, a paraboloid and a surface with a C0 crease (a tent `|x|`, a double knot in
+    //! a quadratic direction), at every pixel of a perspective view.
+
+    use super::*;
+
+    const SIZE: [u32; 2] = [40, 30];
+
+    fn view_proj() -> Mat4 {
+        let view = Mat4::look_at_rh(
+            glam::Vec3::new(-1.7, -2.3, 2.1),
+            glam::Vec3::new(0.1, 0.05, 0.2),
+            glam::Vec3::Z,
+        );
+        Mat4::perspective_rh_gl(50f32.to_radians(), 4.0 / 3.0, 0.1, 20.0) * view
+    }
+
+    /// The surface on [-1, 1]^2 of orders `order` with knots `ku`, `kv` and the
+    /// coefficients `c(i, j)`.
+    fn surface(
+        order: [usize; 2],
+        ku: &[f64],
+        kv: &[f64],
+        c: impl Fn(usize, usize) -> f64,
+    ) -> LrSurface {
+        let (nu, nv) = (ku.len() - order[0], kv.len() - order[1]);
+        let coefs: Vec<f64> = (0..nv)
+            .flat_map(|j| (0..nu).map(move |i| (i, j)))
+            .map(|(i, j)| c(i, j))
+            .collect();
+        LrSurface::from_tensor(order, ku, kv, &coefs, 1).expect("surface")
+    }
+
+    /// Every pixel: the caster's hit against `exact`, the smallest root `t` in [0, 1] of
+    /// the pixel's ray (origin, direction) inside the domain, or `None`.
+    fn check(s: &LrSurface, exact: impl Fn(DVec3, DVec3) -> Option<f64>) -> usize {
+        let eval = Evaluator::new(s).expect("evaluator");
+        let rc = RayCaster::new(s, &eval, view_proj(), SIZE);
+        let mut hits = 0;
+        for y in 0..SIZE[1] {
+            for x in 0..SIZE[0] {
+                let (px, py) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                let (o, d) = rc.ray(px, py);
+                let want = exact(o, d).map(|t| o + d * t);
+                let got = rc.cast(px, py);
+                match (want, got) {
+                    (None, None) => {}
+                    (Some(w), Some(g)) => {
+                        let g = DVec3::from(g.world);
+                        assert!(
+                            (w - g).length() < 1e-7,
+                            "pixel ({x}, {y}): hit {g:?}, exact {w:?}"
+                        );
+                        // The hit is on the surface: no screen error at its own depth.
+                        let hit = rc.cast(px, py).expect("hit");
+                        let e = rc.screen_error(px, py, hit.depth).expect("inside");
+                        assert!(e < 1e-6, "pixel ({x}, {y}): screen error {e} of a hit");
+                        hits += 1;
+                    }
+                    (w, g) => panic!("pixel ({x}, {y}): hit {g:?}, exact {w:?}"),
+                }
+            }
+        }
+        hits
+    }
+
+    fn inside(p: DVec3) -> bool {
+        p.x.abs() <= 1.0 && p.y.abs() <= 1.0
+    }
+
+    /// The smallest of `roots` in [0, 1] whose point lies inside the domain.
+    fn first(o: DVec3, d: DVec3, roots: impl IntoIterator<Item = f64>) -> Option<f64> {
+        roots
+            .into_iter()
+            .filter(|&t| (0.0..=1.0).contains(&t) && inside(o + d * t))
+            .min_by(f64::total_cmp)
+    }
+
+    #[test]
+    fn a_plane_is_hit_where_the_ray_meets_it() {
+        // z = 0.3 x - 0.2 y + 0.1, bilinear.
+        let k = [-1.0, -1.0, 1.0, 1.0];
+        let h = |x: f64, y: f64| 0.3 * x - 0.2 * y + 0.1;
+        let s = surface([2, 2], &k, &k, |i, j| {
+            h(2.0 * i as f64 - 1.0, 2.0 * j as f64 - 1.0)
+        });
+        let n = check(&s, |o, d| {
+            let t = (h(o.x, o.y) - o.z) / (d.z - 0.3 * d.x + 0.2 * d.y);
+            first(o, d, [t])
+        });
+        assert!(n > 150, "only {n} pixels hit");
+    }
+
+    #[test]
+    fn a_paraboloid_is_hit_at_the_first_root() {
+        // z = x^2 + y^2 on [-1, 1]^2: one Bezier patch, x^2 has the control values
+        // 1, -1, 1.
+        let k = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];
+        let a = [1.0, -1.0, 1.0];
+        let s = surface([3, 3], &k, &k, |i, j| a[i] + a[j]);
+        let n = check(&s, |o, d| {
+            // (o + d t)_x^2 + (o + d t)_y^2 - (o + d t)_z = 0.
+            let qa = d.x * d.x + d.y * d.y;
+            let qb = 2.0 * (o.x * d.x + o.y * d.y) - d.z;
+            let qc = o.x * o.x + o.y * o.y - o.z;
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                return None;
+            }
+            let r = disc.sqrt();
+            first(o, d, [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)])
+        });
+        assert!(n > 150, "only {n} pixels hit");
+    }
+
+    #[test]
+    fn a_c0_crease_is_hit_on_the_face_the_ray_meets_first() {
+        // z = |x|: quadratic in u with a double knot at 0 (C0 there), coefficients the
+        // tent at the Greville abscissae -1, -1/2, 0, 1/2, 1; constant in v.
+        let ku = [-1.0, -1.0, -1.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+        let kv = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];
+        let tent = [1.0, 0.5, 0.0, 0.5, 1.0];
+        let s = surface([3, 3], &ku, &kv, |i, _| tent[i]);
+        let n = check(&s, |o, d| {
+            // Each face z = x (x >= 0) and z = -x (x <= 0), the root on its own side.
+            let right = (o.x - o.z) / (d.z - d.x);
+            let left = (-o.x - o.z) / (d.z + d.x);
+            let on = |t: f64, sign: f64| (sign * (o.x + d.x * t) >= 0.0).then_some(t);
+            first(o, d, [on(right, 1.0), on(left, -1.0)].into_iter().flatten())
+        });
+        assert!(n > 150, "only {n} pixels hit");
+    }
+}

@@ -1,12 +1,12 @@
 //! Fragment stage, the twin of `src/gpu/shaders/surface.frag`: the glyphs' head-light
-//! Phong ([`crate::glyph::shading::phong`]) on the colour-mapped height or slope. The
+//! Phong ([`crate::stage_math::phong::phong`]) on the colour-mapped height or slope. The
 //! id written is [`super::program::SURFACE_IDS`] plus the patch, which `gl_PrimitiveID`
 //! gives exactly on both paths (an element id would have to come from an interpolated
 //! parameter, whose last bits the paths may not share).
 
 use super::program::{SURFACE_IDS, SurfaceUniforms};
-use crate::glyph::shading::phong;
 use crate::pipeline::{Fragment, FragmentOut, Varyings};
+use crate::stage_math::phong::phong;
 
 /// `surface.frag`'s `main`.
 #[must_use]

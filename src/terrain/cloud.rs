@@ -260,6 +260,20 @@ pub enum CloudError {
         /// What it holds (cut to 80 characters).
         found: String,
     },
+    /// The last line of an XYZ file has no line end and is not a whole point: the file
+    /// was cut short.
+    #[error(
+        "{path}:{line}: the file ends inside this line (`{found}`), before a whole point: \
+         expected three numbers x y z and a line end (is the file cut short?)"
+    )]
+    CutShort {
+        /// The file.
+        path: PathBuf,
+        /// The last line, from 1.
+        line: usize,
+        /// What it holds (cut to 80 characters).
+        found: String,
+    },
     /// A coordinate of an XYZ file is NaN or infinite.
     #[error("{path}:{line}: coordinate `{value}` is not finite (expected a finite number)")]
     NonFinite {
@@ -284,7 +298,19 @@ pub enum CloudError {
         /// The file.
         path: PathBuf,
         /// What is impossible.
-        what: String,
+        what: super::las::LasDamage,
+    },
+    /// A LAS/LAZ file that ends before the points its header declares.
+    #[error("{path}: {}", truncated(*read, *declared))]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Whole points before the end, where known: an uncompressed file's records have a
+        /// fixed size; a LAZ file cut short has lost the chunk table at its end, without
+        /// which the decoder cannot start.
+        read: Option<u64>,
+        /// Points the header declares.
+        declared: u64,
     },
     /// The points read do not make a cloud, or the class filter kept none.
     #[error("{path}: {source}")]
@@ -294,6 +320,17 @@ pub enum CloudError {
         /// What is wrong with them.
         source: PointCloudError,
     },
+}
+
+/// [`CloudError::Truncated`]'s message.
+fn truncated(read: Option<u64>, declared: u64) -> String {
+    match read {
+        Some(n) => format!("the file ends after {n} of the {declared} points its header declares"),
+        None => format!(
+            "the file ends before the {declared} points its header declares \
+             (a LAZ file cut short: the chunk table at its end is gone)"
+        ),
+    }
 }
 
 impl CloudError {
@@ -308,6 +345,8 @@ impl CloudError {
             | CloudError::NonFinite { path, .. }
             | CloudError::Las { path, .. }
             | CloudError::Corrupt { path, .. }
+            | CloudError::Truncated { path, .. }
+            | CloudError::CutShort { path, .. }
             | CloudError::Points { path, .. } => path,
         }
     }

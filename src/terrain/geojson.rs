@@ -131,19 +131,11 @@ impl Extent {
     /// Writes [`Extent::to_geojson`] to `path` through a temporary file renamed into
     /// place.
     pub fn write_geojson(&self, path: &Path) -> Result<(), GeoJsonError> {
-        let name = path.file_name().unwrap_or_default().to_string_lossy();
-        let tmp = path.with_file_name(format!(".{name}.tmp"));
-        let io = |source| GeoJsonError::Io {
-            path: path.into(),
-            source,
-        };
-        if let Err(e) = std::fs::write(&tmp, self.to_geojson()) {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io(e));
-        }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io(e)
+        crate::atomic_file::write(path, self.to_geojson().as_bytes()).map_err(|source| {
+            GeoJsonError::Io {
+                path: path.into(),
+                source,
+            }
         })
     }
 

@@ -27,6 +27,61 @@ use las::{PointDataBuilder, Reader};
 
 use super::cloud::{CloudError, PointCloud};
 
+/// What [`preflight`] found impossible in a LAS/LAZ file's sizes, or what the decoder
+/// failed on.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LasDamage {
+    /// The point count times the record length overflows a file size.
+    #[error("{points} points of {record} bytes do not fit in a 64-bit file size")]
+    PointsOverflow {
+        /// The header's point count.
+        points: u64,
+        /// Bytes per point record.
+        record: u64,
+    },
+    /// The first EVLR is longer than the rest of the file.
+    #[error("the first EVLR claims {claimed} bytes, the file has {left} after its header")]
+    Evlr {
+        /// The EVLR's length field.
+        claimed: u64,
+        /// Bytes after its header.
+        left: u64,
+    },
+    /// The LAZ chunk table claims more chunks than the file has bytes.
+    #[error("the LAZ chunk table claims {chunks} chunks in {len} bytes")]
+    Chunks {
+        /// The table's chunk count.
+        chunks: u64,
+        /// The file's length.
+        len: u64,
+    },
+    /// The LASzip VLR is shorter than its fixed part.
+    #[error("the LASzip VLR has {size} bytes, fewer than 34")]
+    LaszipVlrSize {
+        /// The VLR's length.
+        size: u64,
+    },
+    /// The LASzip VLR lists no items, or more than it has room for.
+    #[error("the LASzip VLR lists {items} items in {size} bytes")]
+    LaszipItems {
+        /// Items listed.
+        items: u64,
+        /// The VLR's length.
+        size: u64,
+    },
+    /// The LASzip items' sizes do not add up to the header's record length.
+    #[error("the LASzip items hold {items} bytes per point, the header says {record}")]
+    LaszipRecord {
+        /// Bytes per point by the items.
+        items: u64,
+        /// Bytes per point by the header.
+        record: u64,
+    },
+    /// Damage the checks do not foresee made the decoder panic.
+    #[error("the LAS/LAZ decoder failed: {0}")]
+    Decoder(String),
+}
+
 /// Points decoded per read.
 const CHUNK: u64 = 1 << 16;
 
@@ -68,7 +123,7 @@ fn read_from<R: Read + Seek + Send + Sync + 'static>(
                 .unwrap_or_else(|| "the decoder panicked".into());
             Err(CloudError::Corrupt {
                 path: path.to_path_buf(),
-                what: format!("the LAS/LAZ decoder failed: {message}"),
+                what: LasDamage::Decoder(message),
             })
         })
 }
@@ -87,13 +142,55 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
         path: path.to_path_buf(),
         what,
     })?;
-    let mut reader = Reader::new(read).map_err(las_err)?;
+    let records = whole_records(&mut read);
+    let declared_raw = declared_points(&mut read);
+    let mut reader = Reader::new(read).map_err(|source| match &source {
+        // The LAZ reader looks for its chunk table at the end first: a file cut short
+        // fails here, before a point is decoded.
+        las::Error::Io(e) | las::Error::LasZipError(laz::LasZipError::IoError(e))
+            if e.kind() == std::io::ErrorKind::UnexpectedEof =>
+        {
+            CloudError::Truncated {
+                path: path.to_path_buf(),
+                read: None,
+                declared: declared_raw.unwrap_or(0),
+            }
+        }
+        _ => las_err(source),
+    })?;
     let crs = crs(reader.header()).map_err(las_err)?;
     let mut points = Vec::new();
     let mut kinds = Vec::new();
+    let declared = reader.header().number_of_points();
+    // An uncompressed file holds its records at a fixed size: one cut short is known
+    // before decoding, to the record.
+    if let Some(records) = records
+        && records < declared
+    {
+        return Err(CloudError::Truncated {
+            path: path.to_path_buf(),
+            read: Some(records),
+            declared,
+        });
+    }
     let mut data = PointDataBuilder::new().for_header(reader.header()).build();
     loop {
-        let n = reader.fill_points(CHUNK, &mut data).map_err(las_err)?;
+        let n = reader.fill_points(CHUNK, &mut data).map_err(|source| {
+            // A file cut short fails inside a chunk; say how far it got.
+            let eof = |e: &std::io::Error| e.kind() == std::io::ErrorKind::UnexpectedEof;
+            match &source {
+                las::Error::Io(e) | las::Error::LasZipError(laz::LasZipError::IoError(e))
+                    if eof(e) =>
+                {
+                    CloudError::Truncated {
+                        path: path.to_path_buf(),
+                        read: Some(points.len() as u64),
+                        declared,
+                    }
+                }
+                _ => las_err(source),
+            }
+        })?;
         if n == 0 {
             break;
         }
@@ -139,6 +236,41 @@ fn crs(header: &las::Header) -> Result<Option<String>, las::Error> {
     Ok(code.map(|c| format!("EPSG:{c}")))
 }
 
+/// How many whole point records an uncompressed file holds after its point data offset
+/// (up to its first EVLR); `None` for LAZ, whose records have no fixed size, or a header
+/// that does not read. Leaves `read` at its start.
+fn whole_records<R: Read + Seek>(read: &mut R) -> Option<u64> {
+    let counted = (|| {
+        let len = read.seek(SeekFrom::End(0)).ok()?;
+        read.seek(SeekFrom::Start(0)).ok()?;
+        let raw = las::raw::Header::read_from(&mut *read).ok()?;
+        let format = las::point::Format::new(raw.point_data_record_format).ok()?;
+        let record = u64::from(raw.point_data_record_length);
+        if format.is_compressed || record == 0 {
+            return None;
+        }
+        let end = raw.evlr.map_or(len, |e| e.start_of_first_evlr.min(len));
+        Some(end.saturating_sub(u64::from(raw.offset_to_point_data)) / record)
+    })();
+    let _ = read.seek(SeekFrom::Start(0));
+    counted
+}
+
+/// The point count the raw header declares (the 64-bit one of LAS 1.4 where set); `None`
+/// for a header that does not read. Leaves `read` at its start.
+fn declared_points<R: Read + Seek>(read: &mut R) -> Option<u64> {
+    let _ = read.seek(SeekFrom::Start(0));
+    let raw = las::raw::Header::read_from(&mut *read).ok();
+    let _ = read.seek(SeekFrom::Start(0));
+    let raw = raw?;
+    Some(
+        raw.large_file
+            .map(|l| l.number_of_point_records)
+            .filter(|&n| n > 0)
+            .unwrap_or(u64::from(raw.number_of_point_records)),
+    )
+}
+
 /// Bytes of an EVLR's header: reserved (2), user id (16), record id (2), length (8),
 /// description (32).
 const EVLR_HEADER: u64 = 60;
@@ -146,7 +278,7 @@ const EVLR_HEADER: u64 = 60;
 /// Checks the sizes the `las` and `laz` readers trust (see the module docs) and leaves
 /// `read` at its start. `Err` says what is impossible; a file this cannot read at all is
 /// left for the reader to report.
-pub fn preflight<R: Read + Seek>(read: &mut R) -> Result<(), String> {
+pub fn preflight<R: Read + Seek>(read: &mut R) -> Result<(), LasDamage> {
     let checked = check_sizes(read);
     // Where the reader starts whatever was found; a failed seek shows up there too.
     let _ = read.seek(SeekFrom::Start(0));
@@ -157,7 +289,7 @@ pub fn preflight<R: Read + Seek>(read: &mut R) -> Result<(), String> {
 }
 
 /// [`preflight`]'s checks; the outer `Err` is an I/O failure, left to the reader.
-fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), String>> {
+fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), LasDamage>> {
     let len = read.seek(SeekFrom::End(0))?;
     read.seek(SeekFrom::Start(0))?;
     let Ok(raw) = las::raw::Header::read_from(&mut *read) else {
@@ -173,9 +305,7 @@ fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), Strin
             .checked_mul(record)
             .and_then(|b| b.checked_add(u64::from(raw.offset_to_point_data)));
         if end.is_none() {
-            return Ok(Err(format!(
-                "{n} points of {record} bytes do not fit in a 64-bit file size"
-            )));
+            return Ok(Err(LasDamage::PointsOverflow { points: n, record }));
         }
     }
     if let Some(evlr) = raw.evlr
@@ -185,10 +315,10 @@ fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), Strin
         read.seek(SeekFrom::Start(evlr.start_of_first_evlr + 20))?;
         let size = read_u64(read)?;
         if size > len - body {
-            return Ok(Err(format!(
-                "the first EVLR claims {size} bytes, the file has {} after its header",
-                len - body
-            )));
+            return Ok(Err(LasDamage::Evlr {
+                claimed: size,
+                left: len - body,
+            }));
         }
     }
     let compressed = las::point::Format::new(raw.point_data_record_format)
@@ -214,9 +344,7 @@ fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), Strin
             let chunks = u64::from(u32::from_le_bytes(b));
             // Each chunk holds at least one byte of compressed points.
             if chunks > len {
-                return Ok(Err(format!(
-                    "the LAZ chunk table claims {chunks} chunks in {len} bytes"
-                )));
+                return Ok(Err(LasDamage::Chunks { chunks, len }));
             }
         }
     }
@@ -234,7 +362,7 @@ fn check_laszip_vlr<R: Read + Seek>(
     read: &mut R,
     raw: &las::raw::Header,
     len: u64,
-) -> std::io::Result<Option<String>> {
+) -> std::io::Result<Option<LasDamage>> {
     let mut at = u64::from(raw.header_size);
     for _ in 0..raw.number_of_variable_length_records {
         if at + VLR_HEADER > len {
@@ -248,18 +376,14 @@ fn check_laszip_vlr<R: Read + Seek>(
         let size = u64::from(u16::from_le_bytes([head[20], head[21]]));
         if user.starts_with(b"laszip encoded") && record == 22204 {
             if size < 34 {
-                return Ok(Some(format!(
-                    "the LASzip VLR has {size} bytes, fewer than 34"
-                )));
+                return Ok(Some(LasDamage::LaszipVlrSize { size }));
             }
             read.seek(SeekFrom::Start(at + VLR_HEADER + 32))?;
             let mut n = [0u8; 2];
             read.read_exact(&mut n)?;
             let items = u64::from(u16::from_le_bytes(n));
             if items == 0 || 34 + 6 * items > size {
-                return Ok(Some(format!(
-                    "the LASzip VLR lists {items} items in {size} bytes"
-                )));
+                return Ok(Some(LasDamage::LaszipItems { items, size }));
             }
             // Each item: type, size, version (u16 each); the sizes add up to the record.
             let mut bytes = 0u64;
@@ -270,9 +394,10 @@ fn check_laszip_vlr<R: Read + Seek>(
             }
             let record = u64::from(raw.point_data_record_length);
             if bytes != record {
-                return Ok(Some(format!(
-                    "the LASzip items hold {bytes} bytes per point, the header says {record}"
-                )));
+                return Ok(Some(LasDamage::LaszipRecord {
+                    items: bytes,
+                    record,
+                }));
             }
             return Ok(None);
         }

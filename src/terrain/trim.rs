@@ -366,9 +366,9 @@ fn canonical(mut ring: Ring) -> Ring {
     ring
 }
 
-/// The quantile `q` over the vertices of the shortest incident edge, the
-/// nearest-neighbour distance: the sorted value at index `floor(q * (n - 1))`, so that
-/// it is always one of the distances and no interpolation depends on rounding.
+/// The percentile `q` ([`crate::numeric::percentile`], nearest rank: always one of the
+/// distances) over the vertices of the shortest incident edge, the nearest-neighbour
+/// distance.
 fn nearest_quantile(tri: &DelaunayTriangulation<Point2<f64>>, q: f64) -> f64 {
     let mut d: Vec<f64> = tri
         .vertices()
@@ -382,8 +382,7 @@ fn nearest_quantile(tri: &DelaunayTriangulation<Point2<f64>>, q: f64) -> f64 {
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
-    d.sort_by(f64::total_cmp);
-    d[(q * (d.len() - 1) as f64) as usize]
+    crate::numeric::percentile_of(&mut d, q).unwrap_or(f64::INFINITY)
 }
 
 /// The kept region's boundary as rings of local vertices, walked with the region on

@@ -36,6 +36,9 @@ pub fn read_xyz(path: &Path) -> Result<PointCloud, CloudError> {
 pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, CloudError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let mut points: Vec<[f64; 3]> = Vec::new();
+    // The line after the last newline: where a file cut short ends.
+    let unfinished = bytes.iter().filter(|&&b| b == b'\n').count() + 1;
+    let unfinished = (!bytes.ends_with(b"\n")).then_some(unfinished);
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line = i + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
@@ -57,11 +60,22 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<PointCloud, CloudError> {
             // A header line: nothing numeric has been read yet.
             continue;
         }
-        let syntax = || CloudError::Syntax {
-            path: path.to_path_buf(),
-            line,
-            expected: EXPECTED,
-            found: content.chars().take(QUOTE_CHARS).collect(),
+        let syntax = || {
+            let found = content.chars().take(QUOTE_CHARS).collect();
+            if unfinished == Some(line) {
+                CloudError::CutShort {
+                    path: path.to_path_buf(),
+                    line,
+                    found,
+                }
+            } else {
+                CloudError::Syntax {
+                    path: path.to_path_buf(),
+                    line,
+                    expected: EXPECTED,
+                    found,
+                }
+            }
         };
         if n < 3 {
             return Err(syntax());

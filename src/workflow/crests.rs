@@ -148,8 +148,7 @@ fn median_nearest(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
                 .sqrt()
         })
         .collect();
-    d.sort_by(f64::total_cmp);
-    Some(d[d.len() / 2])
+    crate::numeric::percentile_of(&mut d, 0.5)
 }
 
 #[cfg(test)]

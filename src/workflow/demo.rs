@@ -23,7 +23,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::{PipelineOptions, Summary, WorkflowError, write_atomically};
+use super::{Summary, WorkflowError, WorkflowOptions, write_atomically};
 use crate::field::Field;
 use crate::scene::Scene;
 use crate::terrain::synth::{
@@ -46,7 +46,7 @@ pub const TOLERANCE: f64 = 0.1;
 pub enum DemoError {
     /// The embedded spec does not parse (a build with a broken spec).
     #[error("the embedded survey spec: {0}")]
-    Spec(String),
+    Spec(#[source] serde_json::Error),
     /// The survey could not be made or written.
     #[error(transparent)]
     Synth(#[from] crate::terrain::synth::SynthError),
@@ -62,9 +62,39 @@ pub enum DemoError {
     /// A comparison image could not be written.
     #[error(transparent)]
     Image(#[from] crate::compare::CompareError),
-    /// A displacement or truth field could not be read.
-    #[error("{0}")]
-    Field(String),
+    /// The true displacement field could not be built.
+    #[error("the true displacement {}-{}: {source}", .interval.0, .interval.1)]
+    Truth {
+        /// The interval, 1-based epochs.
+        interval: (usize, usize),
+        /// Why.
+        source: crate::field::FieldError,
+    },
+    /// A displacement field could not be read.
+    #[error(transparent)]
+    Field(#[from] crate::field::exr::ExrFieldError),
+    /// A displacement field lacks a channel the comparison reads.
+    #[error("{}: no channel `{channel}`", path.display())]
+    NoChannel {
+        /// The field.
+        path: std::path::PathBuf,
+        /// The channel.
+        channel: &'static str,
+    },
+    /// A correlation stage's record lacks its field's rectangle.
+    #[error("the record of {stage} has no `rect_world`")]
+    NoRect {
+        /// The stage.
+        stage: String,
+    },
+    /// A folder could not be made.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The folder.
+        path: std::path::PathBuf,
+        /// The file system's error.
+        source: std::io::Error,
+    },
 }
 
 /// The displacement of one interval against the truth.
@@ -129,7 +159,7 @@ pub struct DemoOutcome {
 
 /// The embedded spec.
 pub fn spec() -> Result<SynthSpec, DemoError> {
-    serde_json::from_str(SPEC).map_err(|e| DemoError::Spec(e.to_string()))
+    serde_json::from_str(SPEC).map_err(DemoError::Spec)
 }
 
 /// Runs the demo into `out`; `log` gets a line per step.
@@ -151,7 +181,7 @@ pub fn run(out: &Path, log: &mut dyn FnMut(&str)) -> Result<DemoOutcome, DemoErr
         .filter(|p| p.extension().is_some_and(|e| e == "laz"))
         .cloned()
         .collect();
-    let mut opts = PipelineOptions::new(surveys, RESOLUTION, out.join("pipeline"));
+    let mut opts = WorkflowOptions::new(surveys, RESOLUTION, out.join("pipeline"));
     opts.against_first = true;
     opts.tolerance = TOLERANCE;
     let summary = super::run(&opts, log)?;
@@ -192,7 +222,7 @@ pub fn run(out: &Path, log: &mut dyn FnMut(&str)) -> Result<DemoOutcome, DemoErr
     Ok(outcome)
 }
 
-fn scene_names(opts: &PipelineOptions) -> Vec<String> {
+fn scene_names(opts: &WorkflowOptions) -> Vec<String> {
     let mut names: Vec<String> = (1..=opts.surveys.len())
         .map(|k| format!("surface-{k}"))
         .collect();
@@ -207,28 +237,31 @@ fn scene_names(opts: &PipelineOptions) -> Vec<String> {
 /// The displacement of `(k, l)` against the truth at its nodes.
 fn against_truth(
     survey: &Survey,
-    opts: &PipelineOptions,
+    opts: &WorkflowOptions,
     summary: &Summary,
     k: usize,
     l: usize,
 ) -> Result<TruthError, DemoError> {
-    let field_err = |e: String| DemoError::Field(e);
     let truth: Field = displacement_field(&survey.truth, k - 1, l - 1, survey.spec.truth_cell)
-        .map_err(|e| field_err(e.to_string()))?;
+        .map_err(|source| DemoError::Truth {
+            interval: (k, l),
+            source,
+        })?;
     let path = opts.out.join(format!("disp-{k}-{l}.exr"));
-    let ch = crate::field::exr::read(&path).map_err(|e| field_err(e.to_string()))?;
-    let get = |n: &str| {
-        ch.channels
-            .iter()
-            .find(|(c, _)| c == n)
-            .map(|(_, v)| v)
-            .ok_or_else(|| field_err(format!("{}: no channel {n}", path.display())))
+    let ch = crate::field::exr::read(&path)?;
+    let get = |n: &'static str| {
+        ch.channel(n).ok_or_else(|| DemoError::NoChannel {
+            path: path.clone(),
+            channel: n,
+        })
     };
     let (east, north) = (get("east")?, get("north")?);
     let rect: [f64; 4] = summary
         .record(&format!("correlate-{k}-{l}"))
         .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok())
-        .ok_or_else(|| field_err(format!("correlate-{k}-{l}: no rect_world")))?;
+        .ok_or_else(|| DemoError::NoRect {
+            stage: format!("correlate-{k}-{l}"),
+        })?;
     let [ox, oy] = survey.spec.origin;
     let (w, h) = (ch.width, ch.height);
     let (mut n_truth, mut n_valid, mut beyond) = (0usize, 0usize, 0usize);
@@ -274,7 +307,7 @@ fn against_truth(
         rms_along_m: (sq_along / nv).sqrt(),
         bias_m: [be / nv, bn / nv],
         beyond_1px: beyond as f64 / nv,
-        truth_median_m: lengths.get(lengths.len() / 2).copied().unwrap_or(f64::NAN),
+        truth_median_m: crate::numeric::percentile(&lengths, 0.5).unwrap_or(f64::NAN),
     })
 }
 
@@ -311,8 +344,10 @@ fn both_paths(
     let started = Instant::now();
     let scene = Scene::load(&dir.join(format!("{name}.toml")))?;
     let outcome = crate::check::run(ctx, &scene, true)?;
-    std::fs::create_dir_all(gpu_dir)
-        .map_err(|e| DemoError::Field(format!("{}: {e}", gpu_dir.display())))?;
+    std::fs::create_dir_all(gpu_dir).map_err(|source| DemoError::Io {
+        path: gpu_dir.to_path_buf(),
+        source,
+    })?;
     outcome.comparison.write_images(
         &gpu_dir.join(format!("{name}.gpu.png")),
         &outcome.cpu,
@@ -347,7 +382,7 @@ fn both_paths(
 
 fn report(
     spec: &SynthSpec,
-    opts: &PipelineOptions,
+    opts: &WorkflowOptions,
     o: &DemoOutcome,
     synth_s: f64,
     total_s: f64,

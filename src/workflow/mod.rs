@@ -41,7 +41,7 @@ use cache::{Record, Stages};
 
 /// What a pipeline run is asked to do.
 #[derive(Clone, Debug)]
-pub struct PipelineOptions {
+pub struct WorkflowOptions {
     /// The surveys, epoch 1 first (XYZ or LAS/LAZ).
     pub surveys: Vec<PathBuf>,
     /// The DEMs' cell size, in the surveys' units (metres).
@@ -56,11 +56,11 @@ pub struct PipelineOptions {
     pub correlate: stages::CorrelateSettings,
 }
 
-impl PipelineOptions {
+impl WorkflowOptions {
     /// The defaults for `surveys` into `out` at `resolution`.
     #[must_use]
-    pub fn new(surveys: Vec<PathBuf>, resolution: f64, out: PathBuf) -> PipelineOptions {
-        PipelineOptions {
+    pub fn new(surveys: Vec<PathBuf>, resolution: f64, out: PathBuf) -> WorkflowOptions {
+        WorkflowOptions {
             surveys,
             resolution,
             tolerance: crate::terrain::fit::FitOptions::default().tolerance,
@@ -161,12 +161,12 @@ pub enum WorkflowError {
     #[error(transparent)]
     Dem(#[from] crate::field::DemError),
     /// Two DEMs could not be correlated.
-    #[error("{}: {what}", path.display())]
+    #[error("{}: {source}", path.display())]
     Correlate {
         /// The epoch-1 DEM of the pair.
         path: PathBuf,
         /// Why.
-        what: String,
+        source: crate::correlate::CorrelateError,
     },
     /// A correlation stage's record lacks the field's rectangle.
     #[error("{}: the record of {stage} has no `rect_world`; delete the file to run every stage again", path.display())]
@@ -236,7 +236,7 @@ impl Summary {
 
 /// Checks the options before anything is written: at least two surveys, each readable,
 /// and a positive resolution and tolerance.
-pub fn validate(opts: &PipelineOptions) -> Result<(), WorkflowError> {
+pub fn validate(opts: &WorkflowOptions) -> Result<(), WorkflowError> {
     if opts.surveys.len() < 2 {
         return Err(WorkflowError::TooFewSurveys(opts.surveys.len()));
     }
@@ -261,7 +261,7 @@ pub fn validate(opts: &PipelineOptions) -> Result<(), WorkflowError> {
 }
 
 /// Runs the pipeline (see the module docs); `log` gets one line per stage as it ends.
-pub fn run(opts: &PipelineOptions, log: &mut dyn FnMut(&str)) -> Result<Summary, WorkflowError> {
+pub fn run(opts: &WorkflowOptions, log: &mut dyn FnMut(&str)) -> Result<Summary, WorkflowError> {
     validate(opts)?;
     std::fs::create_dir_all(&opts.out).map_err(|source| WorkflowError::Io {
         path: opts.out.clone(),
@@ -437,18 +437,8 @@ impl Runner<'_> {
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), WorkflowError> {
-    let name = path
-        .file_name()
-        .map_or("output".into(), |n| n.to_string_lossy());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|source| {
-            // Best effort: the error that matters is the one reported.
-            let _ = std::fs::remove_file(&tmp);
-            WorkflowError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        })
+    crate::atomic_file::write(path, bytes).map_err(|source| WorkflowError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

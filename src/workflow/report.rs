@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::cache::{Record, Stages};
-use super::{PipelineOptions, WorkflowError, write_atomically};
+use super::{WorkflowError, WorkflowOptions, write_atomically};
 
 /// The report's file name.
 pub const FILE: &str = "report.md";
@@ -50,7 +50,7 @@ fn suffix<'a>(r: &'a Record, prefix: &str) -> &'a str {
 
 /// The report's text.
 #[must_use]
-pub fn render(opts: &PipelineOptions, stages: &Stages) -> String {
+pub fn render(opts: &WorkflowOptions, stages: &Stages) -> String {
     let mut s = String::from("# Pipeline report\n\n");
     let _ = writeln!(s, "dunetess {}.\n", stages.version);
     s.push_str("| epoch | survey |\n| ---: | --- |\n");
@@ -193,7 +193,7 @@ pub fn render(opts: &PipelineOptions, stages: &Stages) -> String {
 /// Writes `report.md` into `dir`; returns its path.
 pub fn write(
     dir: &Path,
-    opts: &PipelineOptions,
+    opts: &WorkflowOptions,
     stages: &Stages,
 ) -> Result<PathBuf, WorkflowError> {
     let path = dir.join(FILE);

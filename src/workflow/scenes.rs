@@ -135,14 +135,7 @@ pub fn standing_field(
 
 /// The median length of the finite `(east, north)` vectors, metres (1 if none).
 fn median_length(channels: &FieldChannels) -> f64 {
-    let get = |n: &str| {
-        channels
-            .channels
-            .iter()
-            .find(|(c, _)| c == n)
-            .map(|(_, v)| v)
-    };
-    let (Some(e), Some(n)) = (get("east"), get("north")) else {
+    let (Some(e), Some(n)) = (channels.channel("east"), channels.channel("north")) else {
         return 1.0;
     };
     let mut len: Vec<f64> = e
@@ -154,8 +147,9 @@ fn median_length(channels: &FieldChannels) -> f64 {
     if len.is_empty() {
         return 1.0;
     }
-    len.sort_by(f64::total_cmp);
-    len[len.len() / 2].max(1e-3)
+    crate::numeric::percentile_of(&mut len, 0.5)
+        .unwrap_or(1.0)
+        .max(1e-3)
 }
 
 /// The `glyphs-K-L` scene over `dem` (epoch K's), the field (`glyphs-K-L.exr`, from

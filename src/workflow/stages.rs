@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
-use super::{PipelineOptions, Runner, WorkflowError, crests, scenes};
+use super::{Runner, WorkflowError, WorkflowOptions, crests, scenes};
 use crate::correlate::{CorrelateOptions, correlate};
 use crate::field::Dem;
 use crate::layers;
@@ -67,7 +67,7 @@ fn lr_of(path: &PathBuf) -> Result<(crate::lr::LrSurface, crate::terrain::Georef
 }
 
 /// Every stage of `opts` on `runner`'s folder, in order.
-pub fn run_all(opts: &PipelineOptions, runner: &mut Runner) -> Result<(), WorkflowError> {
+pub fn run_all(opts: &WorkflowOptions, runner: &mut Runner) -> Result<(), WorkflowError> {
     let n = opts.surveys.len();
     for (i, survey) in opts.surveys.iter().enumerate() {
         let k = i + 1;
@@ -89,7 +89,7 @@ pub fn run_all(opts: &PipelineOptions, runner: &mut Runner) -> Result<(), Workfl
 }
 
 fn fit_stage(
-    opts: &PipelineOptions,
+    opts: &WorkflowOptions,
     runner: &mut Runner,
     k: usize,
     survey: &Path,
@@ -169,7 +169,7 @@ fn trim_stage(runner: &mut Runner, k: usize, survey: &Path) -> Result<(), Workfl
     Ok(())
 }
 
-fn grid_stage(opts: &PipelineOptions, runner: &mut Runner, k: usize) -> Result<(), WorkflowError> {
+fn grid_stage(opts: &WorkflowOptions, runner: &mut Runner, k: usize) -> Result<(), WorkflowError> {
     let (lr, extent) = (
         runner.path(&format!("fit-{k}.lr")),
         runner.path(&format!("extent-{k}.geojson")),
@@ -205,7 +205,7 @@ fn grid_stage(opts: &PipelineOptions, runner: &mut Runner, k: usize) -> Result<(
 }
 
 fn correlate_stage(
-    opts: &PipelineOptions,
+    opts: &WorkflowOptions,
     runner: &mut Runner,
     k: usize,
     l: usize,
@@ -224,10 +224,10 @@ fn correlate_stage(
         &outputs,
         |out| {
             let (da, db) = (Dem::read(&a)?, Dem::read(&b)?);
-            let disp = correlate(&da, &db, &opts.correlate, |_| {}).map_err(|e| {
+            let disp = correlate(&da, &db, &opts.correlate, |_| {}).map_err(|source| {
                 WorkflowError::Correlate {
                     path: a.clone(),
-                    what: e.to_string(),
+                    source,
                 }
             })?;
             disp.write_exr(&out.path(&exr))?;
@@ -253,7 +253,7 @@ fn correlate_stage(
 }
 
 fn surface_stage(
-    opts: &PipelineOptions,
+    opts: &WorkflowOptions,
     runner: &mut Runner,
     k: usize,
 ) -> Result<(), WorkflowError> {

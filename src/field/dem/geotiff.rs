@@ -21,7 +21,7 @@ use tiff::tags::Tag;
 
 use super::{
     Dem, DemError, GDAL_NODATA, GEO_ASCII, GEO_KEYS, GeoTransform, KEY_CITATION,
-    KEY_GEOGRAPHIC_TYPE, KEY_PROJECTED_TYPE, KEY_RASTER_TYPE, PIXEL_SCALE, TIEPOINT, temp_path,
+    KEY_GEOGRAPHIC_TYPE, KEY_PROJECTED_TYPE, KEY_RASTER_TYPE, PIXEL_SCALE, TIEPOINT,
 };
 
 /// GTModelTypeGeoKey and its values (GeoTIFF 1.0, section 6.3.1.1).
@@ -76,9 +76,7 @@ impl Dem {
     /// file under the name asked for.
     pub fn write_geotiff(&self, path: impl AsRef<Path>) -> Result<(), DemError> {
         let path = path.as_ref();
-        let tmp = temp_path(path);
-        let result = self.write_geotiff_to(&tmp, path);
-        super::finish_temp(result, &tmp, path)
+        super::write_atomically(path, |tmp| self.write_geotiff_to(tmp, path))
     }
 
     fn write_geotiff_to(&self, tmp: &Path, path: &Path) -> Result<(), DemError> {

@@ -19,7 +19,7 @@ use exr::prelude::{
     AnyChannel, AnyChannels, FlatSamples, Image, WritableImage, read_first_flat_layer_from_file,
 };
 
-use super::{Dem, DemError, GeoTransform, GridError, MAX_CELLS, temp_path};
+use super::{Dem, DemError, GeoTransform, GridError, MAX_CELLS};
 
 /// The height channel's name.
 pub(super) const CHANNEL: &str = "height";
@@ -57,17 +57,17 @@ impl Dem {
             })?;
             other.insert(Text::new_or_panic(CRS), AttributeValue::Text(text));
         }
-        let tmp = temp_path(path);
         // One thread, so that equal DEMs are equal files (see field::exr).
-        let result = image
-            .write()
-            .non_parallel()
-            .to_file(&tmp)
-            .map_err(|source| DemError::ExrWrite {
-                path: path.into(),
-                source,
-            });
-        super::finish_temp(result, &tmp, path)
+        super::write_atomically(path, |tmp| {
+            image
+                .write()
+                .non_parallel()
+                .to_file(tmp)
+                .map_err(|source| DemError::ExrWrite {
+                    path: path.into(),
+                    source,
+                })
+        })
     }
 
     /// Reads a DEM written by [`Dem::write_exr`] (or any EXR with one height channel

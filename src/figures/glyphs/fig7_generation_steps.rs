@@ -15,14 +15,14 @@ use crate::figures::draw::INK;
 use crate::glyph::evaluate::{bilinear, surface};
 use crate::glyph::geometry::{CUBE, PATCHES_PER_GLYPH, VERTICES_PER_GLYPH, is_cap, is_head};
 use crate::glyph::program::LAYOUT;
-use crate::glyph::transform::{mat_vec, mat3_vec, rotate, to_world};
-use crate::glyph::{
-    GlyphInstance, GlyphPatch, GlyphUniforms, GlyphVertex, control, shading, vertex,
-};
+use crate::glyph::transform::{rotate, to_world};
+use crate::glyph::{GlyphInstance, GlyphPatch, GlyphUniforms, GlyphVertex, control, vertex};
 use crate::pipeline::{
     Fragment, FragmentOut, MAX_VARYINGS, PatchControl, Program, TessLayout, Varyings,
 };
 use crate::raster::Line;
+use crate::stage_math::phong;
+use crate::stage_math::transform::{mat_vec, mat3_vec};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Step {
@@ -144,7 +144,7 @@ impl Program for StepProgram {
         // Both facings lit: the open cubes show their insides.
         let nl = n.dot(-e).abs();
         let base = if head > 0.5 { HEAD_GREEN } else { TAIL_RED };
-        let light = shading::AMBIENT + shading::DIFFUSE * nl;
+        let light = phong::AMBIENT + phong::DIFFUSE * nl;
         let c = base.map(|b| (b * light).clamp(0.0, 1.0));
         Some(FragmentOut {
             color: [c[0], c[1], c[2], 1.0],

@@ -11,9 +11,10 @@ use crate::figures::CanvasSize;
 use crate::figures::draw::{ACCENT, Canvas, GREY, INK, Px, Rgba, WIRE};
 use crate::glyph::evaluate::{CONE_NORMAL, bilinear};
 use crate::glyph::geometry::{PATCHES_PER_GLYPH, is_cap, is_head};
-use crate::glyph::transform::{mat3_vec, rotate};
+use crate::glyph::transform::rotate;
 use crate::glyph::{GlyphInstance, GlyphPatch, GlyphVertex};
 use crate::pipeline::{Fragment, FragmentOut, PatchControl, Program, TessLayout, Varyings};
+use crate::stage_math::transform::mat3_vec;
 
 /// by 1.25/sqrt(1.25).
 pub const PAPER_CONE_Y: f32 = 0.447_213_6;

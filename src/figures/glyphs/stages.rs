@@ -13,9 +13,9 @@ use glam::{Vec3, Vec4};
 use crate::glyph::evaluate::evaluate;
 use crate::glyph::geometry::{CUBE, PATCHES_PER_GLYPH};
 use crate::glyph::program::LAYOUT;
-use crate::glyph::transform::mat_vec;
 use crate::glyph::{GlyphInstance, GlyphPatch, GlyphUniforms, GlyphVertex, control, vertex};
 use crate::pipeline::PatchControl;
+use crate::stage_math::transform::mat_vec;
 use crate::tess::{self, Mode, TessParams, Tessellation};
 
 /// Window position (x, y in pixels, y up; z the window depth) of a clip-space point,

@@ -31,7 +31,7 @@ pub struct ScreenError {
     pub pixels: usize,
     /// The largest error, pixels.
     pub max_px: f64,
-    /// The 99th percentile (the error of the pixel at 99% of the sorted list), pixels.
+    /// The 99th percentile (nearest rank, [`crate::numeric::percentile`]), pixels.
     pub p99_px: f64,
 }
 
@@ -89,7 +89,7 @@ pub fn screen_errors(
 pub fn summarize(mut errors: Vec<f64>) -> Option<ScreenError> {
     errors.sort_by(f64::total_cmp);
     let max_px = *errors.last()?;
-    let p99_px = errors[((errors.len() as f64 * 0.99) as usize).min(errors.len() - 1)];
+    let p99_px = crate::numeric::percentile(&errors, 0.99)?;
     Some(ScreenError {
         pixels: errors.len(),
         max_px,

@@ -44,18 +44,6 @@ layout(std430, binding = 0) writeonly buffer Levels { float levels[]; };
 
 const float MAX_LEVEL = 64.0;
 
-int outside_mask(vec4 c)
-{
-    int m = 0;
-    if (c.x < -c.w) m |= 1;
-    if (c.x > c.w) m |= 2;
-    if (c.y < -c.w) m |= 4;
-    if (c.y > c.w) m |= 8;
-    if (c.z < -c.w) m |= 16;
-    if (c.z > c.w) m |= 32;
-    return m;
-}
-
 // The screen diameter in pixels of the sphere on the segment a-b; false where its centre
 // is on or behind the eye plane.
 bool screen_px(vec3 a, vec3 b, out float px)
@@ -142,7 +130,7 @@ void main()
         if (screen_px(tail, tip, px) && px < u_point_below) {
             precise float r = max(px * 0.4, 1.0);
             precise vec3 mid = (tail + tip) * 0.5;
-            if (part != 0 || outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(mid, 1.0)))) != 0) {
+            if (part != 0 || outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(mid, 1.0)))) != 0u) {
                 emit(vec4(0.0), vec2(0.0));
                 return;
             }
@@ -153,7 +141,7 @@ void main()
     }
 
     bool culled = !head && !(len > 0.0);
-    int inside = 63;
+    uint inside = 63u;
     vec3 e[4];
     for (int k = 0; k < 4; k++) {
         vec3 p = v_local[k];
@@ -162,7 +150,7 @@ void main()
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(w, 1.0))));
         inside &= outside_mask(mat_vec(u_proj, mat_vec(u_view, vec4(e[k], 1.0))));
     }
-    if (culled || inside != 0) {
+    if (culled || inside != 0u) {
         emit(vec4(0.0), vec2(0.0));
         return;
     }

@@ -2,7 +2,7 @@
 // Surface overlay lines, tessellation evaluation stage: the twin of evaluate() in
 // src/surface/overlay/stages.rs. The segment's end at u = 0 or u = 1, selected rather
 // than interpolated so that it keeps its bits, through the view and the depth-biased
-// projection. The loader splices glyph_transform.glsl in after the #version line.
+// projection. The loader splices transform.glsl in after the #version line.
 
 layout(isolines, equal_spacing) in;
 

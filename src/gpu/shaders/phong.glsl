@@ -1,5 +1,5 @@
 // The head-light Phong term every program shades with: the twin of
-// `crate::glyph::shading::phong` (src/glyph/shading.rs), spliced after the #version line
+// `crate::stage_math::phong::phong` (src/stage_math/phong.rs), spliced after the #version line
 // of the fragment stages that use it (glyph.frag, surface.frag).
 //
 // The light sits at the eye, so R.V = 2 (N.L)^2 - 1 and the power 16 is four squarings:

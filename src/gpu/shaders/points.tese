@@ -18,16 +18,7 @@ in float c_index[];
 flat out float e_color_t;
 flat out float e_index;
 
-// m * v as ((c0 * v.x + c1 * v.y) + c2 * v.z) + c3 * v.w, spelled out so that the
-// order is the Rust twin's and nothing is fused.
-vec4 mat_vec(mat4 m, vec4 v)
-{
-    precise vec4 r = m[0] * v.x;
-    r = r + m[1] * v.y;
-    r = r + m[2] * v.z;
-    r = r + m[3] * v.w;
-    return r;
-}
+// mat_vec: transform.glsl, spliced after the #version line.
 
 void main()
 {

@@ -3,7 +3,7 @@
 // src/surface/program.rs. The patch is culled by the box of its control points; its
 // outer levels are read from the edge buffer the edge pass wrote (one entry per grid
 // edge, shared with the neighbour), its inner levels come from its own bound and are at
-// least its parallel edges' levels. The loader splices glyph_transform.glsl and
+// least its parallel edges' levels. The loader splices transform.glsl, clip.glsl and
 // surface_bound.glsl in after the #version line.
 
 layout(vertices = 4) out;

@@ -3,7 +3,7 @@
 // vertex's parameter between the patch's corners, the element holding it (a binary
 // search per direction over the distinct knots, then the cell table), the Bernstein
 // basis by the triangular scheme, the surface's position and normal from the element's
-// Bezier coefficients, projected. The loader splices glyph_transform.glsl in after the
+// Bezier coefficients, projected. The loader splices transform.glsl in after the
 // #version line.
 //
 // Same f32 arithmetic in the same order as the Rust twin, every intermediate `precise`

@@ -1,7 +1,8 @@
 // The level-of-detail criterion of the LR surface program: the twin of
 // src/surface/bound.rs (see there for why it is a bound), written once and spliced
 // after the #version line of the edge pass (surface_edges.comp) and the control stage
-// (surface.tesc), after glyph_transform.glsl, whose mat_vec it uses.
+// (surface.tesc), after transform.glsl and clip.glsl, whose mat_vec and outside_mask it
+// uses.
 //
 // Same f32 arithmetic in the same order as the Rust twin, every intermediate `precise`
 // so that nothing is contracted into an fma (the Rust side never fuses). Division and
@@ -77,19 +78,6 @@ float level(float n)
     return l;
 }
 
-// Bits of the clip planes c lies outside of.
-uint outside(vec4 c)
-{
-    uint m = 0u;
-    if (c.x < -c.w) m |= 1u;
-    if (c.x > c.w) m |= 2u;
-    if (c.y < -c.w) m |= 4u;
-    if (c.y > c.w) m |= 8u;
-    if (c.z < -c.w) m |= 16u;
-    if (c.z > c.w) m |= 32u;
-    return m;
-}
-
 // Whether the box lo-hi lies wholly outside one clip plane.
 bool box_culled(vec3 lo, vec3 hi)
 {
@@ -99,7 +87,7 @@ bool box_culled(vec3 lo, vec3 hi)
         float y = (k & 2u) == 0u ? lo.y : hi.y;
         float z = (k & 4u) == 0u ? lo.z : hi.z;
         precise vec4 c = mat_vec(u_view_proj, vec4(x, y, z, 1.0));
-        all_out &= outside(c);
+        all_out &= outside_mask(c);
     }
     return all_out != 0u;
 }

@@ -15,10 +15,10 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use crate::glyph::transform::mat_vec;
 use crate::pipeline::{
     Fragment, FragmentOut, MAX_VARYINGS, PatchControl, Program, TessLayout, Varyings,
 };
+use crate::stage_math::transform::mat_vec;
 use crate::surface::program::{SURFACE_IDS, SurfaceProgram, SurfaceVertex};
 use crate::tess::{Domain, Order, Spacing};
 

@@ -57,7 +57,7 @@ pub struct PointVertex {
 }
 
 /// `m * v` in the order `mat_vec` in `points.tese` spells out: the glyphs' twin, shared.
-pub use crate::glyph::transform::mat_vec;
+pub use crate::stage_math::transform::mat_vec;
 
 /// `points.vert`'s `main` for the point `index` of the layer.
 #[must_use]

@@ -269,10 +269,9 @@ pub fn stats(errors: &[f64]) -> Option<ErrorStats> {
     let mut a: Vec<f64> = errors.iter().map(|e| e.abs()).collect();
     let rms = (a.iter().map(|e| e * e).sum::<f64>() / a.len() as f64).sqrt();
     a.sort_by(f64::total_cmp);
-    let k = ((0.95 * a.len() as f64).ceil() as usize).clamp(1, a.len()) - 1;
     Some(ErrorStats {
         rms,
-        p95: a[k],
+        p95: crate::numeric::percentile(&a, 0.95)?,
         max: a[a.len() - 1],
     })
 }

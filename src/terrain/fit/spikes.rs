@@ -144,7 +144,7 @@ fn robust_quadratic(
                 }
             }
         }
-        coef = solve6(a, b)?;
+        coef = crate::numeric::solve6(a, b)?;
         for (k, &p) in idx.iter().enumerate() {
             r[k] = residual(&coef, pts[p as usize], centre, cell);
         }
@@ -165,33 +165,6 @@ fn robust_quadratic(
         }
     }
     Some((coef, scale))
-}
-
-/// Gaussian elimination with partial pivoting; `None` for a (numerically) singular system.
-fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
-    let norm = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    for c in 0..6 {
-        let p = (c..6).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[p][c].abs() <= 1e-12 * norm {
-            return None;
-        }
-        a.swap(c, p);
-        b.swap(c, p);
-        let pivot = a[c];
-        for r in c + 1..6 {
-            let f = a[r][c] / pivot[c];
-            for (x, p) in a[r][c..].iter_mut().zip(&pivot[c..]) {
-                *x -= f * p;
-            }
-            b[r] -= f * b[c];
-        }
-    }
-    let mut x = [0.0; 6];
-    for c in (0..6).rev() {
-        let s: f64 = (c + 1..6).map(|k| a[c][k] * x[k]).sum();
-        x[c] = (b[c] - s) / a[c][c];
-    }
-    Some(x)
 }
 
 #[cfg(test)]

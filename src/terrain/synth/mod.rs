@@ -69,14 +69,28 @@ pub enum SynthError {
         /// The writer's error.
         source: las::Error,
     },
-    /// A displacement field could not be built or written.
-    #[error("{}: {what}", path.display())]
+    /// A true displacement field could not be built.
+    #[error("{}: {source}", path.display())]
     Field {
-        /// The file.
+        /// The file it was for.
         path: PathBuf,
-        /// What failed.
-        what: String,
+        /// Why.
+        source: crate::field::FieldError,
     },
+    /// A true displacement field could not be written.
+    #[error(transparent)]
+    FieldWrite(#[from] crate::field::exr::ExrFieldError),
+    /// A truth DEM could not be made.
+    #[error("{}: {source}", path.display())]
+    TruthGrid {
+        /// The file it was for.
+        path: PathBuf,
+        /// Why.
+        source: crate::field::GridError,
+    },
+    /// A truth DEM could not be written.
+    #[error(transparent)]
+    TruthWrite(#[from] crate::field::DemError),
 }
 
 /// What a random stream is for; each purpose, epoch and line has its own stream.

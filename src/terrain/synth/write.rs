@@ -94,7 +94,7 @@ struct Staged {
 
 impl Staged {
     fn temp(dir: &Path, name: &str) -> PathBuf {
-        dir.join(format!(".{name}.tmp"))
+        crate::atomic_file::temp_path(&dir.join(name))
     }
 
     fn commit(mut self) -> Result<Vec<PathBuf>, SynthError> {
@@ -164,12 +164,12 @@ pub fn write_survey(
     for a in 0..survey.epochs.len().saturating_sub(1) {
         let name = format!("displacement-{}-{}.exr", a + 1, a + 2);
         let path = dir.join(&name);
-        let field_err = |what: String| SynthError::Field {
-            path: path.clone(),
-            what,
-        };
-        let field = displacement_field(&survey.truth, a, a + 1, cell)
-            .map_err(|e| field_err(e.to_string()))?;
+        let field = displacement_field(&survey.truth, a, a + 1, cell).map_err(|source| {
+            SynthError::Field {
+                path: path.clone(),
+                source,
+            }
+        })?;
         // exr::write renames its own temporary file; it writes to a staging name here so
         // that the final name appears only with the others.
         let tmp = Staged::temp(dir, &name).with_extension("exr");
@@ -186,8 +186,7 @@ pub fn write_survey(
                 height: field.height(),
                 channels,
             },
-        )
-        .map_err(|e| field_err(e.to_string()))?;
+        )?;
         fields.push(json!({
             "from": a + 1,
             "to": a + 2,
@@ -206,11 +205,11 @@ pub fn write_survey(
         let tmp = Staged::temp(dir, &name).with_extension("tif");
         staged.files.push((tmp.clone(), path.clone()));
         truth_dem(survey, e)
-            .and_then(|dem| dem.write_geotiff(&tmp).map_err(|e| e.to_string()))
-            .map_err(|what| SynthError::Field {
+            .map_err(|source| SynthError::TruthGrid {
                 path: path.clone(),
-                what,
-            })?;
+                source,
+            })?
+            .write_geotiff(&tmp)?;
         truth_dems.push(json!({"epoch": e + 1, "file": name, "cell": cell}));
     }
     let truth = json!({
@@ -241,7 +240,7 @@ pub fn write_survey(
 
 /// The true heights of epoch `e` at the centres of `truth_cell` cells over the extent,
 /// georeferenced in the spec's CRS.
-fn truth_dem(survey: &Survey, e: usize) -> Result<Dem, String> {
+fn truth_dem(survey: &Survey, e: usize) -> Result<Dem, crate::field::GridError> {
     let spec = &survey.spec;
     let cell = spec.truth_cell;
     let w = (spec.extent[0] / cell).ceil().max(1.0) as usize;
@@ -261,7 +260,7 @@ fn truth_dem(survey: &Survey, e: usize) -> Result<Dem, String> {
         cell_width: cell,
         cell_height: cell,
     };
-    Dem::new(w, h, values, geo, Some(super::spec_crs(spec))).map_err(|e| e.to_string())
+    Dem::new(w, h, values, geo, Some(super::spec_crs(spec)))
 }
 
 /// The GeoTIFF key directory of a projected CRS with EPSG code `code`: model type
