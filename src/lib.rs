@@ -9,6 +9,7 @@ pub mod cli;
 pub mod color;
 pub mod compare;
 pub mod correlate;
+pub mod csv_rows;
 pub mod field;
 pub mod figures;
 pub mod glyph;

@@ -54,7 +54,7 @@ fn lod_rows_trade_triangles_for_error_monotonically() {
 fn committed_lod_csv_was_measured_on_this_code() {
     let path = docs().join(CSV_NAME);
     let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let rows = parse_csv(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let rows = parse_csv(&path, &text).unwrap_or_else(|e| panic!("{e}"));
     let committed: Vec<LodMeasurement> = rows.iter().map(|r| r.measured).collect();
     assert_eq!(
         committed,

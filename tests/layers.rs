@@ -16,6 +16,9 @@ const LAYERS: &[(&str, u8)] = &[
     ("color", 1),
     ("compare", 1),
     ("scene", 1),
+    // src/csv_rows.rs: the reader of the crate's CSV files; it imports nothing of the
+    // crate, so that terrain and figures alike read through it.
+    ("csv_rows", 1),
     ("pipeline", 2),
     ("terrain", 2),
     ("correlate", 2),

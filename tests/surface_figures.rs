@@ -7,13 +7,19 @@
 
 use std::path::Path;
 
+use dunetess::csv_rows::CsvError;
 use dunetess::figures::surface::accuracy;
 use dunetess::figures::surface::tradeoff::{
-    CSV_HEADER, SweepCsvError, SweepRow, TOLERANCES_PX, at_tolerance, parse_csv, to_csv,
+    CSV_HEADER, SweepRow, TOLERANCES_PX, at_tolerance, to_csv,
 };
 use dunetess::layers;
 use dunetess::render;
 use dunetess::scene::Scene;
+
+/// The sweep read as the file `surface-tradeoff.csv`.
+fn parse_csv(text: &str) -> Result<Vec<SweepRow>, CsvError> {
+    dunetess::figures::surface::tradeoff::parse_csv(Path::new("surface-tradeoff.csv"), text)
+}
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -88,37 +94,49 @@ fn the_sweep_csv_reads_back_as_written() {
 
 #[test]
 fn a_bad_sweep_csv_names_its_line() {
-    assert_eq!(parse_csv(""), Err(SweepCsvError::Empty));
+    assert!(matches!(parse_csv(""), Err(CsvError::Empty { .. })));
     assert!(matches!(
         parse_csv("tolerance,triangles\n"),
-        Err(SweepCsvError::Header { .. })
+        Err(CsvError::Header { line: 1, .. })
     ));
     let good = to_csv(&[row(1.0)]);
     let extra = format!("{good}1,2,3\n");
     assert!(matches!(
         parse_csv(&extra),
-        Err(SweepCsvError::Columns {
+        Err(CsvError::Columns {
             line: 3,
-            columns: 3,
+            found: 3,
             ..
         })
     ));
     let bad = good.replace(",1234,", ",many,");
-    assert!(matches!(
-        parse_csv(&bad),
-        Err(SweepCsvError::NotANumber {
-            line: 2,
-            column: "triangles",
-            ..
-        })
-    ));
+    let e = parse_csv(&bad).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CsvError::Cell {
+                line: 2,
+                column: "triangles",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        r#"surface-tradeoff.csv:2: column triangles: "many" is not a whole number"#
+    );
     let zero = format!(
         "{CSV_HEADER}\n{}",
         to_csv(&[row(0.0)]).lines().nth(1).unwrap()
     );
     assert!(matches!(
         parse_csv(&zero),
-        Err(SweepCsvError::Tolerance { line: 2, .. })
+        Err(CsvError::Cell {
+            line: 2,
+            column: "tolerance_px",
+            ..
+        })
     ));
 }
 

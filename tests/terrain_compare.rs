@@ -3,8 +3,9 @@
 //! the comparison's rows are a function of the input (all but the time), and its CSV
 //! reads back what was written, with errors naming the line and cell for anything else.
 
+use dunetess::csv_rows::CsvError;
 use dunetess::terrain::compare::{
-    self, CompareOptions, ErrorStats, Model, ModelRow, Survey, Tin, bin, parse_csv, to_csv,
+    self, CompareOptions, ErrorStats, Model, ModelRow, Survey, Tin, bin, to_csv,
 };
 use dunetess::terrain::synth::SynthSpec;
 use proptest::prelude::*;
@@ -25,6 +26,11 @@ fn scattered(n: usize, seed: u64) -> Vec<[f64; 3]> {
             [x, y, surface(x, y)]
         })
         .collect()
+}
+
+/// The comparison's CSV read as the file `terrain-models.csv`.
+fn parse_csv(text: &str) -> Result<Vec<ModelRow>, CsvError> {
+    compare::parse_csv(std::path::Path::new("terrain-models.csv"), text)
 }
 
 fn rms(tin: &Tin, pts: &[[f64; 3]]) -> f64 {
@@ -240,19 +246,26 @@ fn the_csv_reads_back() {
 fn csv_errors_name_the_line_and_cell() {
     let good = to_csv(&[row(Model::Lr, true)]);
     let e = parse_csv("survey,model\n").unwrap_err().to_string();
-    assert!(e.contains("line 1"), "{e}");
+    assert!(e.starts_with("terrain-models.csv:1: header"), "{e}");
     let bad = good.replace(",lr,", ",spline,");
     let e = parse_csv(&bad).unwrap_err().to_string();
-    assert!(
-        e.contains("line 2") && e.contains("model") && e.contains("spline"),
-        "{e}"
+    assert_eq!(
+        e,
+        r#"terrain-models.csv:2: column model: "spline" is not dem, tin or lr"#
     );
     let bad = good.replace(",1234,", ",-3,");
     let e = parse_csv(&bad).unwrap_err().to_string();
-    assert!(e.contains("dof"), "{e}");
+    assert!(e.starts_with("terrain-models.csv:2: column dof:"), "{e}");
+    // One error statistic left empty beside the other two.
+    let bad = good.replace(",0.123456,", ",,");
+    let e = parse_csv(&bad).unwrap_err().to_string();
+    assert!(
+        e.starts_with("terrain-models.csv:2: column rms: \"\""),
+        "{e}"
+    );
     let bad = format!("{good}x,y\n");
     let e = parse_csv(&bad).unwrap_err().to_string();
-    assert!(e.contains("line 3") && e.contains("columns"), "{e}");
+    assert_eq!(e, "terrain-models.csv:3: 2 columns, expected 15");
     assert!(parse_csv("").is_err());
 }
 

@@ -19,11 +19,7 @@ pub fn write_lod_tradeoff(dir: &Path, data: &Path) -> Result<Option<PathBuf>, Fi
     let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
         return Ok(None);
     };
-    let rows = parse_csv(&text).map_err(|source| FigureError::Csv {
-        path: path.clone(),
-        source,
-    })?;
-    write_lod_chart(dir, &rows).map(Some)
+    write_lod_chart(dir, &parse_csv(&path, &text)?).map(Some)
 }
 
 /// Draws `rows` as the chart `glyphs-lod-tradeoff.png` in `dir`: error, triangles per

@@ -6,11 +6,11 @@
 
 use std::path::{Path, PathBuf};
 
-use super::csv::{CsvError, parse};
 use super::draw::{ACCENT, GREY, INK, Rgba, WIRE};
 use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
 use super::loglog::{Axes, decades, frame};
 use super::{FigureError, write_png};
+use crate::csv_rows::{self, CsvError, Row, name, positive, share};
 
 /// The CSV's name in the data folder.
 pub const CSV_NAME: &str = "correlation-compare.csv";
@@ -19,8 +19,8 @@ pub const CHART_NAME: &str = "correlation-compare.png";
 /// The CSV's header line (without its newline).
 pub const CSV_HEADER: &str = "pair,method,rms_px,share_over_1px,valid_fraction,seconds";
 
-/// One method run on one pair of DEMs.
-#[derive(Clone, Debug, PartialEq)]
+/// One method run on one pair of DEMs: a row of the CSV.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
 pub struct CompareRow {
     /// The pair of DEMs.
     pub pair: String,
@@ -36,20 +36,24 @@ pub struct CompareRow {
     pub seconds: f64,
 }
 
-/// What is wrong with the comparison's CSV (the charts' shared error, lines 1-based).
+impl Row for CompareRow {
+    const HEADER: &'static str = CSV_HEADER;
+}
+
+/// What is wrong with the comparison's CSV: the CSV files' one error.
 pub type CompareCsvError = CsvError;
 
-/// Reads the comparison's CSV; the error names the line and the cell.
-pub fn parse_csv(text: &str) -> Result<Vec<CompareRow>, CompareCsvError> {
+/// Reads the comparison's CSV, the file `path`; the error names the file, line and cell.
+pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<CompareRow>, CompareCsvError> {
     // Both axes are logarithmic: a zero or negative value has no place on them.
-    parse(text, CSV_HEADER, |c| {
+    csv_rows::parse(path, text, |r: CompareRow| {
         Ok(CompareRow {
-            pair: c.name("pair")?,
-            method: c.name("method")?,
-            rms_px: c.number("rms_px", f64::MIN_POSITIVE)?,
-            share_over_1px: c.share("share_over_1px")?,
-            valid_fraction: c.share("valid_fraction")?,
-            seconds: c.number("seconds", f64::MIN_POSITIVE)?,
+            pair: name("pair", r.pair)?,
+            method: name("method", r.method)?,
+            rms_px: positive("rms_px", r.rms_px)?,
+            share_over_1px: share("share_over_1px", r.share_over_1px)?,
+            valid_fraction: share("valid_fraction", r.valid_fraction)?,
+            seconds: positive("seconds", r.seconds)?,
         })
     })
 }
@@ -130,6 +134,10 @@ pub fn write_chart(dir: &Path, rows: &[CompareRow]) -> Result<PathBuf, FigureErr
 mod tests {
     use super::*;
 
+    fn read(text: &str) -> Result<Vec<CompareRow>, CompareCsvError> {
+        parse_csv(Path::new(CSV_NAME), text)
+    }
+
     fn csv(rows: &[&str]) -> String {
         let mut s = format!("{CSV_HEADER}\n");
         for r in rows {
@@ -142,7 +150,7 @@ mod tests {
     #[test]
     fn committed_csv_parses_to_its_rows() {
         let text = include_str!("../../docs/correlation-compare.csv");
-        let rows = parse_csv(text).unwrap();
+        let rows = read(text).unwrap();
         assert_eq!(rows.len(), 6);
         assert_eq!(rows[0].pair, "dunes");
         assert_eq!(rows[0].method, "dunetess");
@@ -152,22 +160,26 @@ mod tests {
 
     #[test]
     fn bad_number_names_line_and_column() {
-        let e = parse_csv(&csv(&["dunes,a,0.1,0,1,2", "lidar,b,x,0,1,2"])).unwrap_err();
+        let e = read(&csv(&["dunes,a,0.1,0,1,2", "lidar,b,x,0,1,2"])).unwrap_err();
         assert_eq!(
             e,
             CompareCsvError::Cell {
+                path: CSV_NAME.into(),
                 line: 3,
                 column: "rms_px",
                 value: "x".into(),
-                expected: "a finite number above 0",
+                expected: "a number",
             }
         );
-        assert!(e.to_string().starts_with("line 3: rms_px"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            r#"correlation-compare.csv:3: column rms_px: "x" is not a number"#
+        );
     }
 
     #[test]
     fn zero_time_and_share_above_one_are_rejected() {
-        let e = parse_csv(&csv(&["dunes,a,0.1,0,1,0"])).unwrap_err();
+        let e = read(&csv(&["dunes,a,0.1,0,1,0"])).unwrap_err();
         assert!(matches!(
             e,
             CompareCsvError::Cell {
@@ -176,7 +188,7 @@ mod tests {
                 ..
             }
         ));
-        let e = parse_csv(&csv(&["dunes,a,0.1,1.5,1,2"])).unwrap_err();
+        let e = read(&csv(&["dunes,a,0.1,1.5,1,2"])).unwrap_err();
         assert!(matches!(
             e,
             CompareCsvError::Cell {
@@ -190,16 +202,16 @@ mod tests {
     #[test]
     fn wrong_header_and_columns_are_named() {
         assert!(matches!(
-            parse_csv("a,b\n"),
-            Err(CompareCsvError::Header { .. })
+            read("a,b\n"),
+            Err(CompareCsvError::Header { line: 1, .. })
         ));
-        assert_eq!(parse_csv(""), Err(CompareCsvError::Empty));
-        let e = parse_csv(&csv(&["dunes,a,0.1"])).unwrap_err();
+        assert!(matches!(read(""), Err(CompareCsvError::Empty { .. })));
+        let e = read(&csv(&["dunes,a,0.1"])).unwrap_err();
         assert!(matches!(
             e,
             CompareCsvError::Columns {
                 line: 2,
-                columns: 3,
+                found: 3,
                 ..
             }
         ));
@@ -215,7 +227,7 @@ mod tests {
         let msg = e.to_string();
         let _ = std::fs::remove_dir_all(&base);
         assert!(
-            msg.contains(CSV_NAME) && msg.contains("line 2: valid_fraction"),
+            msg.contains(&format!("{CSV_NAME}:2: column valid_fraction")),
             "{msg}"
         );
         assert!(!out.join(CHART_NAME).exists());
@@ -224,7 +236,7 @@ mod tests {
     proptest::proptest! {
         #[test]
         fn parse_never_panics(text in "(pair,method,rms_px,share_over_1px,valid_fraction,seconds\n)?[a-z0-9.,\n-]{0,80}") {
-            let _ = parse_csv(&text);
+            let _ = read(&text);
         }
     }
 }

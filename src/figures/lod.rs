@@ -42,6 +42,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::glyphs::{corners, tessellate_glyph, world_to_window};
+use crate::csv_rows::{self, CsvError, Row};
 use crate::glyph::evaluate::{bilinear, surface};
 use crate::glyph::geometry::{is_cap, is_head};
 use crate::glyph::transform::to_world;
@@ -250,88 +251,38 @@ pub fn to_csv(rows: &[LodRow]) -> String {
     s
 }
 
-/// What is wrong with a LOD trade-off CSV; lines are 1-based.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum CsvError {
-    /// No header line.
-    #[error("empty file")]
-    Empty,
-    /// The first line is not [`CSV_HEADER`].
-    #[error("line 1: header {found:?}, expected {CSV_HEADER:?}")]
-    Header {
-        /// The line found.
-        found: String,
-    },
-    /// A row without the seven columns.
-    #[error("line {line}: {columns} columns, expected 7: {text:?}")]
-    Columns {
-        /// The line.
-        line: usize,
-        /// Columns found.
-        columns: usize,
-        /// The row.
-        text: String,
-    },
-    /// A cell that does not parse.
-    #[error("line {line}: {column} {value:?} is not a number")]
-    NotANumber {
-        /// The line.
-        line: usize,
-        /// The column's name.
-        column: &'static str,
-        /// The cell.
-        value: String,
-    },
+/// A row of the CSV as the file holds it, before [`parse_csv`] groups it into a
+/// [`LodRow`].
+#[derive(serde::Deserialize)]
+struct LodRecord {
+    lod_factor: f32,
+    glyphs: usize,
+    triangles: u64,
+    max_error_px: f32,
+    frame_ms: f64,
+    frames: usize,
+    threads: usize,
 }
 
-/// Reads the CSV written by [`to_csv`]; the error names the line and what is wrong
-/// with it.
-pub fn parse_csv(text: &str) -> Result<Vec<LodRow>, CsvError> {
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == CSV_HEADER => {}
-        Some((_, h)) => return Err(CsvError::Header { found: h.into() }),
-        None => return Err(CsvError::Empty),
-    }
-    lines
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| parse_row(i + 1, l))
-        .collect()
+impl Row for LodRecord {
+    const HEADER: &'static str = CSV_HEADER;
 }
 
-fn parse_row(line: usize, text: &str) -> Result<LodRow, CsvError> {
-    let cells: Vec<&str> = text.trim_end().split(',').collect();
-    let [lod, glyphs, triangles, error, frame_ms, frames, threads] = cells[..] else {
-        return Err(CsvError::Columns {
-            line,
-            columns: cells.len(),
-            text: text.into(),
-        });
-    };
-    let num = |column: &'static str, v: &str| -> Result<f64, CsvError> {
-        v.parse().map_err(|_| CsvError::NotANumber {
-            line,
-            column,
-            value: v.into(),
+/// Reads the CSV written by [`to_csv`], the file `path`; the error names the file, the
+/// line and the cell.
+pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<LodRow>, CsvError> {
+    csv_rows::parse(path, text, |r: LodRecord| {
+        Ok(LodRow {
+            measured: LodMeasurement {
+                lod_factor: r.lod_factor,
+                glyphs: r.glyphs,
+                triangles: r.triangles,
+                max_error_px: r.max_error_px,
+            },
+            frame_ms: r.frame_ms,
+            frames: r.frames,
+            threads: r.threads,
         })
-    };
-    let count = |column: &'static str, v: &str| -> Result<usize, CsvError> {
-        v.parse().map_err(|_| CsvError::NotANumber {
-            line,
-            column,
-            value: v.into(),
-        })
-    };
-    Ok(LodRow {
-        measured: LodMeasurement {
-            lod_factor: num("lod_factor", lod)? as f32,
-            glyphs: count("glyphs", glyphs)?,
-            triangles: count("triangles", triangles)? as u64,
-            max_error_px: num("max_error_px", error)? as f32,
-        },
-        frame_ms: num("frame_ms", frame_ms)?,
-        frames: count("frames", frames)?,
-        threads: count("threads", threads)?,
     })
 }
 

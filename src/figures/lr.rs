@@ -11,7 +11,8 @@
 use std::path::{Path, PathBuf};
 
 use super::draw::{ACCENT, Canvas, GREY, INK, Rgba, WIRE};
-use super::{FigureError, create_dir, write_png};
+use super::{FigureError, create_dir, read_chart_data, write_png};
+use crate::csv_rows::{self, CsvError, Row, positive};
 use crate::lr::{LrSurface, RefineOptions};
 
 const SIZE: u32 = 520;
@@ -99,28 +100,45 @@ fn mesh(dir: &Path) -> Result<PathBuf, FigureError> {
     write_png(&c.pixmap, dir, name)
 }
 
-/// `(library, functions_before, seconds)` rows of the sweep CSV.
-fn read_sweep(path: &Path) -> Option<Vec<(String, f64, f64)>> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let rows = text
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let mut it = l.split(',');
-            let lib = it.next()?.to_string();
-            let n: f64 = it.next()?.parse().ok()?;
-            let t: f64 = it.next()?.parse().ok()?;
-            (n > 0.0 && t > 0.0).then_some((lib, n, t))
-        })
-        .collect();
-    Some(rows)
+/// The sweep CSV's header line, as `benches/lr_compare.py` writes it.
+pub const SWEEP_HEADER: &str = "library,functions_before,seconds";
+
+/// One refinement call of the sweep: a row of [`SWEEP_CSV`].
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct RefineCall {
+    /// The library timed: `dunetess` or `lrsplines`.
+    pub library: String,
+    /// Functions of the surface before the call.
+    pub functions_before: f64,
+    /// Seconds the call took.
+    pub seconds: f64,
 }
 
-fn cost_chart(dir: &Path, csv: &Path) -> Result<Option<PathBuf>, FigureError> {
+impl Row for RefineCall {
+    const HEADER: &'static str = SWEEP_HEADER;
+}
+
+/// Reads the sweep's CSV, the file `path`; the error names the file, line and cell (a
+/// row that does not read is an error, not a point left out of the chart).
+pub fn parse_sweep(path: &Path, text: &str) -> Result<Vec<RefineCall>, CsvError> {
+    // Both axes are logarithmic: a zero or negative value has no place on them.
+    csv_rows::parse(path, text, |r: RefineCall| {
+        Ok(RefineCall {
+            library: csv_rows::name("library", r.library)?,
+            functions_before: positive("functions_before", r.functions_before)?,
+            seconds: positive("seconds", r.seconds)?,
+        })
+    })
+}
+
+/// Draws the refinement cost chart into `dir` from `data/lr-refine-sweep.csv`; `None`
+/// (and nothing written) where there is no such file, an error where it does not parse.
+fn cost_chart(dir: &Path, data: &Path) -> Result<Option<PathBuf>, FigureError> {
     let name = COST_CHART;
-    let Some(rows) = read_sweep(csv) else {
+    let Some((path, text)) = read_chart_data(data, SWEEP_CSV)? else {
         return Ok(None);
     };
+    let rows = parse_sweep(&path, &text)?;
     let (w, h) = (640u32, 420u32);
     let mut c = canvas(dir, name, w, h)?;
     let (x0, x1, y0, y1) = (70.0f32, w as f32 - 20.0, 30.0f32, h as f32 - 50.0);
@@ -142,9 +160,13 @@ fn cost_chart(dir: &Path, csv: &Path) -> Result<Option<PathBuf>, FigureError> {
         c.line((x0, y), (x1, y), GREY, 1.0);
         c.text(8.0, y - 3.0, 1, &format!("1e{e} s"), INK);
     }
-    for (lib, n, t) in &rows {
-        let colour = if lib == "dunetess" { WIRE } else { ACCENT };
-        c.dot(at(*n, *t), 1.5, colour);
+    for r in &rows {
+        let colour = if r.library == "dunetess" {
+            WIRE
+        } else {
+            ACCENT
+        };
+        c.dot(at(r.functions_before, r.seconds), 1.5, colour);
     }
     c.text(
         x0,
@@ -170,6 +192,51 @@ fn cost_chart(dir: &Path, csv: &Path) -> Result<Option<PathBuf>, FigureError> {
 pub fn write_lr_figures(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, FigureError> {
     create_dir(dir)?;
     let mut out = vec![mesh(dir)?];
-    out.extend(cost_chart(dir, &data.join(SWEEP_CSV))?);
+    out.extend(cost_chart(dir, data)?);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_committed_sweep_parses() {
+        let text = include_str!("../../docs/lr-refine-sweep.csv");
+        let rows = parse_sweep(Path::new(SWEEP_CSV), text).unwrap();
+        assert_eq!(rows.len(), 784);
+        assert_eq!(rows[0].library, "lrsplines");
+        assert_eq!(rows[0].functions_before, 100.0);
+    }
+
+    #[test]
+    fn a_bad_row_is_an_error_naming_its_cell() {
+        let text = format!("{SWEEP_HEADER}\ndunetess,100,0.001\ndunetess,151,0\n");
+        let e = parse_sweep(Path::new(SWEEP_CSV), &text).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"lr-refine-sweep.csv:3: column seconds: "0" is not a finite number above 0"#
+        );
+    }
+
+    #[test]
+    fn a_missing_sweep_draws_no_chart_and_a_bad_one_fails() {
+        let base = std::env::temp_dir().join(format!("dunetess-lr-sweep-{}", std::process::id()));
+        let (data, out) = (base.join("data"), base.join("out"));
+        std::fs::create_dir_all(&data).unwrap();
+        let none = cost_chart(&out, &data);
+        std::fs::write(
+            data.join(SWEEP_CSV),
+            format!("{SWEEP_HEADER}\ndunetess,x,1\n"),
+        )
+        .unwrap();
+        let bad = cost_chart(&out, &data);
+        let _ = std::fs::remove_dir_all(&base);
+        assert!(matches!(none, Ok(None)), "{none:?}");
+        let msg = bad.unwrap_err().to_string();
+        assert!(
+            msg.ends_with(r#"lr-refine-sweep.csv:2: column functions_before: "x" is not a number"#),
+            "{msg}"
+        );
+    }
 }

@@ -37,7 +37,6 @@
 pub mod chart;
 pub mod correlation;
 pub mod crests;
-pub mod csv;
 mod draw;
 pub mod glyphs;
 pub mod lod;
@@ -52,6 +51,8 @@ mod tess;
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
+
+use crate::csv_rows::CsvError;
 
 pub use glyphs::write_glyph_figures;
 pub use tess::write_tessellation_figures;
@@ -191,22 +192,9 @@ pub enum FigureError {
         /// Why.
         source: io::Error,
     },
-    /// A benchmark's CSV does not parse.
-    #[error("{}: {source}", .path.display())]
-    Csv {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, and where.
-        source: lod::CsvError,
-    },
-    /// The terrain models' CSV does not parse.
-    #[error("{}: {source}", .path.display())]
-    ModelCsv {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, and where.
-        source: crate::terrain::compare::ModelCsvError,
-    },
+    /// A chart's CSV file does not parse; the error names the file, line and column.
+    #[error(transparent)]
+    Csv(#[from] CsvError),
     /// A figure's built-in glyph scene could not be placed.
     #[error("{}: {source}", .path.display())]
     Glyphs {
@@ -215,22 +203,6 @@ pub enum FigureError {
         /// Why (boxed: the error is large and the figure never fails this way in
         /// practice).
         source: Box<crate::glyph::GlyphLayerError>,
-    },
-    /// A chart's CSV does not parse.
-    #[error("{}: {source}", .path.display())]
-    ChartCsv {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, and where.
-        source: csv::CsvError,
-    },
-    /// A surface sweep's CSV does not parse.
-    #[error("{}: {source}", .path.display())]
-    SurfaceCsv {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, and where.
-        source: surface::tradeoff::SweepCsvError,
     },
 }
 
@@ -254,13 +226,13 @@ pub(crate) fn chart_from_csv<T>(
     dir: &Path,
     data: &Path,
     name: &str,
-    parse: fn(&str) -> Result<Vec<T>, csv::CsvError>,
+    parse: fn(&Path, &str) -> Result<Vec<T>, CsvError>,
     draw: fn(&Path, &[T]) -> Result<PathBuf, FigureError>,
 ) -> Result<Option<PathBuf>, FigureError> {
     let Some((path, text)) = read_chart_data(data, name)? else {
         return Ok(None);
     };
-    let rows = parse(&text).map_err(|source| FigureError::ChartCsv { path, source })?;
+    let rows = parse(&path, &text)?;
     draw(dir, &rows).map(Some)
 }
 

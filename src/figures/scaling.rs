@@ -7,11 +7,11 @@
 use std::path::{Path, PathBuf};
 
 use super::chart::three_panels;
-use super::csv::{CsvError, parse};
 use super::draw::{ACCENT, INK, WIRE};
 use super::glyphs::{MARGIN, TEXT, TEXT_LINE};
 use super::loglog::{Axes, Line, decades, plot};
 use super::{FigureError, write_png};
+use crate::csv_rows::{self, CsvError, Row, positive, require};
 
 /// The CSV's name in the data folder.
 pub const CSV_NAME: &str = "glyph-scaling.csv";
@@ -20,8 +20,8 @@ pub const CHART_NAME: &str = "glyph-scaling.png";
 /// The CSV's header line (without its newline), as the script writes it.
 pub const CSV_HEADER: &str = "goal_spacing,width,height,glyphs,triangles,rasterized,fragments,placement_ms,oracle_ms,llvmpipe_ms,peak_mb,oracle_peak_mb";
 
-/// One scene of the sweep.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One scene of the sweep: the columns of a row that the chart draws.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
 pub struct ScalingRow {
     /// Glyphs placed.
     pub glyphs: f64,
@@ -37,16 +37,26 @@ pub struct ScalingRow {
     pub oracle_peak_mb: f64,
 }
 
-/// Reads the sweep's CSV; the error names the line and the cell.
-pub fn parse_csv(text: &str) -> Result<Vec<ScalingRow>, CsvError> {
-    parse(text, CSV_HEADER, |c| {
+impl Row for ScalingRow {
+    const HEADER: &'static str = CSV_HEADER;
+}
+
+/// Reads the sweep's CSV, the file `path`; the error names the file, line and cell.
+pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<ScalingRow>, CsvError> {
+    // Counts start at one: the log axes begin at the first decade.
+    let count = |column, v| {
+        require(column, v, "a finite number, 1 or more", |x: &f64| {
+            x.is_finite() && *x >= 1.0
+        })
+    };
+    csv_rows::parse(path, text, |r: ScalingRow| {
         Ok(ScalingRow {
-            glyphs: c.number("glyphs", 1.0)?,
-            triangles: c.number("triangles", 1.0)?,
-            oracle_ms: c.number("oracle_ms", f64::MIN_POSITIVE)?,
-            llvmpipe_ms: c.number("llvmpipe_ms", f64::MIN_POSITIVE)?,
-            peak_mb: c.number("peak_mb", f64::MIN_POSITIVE)?,
-            oracle_peak_mb: c.number("oracle_peak_mb", f64::MIN_POSITIVE)?,
+            glyphs: count("glyphs", r.glyphs)?,
+            triangles: count("triangles", r.triangles)?,
+            oracle_ms: positive("oracle_ms", r.oracle_ms)?,
+            llvmpipe_ms: positive("llvmpipe_ms", r.llvmpipe_ms)?,
+            peak_mb: positive("peak_mb", r.peak_mb)?,
+            oracle_peak_mb: positive("oracle_peak_mb", r.oracle_peak_mb)?,
         })
     })
 }
@@ -109,9 +119,13 @@ pub fn write_chart(dir: &Path, rows: &[ScalingRow]) -> Result<PathBuf, FigureErr
 mod tests {
     use super::*;
 
+    fn read(text: &str) -> Result<Vec<ScalingRow>, CsvError> {
+        parse_csv(Path::new(CSV_NAME), text)
+    }
+
     #[test]
     fn committed_csv_parses() {
-        let rows = parse_csv(include_str!("../../docs/glyph-scaling.csv")).unwrap();
+        let rows = read(include_str!("../../docs/glyph-scaling.csv")).unwrap();
         assert_eq!(rows.len(), 5);
         assert!(rows.windows(2).all(|w| w[0].glyphs < w[1].glyphs));
     }
@@ -119,19 +133,22 @@ mod tests {
     proptest::proptest! {
         #[test]
         fn the_parser_never_panics(text in "(goal_spacing,width,height,glyphs,triangles,rasterized,fragments,placement_ms,oracle_ms,llvmpipe_ms,peak_mb,oracle_peak_mb\n)?[-a-z0-9.,e\n ]{0,300}") {
-            let _ = parse_csv(&text);
+            let _ = read(&text);
         }
     }
 
     #[test]
     fn errors_name_the_line_and_the_column() {
-        let e = parse_csv("x\n").unwrap_err().to_string();
-        assert!(e.contains("line 1") && e.contains("header"), "{e}");
+        let e = read("x\n").unwrap_err().to_string();
+        assert!(e.starts_with("glyph-scaling.csv:1: header \"x\""), "{e}");
         let bad = format!("{CSV_HEADER}\n48,1920,1080,716,-1,0,0,1,1,1,1,1\n");
-        let e = parse_csv(&bad).unwrap_err().to_string();
-        assert!(e.contains("line 2") && e.contains("triangles"), "{e}");
+        let e = read(&bad).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            r#"glyph-scaling.csv:2: column triangles: "-1" is not a finite number, 1 or more"#
+        );
         let short = format!("{CSV_HEADER}\n48,1920\n");
-        let e = parse_csv(&short).unwrap_err().to_string();
-        assert!(e.contains("line 2") && e.contains("2 columns"), "{e}");
+        let e = read(&short).unwrap_err().to_string();
+        assert_eq!(e, "glyph-scaling.csv:2: 2 columns, expected 12");
     }
 }

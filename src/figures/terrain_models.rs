@@ -57,11 +57,7 @@ pub fn write_terrain_models(dir: &Path, data: &Path) -> Result<Option<PathBuf>, 
     let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
         return Ok(None);
     };
-    let rows = parse_csv(&text).map_err(|source| FigureError::ModelCsv {
-        path: path.clone(),
-        source,
-    })?;
-    write_chart(dir, &rows).map(Some)
+    write_chart(dir, &parse_csv(&path, &text)?).map(Some)
 }
 
 /// A panel's x-axis label and what it plots along x.

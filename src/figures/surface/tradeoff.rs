@@ -30,7 +30,9 @@
 //! | `gpu` | the GL renderer timed (commas dropped), empty when none |
 
 use std::fmt::Write as _;
+use std::path::Path;
 
+use crate::csv_rows::{self, CsvError, Row, require};
 use crate::scene::Scene;
 
 /// The tolerances swept, in pixels.
@@ -39,8 +41,6 @@ pub const TOLERANCES_PX: [f32; 7] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
 /// The CSV's header line (without its newline).
 pub const CSV_HEADER: &str = "tolerance_px,patches,triangles,oracle_ms,gpu_ms,max_error_px,\
 p99_error_px,pixels,frames,threads,width,height,elements,gpu";
-
-const COLUMNS: usize = 14;
 
 /// `scene` with its surface's `tolerance_px` replaced (unchanged without a surface).
 #[must_use]
@@ -52,8 +52,8 @@ pub fn at_tolerance(scene: &Scene, tolerance_px: f32) -> Scene {
     s
 }
 
-/// One row of the CSV.
-#[derive(Clone, Debug, PartialEq)]
+/// One row of the CSV, its fields the columns.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
 pub struct SweepRow {
     /// The tolerance, pixels.
     pub tolerance_px: f32,
@@ -116,124 +116,22 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
     s
 }
 
-/// What is wrong with a sweep CSV; lines are 1-based.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum SweepCsvError {
-    /// No header line.
-    #[error("empty file")]
-    Empty,
-    /// The first line is not [`CSV_HEADER`].
-    #[error("line 1: header {found:?}, expected {CSV_HEADER:?}")]
-    Header {
-        /// The line found.
-        found: String,
-    },
-    /// A row without the fourteen columns.
-    #[error("line {line}: {columns} columns, expected {COLUMNS}: {text:?}")]
-    Columns {
-        /// The line.
-        line: usize,
-        /// Columns found.
-        columns: usize,
-        /// The row.
-        text: String,
-    },
-    /// A cell that does not parse.
-    #[error("line {line}: {column} {value:?} is not a number")]
-    NotANumber {
-        /// The line.
-        line: usize,
-        /// The column's name.
-        column: &'static str,
-        /// The cell.
-        value: String,
-    },
-    /// A tolerance that is not a finite number above 0 (the charts' log axis needs it).
-    #[error("line {line}: tolerance_px {value} is not a finite number above 0")]
-    Tolerance {
-        /// The line.
-        line: usize,
-        /// The value.
-        value: f32,
-    },
+impl Row for SweepRow {
+    const HEADER: &'static str = CSV_HEADER;
 }
 
-/// Reads the CSV written by [`to_csv`]; the error names the line and what is wrong with
-/// it.
-pub fn parse_csv(text: &str) -> Result<Vec<SweepRow>, SweepCsvError> {
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == CSV_HEADER => {}
-        Some((_, h)) => return Err(SweepCsvError::Header { found: h.into() }),
-        None => return Err(SweepCsvError::Empty),
-    }
-    lines
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| parse_row(i + 1, l))
-        .collect()
-}
-
-fn parse_row(line: usize, text: &str) -> Result<SweepRow, SweepCsvError> {
-    let cells: Vec<&str> = text.trim_end().split(',').collect();
-    let [
-        tol,
-        patches,
-        triangles,
-        oracle,
-        gpu_ms,
-        max,
-        p99,
-        pixels,
-        frames,
-        threads,
-        width,
-        height,
-        elements,
-        gpu,
-    ] = cells[..]
-    else {
-        return Err(SweepCsvError::Columns {
-            line,
-            columns: cells.len(),
-            text: text.into(),
-        });
-    };
-    let bad = |column: &'static str, v: &str| SweepCsvError::NotANumber {
-        line,
-        column,
-        value: v.into(),
-    };
-    let num = |column: &'static str, v: &str| v.parse::<f64>().map_err(|_| bad(column, v));
-    let maybe = |column: &'static str, v: &str| {
-        if v.is_empty() {
-            Ok(None)
-        } else {
-            num(column, v).map(Some)
-        }
-    };
-    let count = |column: &'static str, v: &str| v.parse::<u64>().map_err(|_| bad(column, v));
-    let tolerance_px = num("tolerance_px", tol)? as f32;
-    if !(tolerance_px.is_finite() && tolerance_px > 0.0) {
-        return Err(SweepCsvError::Tolerance {
-            line,
-            value: tolerance_px,
-        });
-    }
-    Ok(SweepRow {
-        tolerance_px,
-        patches: count("patches", patches)?,
-        triangles: count("triangles", triangles)?,
-        oracle_ms: num("oracle_ms", oracle)?,
-        gpu_ms: maybe("gpu_ms", gpu_ms)?,
-        max_error_px: maybe("max_error_px", max)?,
-        p99_error_px: maybe("p99_error_px", p99)?,
-        pixels: count("pixels", pixels)? as usize,
-        frames: count("frames", frames)? as usize,
-        threads: count("threads", threads)? as usize,
-        width: u32::try_from(count("width", width)?).map_err(|_| bad("width", width))?,
-        height: u32::try_from(count("height", height)?).map_err(|_| bad("height", height))?,
-        elements: count("elements", elements)? as usize,
-        gpu: gpu.to_string(),
+/// Reads the CSV written by [`to_csv`], the file `path`; the error names the file, the
+/// line and the cell.
+pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<SweepRow>, CsvError> {
+    csv_rows::parse(path, text, |r: SweepRow| {
+        // The charts' x axis is logarithmic in the tolerance.
+        require(
+            "tolerance_px",
+            r.tolerance_px,
+            "a finite number above 0",
+            |t| t.is_finite() && *t > 0.0,
+        )?;
+        Ok(r)
     })
 }
 

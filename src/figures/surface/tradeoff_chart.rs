@@ -42,11 +42,7 @@ pub fn write_surface_tradeoff(dir: &Path, data: &Path) -> Result<Vec<PathBuf>, F
         let Some((path, text)) = crate::figures::read_chart_data(data, csv)? else {
             continue;
         };
-        let rows = parse_csv(&text).map_err(|source| FigureError::SurfaceCsv {
-            path: path.clone(),
-            source,
-        })?;
-        written.push(write_chart(dir, chart, name, &rows)?);
+        written.push(write_chart(dir, chart, name, &parse_csv(&path, &text)?)?);
     }
     Ok(written)
 }

@@ -21,50 +21,14 @@
 //! row written up to that rounding.
 
 use std::fmt::Write as _;
+use std::path::Path;
 
 use super::{ErrorStats, Model, ModelRow};
+use crate::csv_rows::{self, CsvError, Invalid, Row, non_negative, positive, share};
 
 /// The CSV's header line (without its newline).
 pub const CSV_HEADER: &str = "survey,model,setting,dof,fit_points,held_out,uncovered,rms,p95,\
 max,truth_rms,truth_p95,truth_max,time_s,stop";
-
-const COLUMNS: usize = 15;
-
-/// What is wrong with a comparison CSV; lines are 1-based.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum ModelCsvError {
-    /// No header line.
-    #[error("empty file")]
-    Empty,
-    /// The first line is not [`CSV_HEADER`].
-    #[error("line 1: header {found:?}, expected {CSV_HEADER:?}")]
-    Header {
-        /// The line found.
-        found: String,
-    },
-    /// A row without the fifteen columns.
-    #[error("line {line}: {columns} columns, expected {COLUMNS}: {text:?}")]
-    Columns {
-        /// The line.
-        line: usize,
-        /// Columns found.
-        columns: usize,
-        /// The row.
-        text: String,
-    },
-    /// A cell that does not parse.
-    #[error("line {line}: {column} {value:?}: expected {expected}")]
-    Cell {
-        /// The line.
-        line: usize,
-        /// The column's name.
-        column: &'static str,
-        /// The cell.
-        value: String,
-        /// What it should be.
-        expected: &'static str,
-    },
-}
 
 fn stats_cells(s: Option<ErrorStats>) -> String {
     s.map_or(",,".to_string(), |s| {
@@ -96,95 +60,68 @@ pub fn to_csv(rows: &[ModelRow]) -> String {
     s
 }
 
-/// Reads the CSV written by [`to_csv`]; the error names the line and the cell.
-pub fn parse_csv(text: &str) -> Result<Vec<ModelRow>, ModelCsvError> {
-    let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim_end() == CSV_HEADER => {}
-        Some((_, h)) => return Err(ModelCsvError::Header { found: h.into() }),
-        None => return Err(ModelCsvError::Empty),
-    }
-    lines
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| parse_row(i + 1, l))
-        .collect()
+/// A row of the CSV as the file holds it, before [`parse_csv`] makes it a [`ModelRow`].
+#[derive(serde::Deserialize)]
+struct ModelRecord {
+    survey: String,
+    model: String,
+    setting: f64,
+    dof: usize,
+    fit_points: usize,
+    held_out: usize,
+    uncovered: f64,
+    rms: Option<f64>,
+    p95: Option<f64>,
+    max: Option<f64>,
+    truth_rms: Option<f64>,
+    truth_p95: Option<f64>,
+    truth_max: Option<f64>,
+    time_s: f64,
+    stop: String,
 }
 
-fn parse_row(line: usize, text: &str) -> Result<ModelRow, ModelCsvError> {
-    let cells: Vec<&str> = text.trim_end().split(',').collect();
-    let [
-        survey,
-        model,
-        setting,
-        dof,
-        fit_points,
-        held_out,
-        uncovered,
-        rms,
-        p95,
-        max,
-        t_rms,
-        t_p95,
-        t_max,
-        time_s,
-        stop,
-    ] = cells[..]
-    else {
-        return Err(ModelCsvError::Columns {
-            line,
-            columns: cells.len(),
-            text: text.into(),
-        });
-    };
-    let bad = |column: &'static str, value: &str, expected: &'static str| ModelCsvError::Cell {
-        line,
-        column,
-        value: value.into(),
-        expected,
-    };
-    let num = |column: &'static str, v: &str| {
-        v.parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite() && *x >= 0.0)
-            .ok_or_else(|| bad(column, v, "a finite number at least 0"))
-    };
-    let count = |column: &'static str, v: &str| {
-        v.parse::<usize>()
-            .map_err(|_| bad(column, v, "a whole number"))
-    };
-    let triple = |names: [&'static str; 3], v: [&str; 3]| -> Result<_, ModelCsvError> {
-        if v.iter().all(|c| c.is_empty()) {
-            return Ok(None);
-        }
-        Ok(Some(ErrorStats {
-            rms: num(names[0], v[0])?,
-            p95: num(names[1], v[1])?,
-            max: num(names[2], v[2])?,
-        }))
-    };
-    let setting_v = num("setting", setting)?;
-    if setting_v == 0.0 {
-        return Err(bad("setting", setting, "a number above 0"));
+impl Row for ModelRecord {
+    const HEADER: &'static str = CSV_HEADER;
+}
+
+/// The error statistics of three cells, `None` where all three are empty (nothing to
+/// measure against); one empty beside the others is refused.
+fn stats(names: [&'static str; 3], cells: [Option<f64>; 3]) -> Result<Option<ErrorStats>, Invalid> {
+    if cells.iter().all(Option::is_none) {
+        return Ok(None);
     }
-    let uncovered_v = num("uncovered", uncovered)?;
-    if uncovered_v > 1.0 {
-        return Err(bad("uncovered", uncovered, "a share from 0 to 1"));
-    }
-    Ok(ModelRow {
-        survey: survey.to_string(),
-        model: Model::from_name(model).ok_or_else(|| bad("model", model, "dem, tin or lr"))?,
-        setting: setting_v,
-        dof: count("dof", dof)?,
-        fit_points: count("fit_points", fit_points)?,
-        held_out: count("held_out", held_out)?,
-        uncovered: uncovered_v,
-        error: triple(["rms", "p95", "max"], [rms, p95, max])?,
-        truth_error: triple(
-            ["truth_rms", "truth_p95", "truth_max"],
-            [t_rms, t_p95, t_max],
-        )?,
-        time_s: num("time_s", time_s)?,
-        stop: stop.to_string(),
+    let [rms, p95, max] = [0, 1, 2].map(|k| {
+        cells[k]
+            .ok_or_else(|| Invalid::new(names[k], "a finite number, 0 or more"))
+            .and_then(|v| non_negative(names[k], v))
+    });
+    Ok(Some(ErrorStats {
+        rms: rms?,
+        p95: p95?,
+        max: max?,
+    }))
+}
+
+/// Reads the CSV written by [`to_csv`], the file `path`; the error names the file, the
+/// line and the cell.
+pub fn parse_csv(path: &Path, text: &str) -> Result<Vec<ModelRow>, CsvError> {
+    csv_rows::parse(path, text, |r: ModelRecord| {
+        Ok(ModelRow {
+            setting: positive("setting", r.setting)?,
+            uncovered: share("uncovered", r.uncovered)?,
+            model: Model::from_name(&r.model).ok_or(Invalid::new("model", "dem, tin or lr"))?,
+            survey: r.survey,
+            dof: r.dof,
+            fit_points: r.fit_points,
+            held_out: r.held_out,
+            error: stats(["rms", "p95", "max"], [r.rms, r.p95, r.max])?,
+            truth_error: stats(
+                ["truth_rms", "truth_p95", "truth_max"],
+                [r.truth_rms, r.truth_p95, r.truth_max],
+            )?,
+            time_s: non_negative("time_s", r.time_s)?,
+            stop: r.stop,
+        })
     })
 }
 

@@ -48,7 +48,7 @@ use super::synth::{SynthError, SynthSpec, generate};
 use crate::lr::{BezierError, Evaluator};
 
 pub use bins::{BinError, bin};
-pub use csv::{CSV_HEADER, ModelCsvError, parse_csv, table_markdown, to_csv};
+pub use csv::{CSV_HEADER, parse_csv, table_markdown, to_csv};
 pub use tin::{Tin, TinError};
 
 /// The model families compared.
