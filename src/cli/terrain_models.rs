@@ -1,5 +1,5 @@
 //! `dunetess bench --terrain-models FILE`: regular DEMs, a TIN and LR B-spline surfaces
-//! on the same surveys ([`crate::terrain::compare`]), written as the CSV that the chart
+//! on the same surveys ([`crate::terrain::models`]), written as the CSV that the chart
 //! of `docs/terrain.md` is drawn from.
 //!
 //! The surveys are fixed, so that the CSV in `docs/` can be remade by one command:
@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use super::CliError;
 use crate::field::Dem;
-use crate::terrain::compare::{self, CompareOptions, ModelRow, Survey};
+use crate::terrain::models::{self, ModelRow, ModelsOptions, Survey};
 use crate::terrain::synth::SynthSpec;
 use crate::terrain::{PointCloud, read_points};
 
@@ -44,7 +44,7 @@ pub enum TerrainModelsError {
     },
     /// The comparison failed.
     #[error(transparent)]
-    Compare(#[from] compare::CompareError),
+    Compare(#[from] models::ModelsError),
     /// The synthetic survey could not be made.
     #[error(transparent)]
     Synth(#[from] crate::terrain::synth::SynthError),
@@ -104,11 +104,11 @@ fn surveys(data: &Path) -> Result<Vec<Survey>, TerrainModelsError> {
 
 /// Runs the comparison on every survey and writes the CSV to `out`.
 pub fn run(out: &Path, data: &Path) -> Result<(), CliError> {
-    let opts = CompareOptions::default();
+    let opts = ModelsOptions::default();
     let mut rows: Vec<ModelRow> = Vec::new();
     for survey in surveys(data)? {
         eprintln!("{}: {} points", survey.name, survey.cloud.len());
-        let r = compare::compare(&survey, &opts, |row| {
+        let r = models::compare(&survey, &opts, |row| {
             eprintln!(
                 "  {} {:>6}: {:>7} dof, rms {}, {:.3} s, {:.1} % uncovered",
                 row.model.name(),
@@ -122,8 +122,8 @@ pub fn run(out: &Path, data: &Path) -> Result<(), CliError> {
         .map_err(TerrainModelsError::from)?;
         rows.extend(r);
     }
-    super::write_atomically(out, compare::to_csv(&rows).as_bytes())?;
-    print!("{}", compare::table_markdown(&rows));
+    super::write_atomically(out, models::to_csv(&rows).as_bytes())?;
+    print!("{}", models::table_markdown(&rows));
     println!("wrote {}", out.display());
     Ok(())
 }

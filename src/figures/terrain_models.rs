@@ -2,7 +2,7 @@
 //! `terrain-models.png`: the held-out error of regular DEMs, a TIN and LR B-spline
 //! surfaces against their degrees of freedom and against their fitting time, one row of
 //! panels per survey, both axes logarithmic. It is drawn from the CSV that `dunetess
-//! bench --terrain-models` writes ([`crate::terrain::compare::csv`]); the same file
+//! bench --terrain-models` writes ([`crate::terrain::models::csv`]); the same file
 //! gives the same bytes.
 //!
 //! Where the survey has a truth (the synthetic one), the error against the truth is
@@ -18,7 +18,7 @@ use super::draw::{ACCENT, GREY, INK, Rgba, WIRE};
 use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas};
 use super::loglog::{Axes, Line, decades, plot};
 use super::{FigureError, write_png};
-use crate::terrain::compare::{Model, ModelRow, parse_csv};
+use crate::terrain::models::{Model, ModelRow, parse_csv};
 
 /// The CSV's name in the data folder.
 pub const CSV_NAME: &str = "terrain-models.csv";
@@ -57,11 +57,7 @@ pub fn write_terrain_models(dir: &Path, data: &Path) -> Result<Option<PathBuf>, 
     let Some((path, text)) = super::read_chart_data(data, CSV_NAME)? else {
         return Ok(None);
     };
-    let rows = parse_csv(&text).map_err(|source| FigureError::ModelCsv {
-        path: path.clone(),
-        source,
-    })?;
-    write_chart(dir, &rows).map(Some)
+    write_chart(dir, &parse_csv(&path, &text)?).map(Some)
 }
 
 /// A panel's x-axis label and what it plots along x.

@@ -1,10 +1,11 @@
-//! The model comparison of `terrain::compare`: greedy TIN insertion reaches its threshold
+//! The model comparison of `terrain::models`: greedy TIN insertion reaches its threshold
 //! and improves with every doubling of its vertices, a binned DEM of a plane is the plane,
 //! the comparison's rows are a function of the input (all but the time), and its CSV
 //! reads back what was written, with errors naming the line and cell for anything else.
 
-use dunetess::terrain::compare::{
-    self, CompareOptions, ErrorStats, Model, ModelRow, Survey, Tin, bin, parse_csv, to_csv,
+use dunetess::csv_rows::CsvError;
+use dunetess::terrain::models::{
+    self, ErrorStats, Model, ModelRow, ModelsOptions, Survey, Tin, bin, to_csv,
 };
 use dunetess::terrain::synth::SynthSpec;
 use proptest::prelude::*;
@@ -25,6 +26,11 @@ fn scattered(n: usize, seed: u64) -> Vec<[f64; 3]> {
             [x, y, surface(x, y)]
         })
         .collect()
+}
+
+/// The comparison's CSV read as the file `terrain-models.csv`.
+fn parse_csv(text: &str) -> Result<Vec<ModelRow>, CsvError> {
+    models::parse_csv(std::path::Path::new("terrain-models.csv"), text)
 }
 
 fn rms(tin: &Tin, pts: &[[f64; 3]]) -> f64 {
@@ -131,11 +137,11 @@ fn small_survey() -> Survey {
     Survey::synthetic("small", &spec).unwrap()
 }
 
-fn small_options() -> CompareOptions {
-    CompareOptions {
+fn small_options() -> ModelsOptions {
+    ModelsOptions {
         dem_scales: vec![1.0, 4.0],
         tolerances: vec![1.0, 0.3],
-        ..CompareOptions::default()
+        ..ModelsOptions::default()
     }
 }
 
@@ -152,8 +158,8 @@ fn without_time(rows: &[ModelRow]) -> Vec<ModelRow> {
 fn comparison_rows_are_deterministic_but_for_the_time() {
     let survey = small_survey();
     let opts = small_options();
-    let a = compare::compare(&survey, &opts, |_| {}).unwrap();
-    let b = compare::compare(&survey, &opts, |_| {}).unwrap();
+    let a = models::compare(&survey, &opts, |_| {}).unwrap();
+    let b = models::compare(&survey, &opts, |_| {}).unwrap();
     assert_eq!(without_time(&a), without_time(&b));
     let models: Vec<Model> = a.iter().map(|r| r.model).collect();
     assert_eq!(
@@ -188,13 +194,13 @@ fn comparison_rows_are_deterministic_but_for_the_time() {
 fn comparison_runs_the_same_on_one_thread() {
     let survey = small_survey();
     let opts = small_options();
-    let a = compare::compare(&survey, &opts, |_| {}).unwrap();
+    let a = models::compare(&survey, &opts, |_| {}).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
     let b = pool
-        .install(|| compare::compare(&survey, &opts, |_| {}))
+        .install(|| models::compare(&survey, &opts, |_| {}))
         .unwrap();
     assert_eq!(without_time(&a), without_time(&b));
 }
@@ -240,19 +246,26 @@ fn the_csv_reads_back() {
 fn csv_errors_name_the_line_and_cell() {
     let good = to_csv(&[row(Model::Lr, true)]);
     let e = parse_csv("survey,model\n").unwrap_err().to_string();
-    assert!(e.contains("line 1"), "{e}");
+    assert!(e.starts_with("terrain-models.csv:1: header"), "{e}");
     let bad = good.replace(",lr,", ",spline,");
     let e = parse_csv(&bad).unwrap_err().to_string();
-    assert!(
-        e.contains("line 2") && e.contains("model") && e.contains("spline"),
-        "{e}"
+    assert_eq!(
+        e,
+        r#"terrain-models.csv:2: column model: "spline" is not dem, tin or lr"#
     );
     let bad = good.replace(",1234,", ",-3,");
     let e = parse_csv(&bad).unwrap_err().to_string();
-    assert!(e.contains("dof"), "{e}");
+    assert!(e.starts_with("terrain-models.csv:2: column dof:"), "{e}");
+    // One error statistic left empty beside the other two.
+    let bad = good.replace(",0.123456,", ",,");
+    let e = parse_csv(&bad).unwrap_err().to_string();
+    assert!(
+        e.starts_with("terrain-models.csv:2: column rms: \"\""),
+        "{e}"
+    );
     let bad = format!("{good}x,y\n");
     let e = parse_csv(&bad).unwrap_err().to_string();
-    assert!(e.contains("line 3") && e.contains("columns"), "{e}");
+    assert_eq!(e, "terrain-models.csv:3: 2 columns, expected 15");
     assert!(parse_csv("").is_err());
 }
 

@@ -48,7 +48,7 @@ use super::synth::{SynthError, SynthSpec, generate};
 use crate::lr::{BezierError, Evaluator};
 
 pub use bins::{BinError, bin};
-pub use csv::{CSV_HEADER, ModelCsvError, parse_csv, table_markdown, to_csv};
+pub use csv::{CSV_HEADER, parse_csv, table_markdown, to_csv};
 pub use tin::{Tin, TinError};
 
 /// The model families compared.
@@ -115,7 +115,7 @@ impl Survey {
 
 /// What to compare.
 #[derive(Clone, Debug, PartialEq)]
-pub struct CompareOptions {
+pub struct ModelsOptions {
     /// Every this many clean points, one is held out (at least 2).
     pub hold_out_every: usize,
     /// DEM resolutions as multiples of the power of two nearest the fit set's mean
@@ -131,10 +131,10 @@ pub struct CompareOptions {
     pub fit: FitOptions,
 }
 
-impl Default for CompareOptions {
+impl Default for ModelsOptions {
     fn default() -> Self {
         let fit = FitOptions::default();
-        CompareOptions {
+        ModelsOptions {
             hold_out_every: 10,
             dem_scales: vec![0.5, 1.0, 2.0, 4.0, 8.0, 16.0],
             tolerances: vec![2.0, 1.0, 0.5, 0.25, 0.1],
@@ -186,7 +186,7 @@ pub struct ModelRow {
 
 /// Why a comparison could not run; each names the survey.
 #[derive(Debug, thiserror::Error)]
-pub enum CompareError {
+pub enum ModelsError {
     /// A setting out of range.
     #[error("{field}: {why}")]
     Setting {
@@ -340,11 +340,11 @@ impl Judge<'_> {
 /// setting as given.
 pub fn compare(
     survey: &Survey,
-    opts: &CompareOptions,
+    opts: &ModelsOptions,
     mut progress: impl FnMut(&ModelRow),
-) -> Result<Vec<ModelRow>, CompareError> {
+) -> Result<Vec<ModelRow>, ModelsError> {
     if opts.hold_out_every < 2 {
-        return Err(CompareError::Setting {
+        return Err(ModelsError::Setting {
             field: "hold_out_every",
             why: format!("{}: expected at least 2", opts.hold_out_every),
         });
@@ -355,7 +355,7 @@ pub fn compare(
         .chain(&opts.dem_scales)
         .find(|t| !(t.is_finite() && **t > 0.0))
     {
-        return Err(CompareError::Setting {
+        return Err(ModelsError::Setting {
             field: "tolerances / dem_scales",
             why: format!("{t}: expected finite numbers above 0"),
         });
@@ -377,14 +377,14 @@ pub fn compare(
         None => all.to_vec(),
     };
     if clean.len() < 100 {
-        return Err(CompareError::TooFewPoints {
+        return Err(ModelsError::TooFewPoints {
             survey: name.into(),
             points: clean.len(),
         });
     }
     let (fit_set, held_all) = split(&clean, opts.hold_out_every);
     let spacing = (area / fit_set.len() as f64).sqrt();
-    let tin_err = |source| CompareError::Tin {
+    let tin_err = |source| ModelsError::Tin {
         survey: name.into(),
         source,
     };
@@ -416,7 +416,7 @@ pub fn compare(
     for &scale in &opts.dem_scales {
         let res = base * scale;
         let t = Instant::now();
-        let dem = bin(&fit_set, res).map_err(|source| CompareError::Bin {
+        let dem = bin(&fit_set, res).map_err(|source| ModelsError::Bin {
             survey: name.into(),
             source,
         })?;
@@ -458,12 +458,11 @@ pub fn compare(
 
     // The fit set as a cloud of its own: its frame may differ from the survey's by the
     // whole units its origin was rounded to.
-    let cloud = PointCloud::from_absolute(&fit_set, None, None).map_err(|_| {
-        CompareError::TooFewPoints {
+    let cloud =
+        PointCloud::from_absolute(&fit_set, None, None).map_err(|_| ModelsError::TooFewPoints {
             survey: name.into(),
             points: fit_set.len(),
-        }
-    })?;
+        })?;
     let shift = cloud.origin();
     for &tolerance in &opts.tolerances {
         let fit_opts = FitOptions {
@@ -472,13 +471,13 @@ pub fn compare(
             ..opts.fit.clone()
         };
         let t = Instant::now();
-        let fitted = fit(&cloud, &fit_opts, |_| {}).map_err(|source| CompareError::Fit {
+        let fitted = fit(&cloud, &fit_opts, |_| {}).map_err(|source| ModelsError::Fit {
             survey: name.into(),
             tolerance,
             source,
         })?;
         let time_s = t.elapsed().as_secs_f64();
-        let eval = Evaluator::new(&fitted.surface).map_err(|source| CompareError::Evaluator {
+        let eval = Evaluator::new(&fitted.surface).map_err(|source| ModelsError::Evaluator {
             survey: name.into(),
             tolerance,
             source,
