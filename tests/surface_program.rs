@@ -337,20 +337,36 @@ fn reference(s: &LrSurface, eval: &Evaluator, sc: &Scene) -> Reference {
     Reference { hits, interior }
 }
 
-/// The view-space depth (distance in front of the eye along the view direction) of
-/// window position `(x, y, depth)`, and the world size of a pixel there.
-fn view_depth(sc: &Scene, x: f64, y: f64, depth: f64) -> (f64, f64) {
-    use glam::{DMat4, DVec4};
-    let (w, h) = (f64::from(sc.image.width), f64::from(sc.image.height));
-    let d = |m: glam::Mat4| DMat4::from_cols_array(&m.to_cols_array().map(f64::from));
-    let view = d(sc.camera.view());
-    let inv = (d(sc.camera.projection(sc.aspect())) * view).inverse();
-    let world = |x: f64, y: f64| {
-        let a = inv * DVec4::new(2.0 * x / w - 1.0, 2.0 * y / h - 1.0, 2.0 * depth - 1.0, 1.0);
-        a / a.w
-    };
-    let (p, q) = (world(x, y), world(x + 1.0, y));
-    (-(view * p).z, (p - q).truncate().length())
+/// A view's window positions back in the world, in f64.
+struct Unproject {
+    view: glam::DMat4,
+    inverse: glam::DMat4,
+    size: [f64; 2],
+}
+
+impl Unproject {
+    fn new(sc: &Scene) -> Unproject {
+        let d = |m: glam::Mat4| glam::DMat4::from_cols_array(&m.to_cols_array().map(f64::from));
+        let view = d(sc.camera.view());
+        Unproject {
+            view,
+            inverse: (d(sc.camera.projection(sc.aspect())) * view).inverse(),
+            size: [f64::from(sc.image.width), f64::from(sc.image.height)],
+        }
+    }
+
+    /// The view-space depth (distance in front of the eye along the view direction) of
+    /// window position `(x, y, depth)`, and the world size of a pixel there.
+    fn view_depth(&self, x: f64, y: f64, depth: f64) -> (f64, f64) {
+        let [w, h] = self.size;
+        let world = |x: f64, y: f64| {
+            let a = self.inverse
+                * glam::DVec4::new(2.0 * x / w - 1.0, 2.0 * y / h - 1.0, 2.0 * depth - 1.0, 1.0);
+            a / a.w
+        };
+        let (p, q) = (world(x, y), world(x + 1.0, y));
+        (-(self.view * p).z, (p - q).truncate().length())
+    }
 }
 
 /// Pixels whose drawn surface lies behind the exact surface's first hit there: a crack
@@ -371,6 +387,7 @@ fn behind_first_hit(
 ) -> (Vec<(u32, u32, f64)>, usize) {
     let (w, h) = (sc.image.width as i64, sc.image.height as i64);
     let reach = tolerance.ceil() as i64 + 1;
+    let un = Unproject::new(sc);
     let first: Vec<Option<f64>> = r
         .hits
         .iter()
@@ -378,7 +395,7 @@ fn behind_first_hit(
         .map(|(k, hit)| {
             hit.map(|hit| {
                 let (x, y) = ((k as i64 % w) as f64 + 0.5, (k as i64 / w) as f64 + 0.5);
-                view_depth(sc, x, y, hit.depth).0
+                un.view_depth(x, y, hit.depth).0
             })
         })
         .collect();
@@ -403,7 +420,7 @@ fn behind_first_hit(
                 }
             }
         }
-        let (z, px) = view_depth(sc, x as f64 + 0.5, y as f64 + 0.5, f64::from(depth[k]));
+        let (z, px) = un.view_depth(x as f64 + 0.5, y as f64 + 0.5, f64::from(depth[k]));
         checked += 1;
         let over = (z - far) / px;
         if over > f64::from(tolerance) + 0.05 {

@@ -142,8 +142,8 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
         path: path.to_path_buf(),
         what,
     })?;
-    let records = whole_records(&mut read);
-    let declared_raw = declared_points(&mut read);
+    let (declared_raw, records) = point_counts(&mut read).unzip();
+    let records = records.flatten();
     let mut reader = Reader::new(read).map_err(|source| match &source {
         // The LAZ reader looks for its chunk table at the end first: a file cut short
         // fails here, before a point is decoded.
@@ -236,39 +236,31 @@ fn crs(header: &las::Header) -> Result<Option<String>, las::Error> {
     Ok(code.map(|c| format!("EPSG:{c}")))
 }
 
-/// How many whole point records an uncompressed file holds after its point data offset
-/// (up to its first EVLR); `None` for LAZ, whose records have no fixed size, or a header
-/// that does not read. Leaves `read` at its start.
-fn whole_records<R: Read + Seek>(read: &mut R) -> Option<u64> {
+/// From the raw header: the point count it declares (the 64-bit one of LAS 1.4 where
+/// set), and for an uncompressed file how many whole records it holds after its point
+/// data offset, up to its first EVLR (`None` for LAZ, whose records have no fixed size).
+/// `None` for a header that does not read. Leaves `read` at its start.
+fn point_counts<R: Read + Seek>(read: &mut R) -> Option<(u64, Option<u64>)> {
     let counted = (|| {
         let len = read.seek(SeekFrom::End(0)).ok()?;
         read.seek(SeekFrom::Start(0)).ok()?;
         let raw = las::raw::Header::read_from(&mut *read).ok()?;
-        let format = las::point::Format::new(raw.point_data_record_format).ok()?;
+        let declared = raw
+            .large_file
+            .map(|l| l.number_of_point_records)
+            .filter(|&n| n > 0)
+            .unwrap_or(u64::from(raw.number_of_point_records));
         let record = u64::from(raw.point_data_record_length);
-        if format.is_compressed || record == 0 {
-            return None;
-        }
-        let end = raw.evlr.map_or(len, |e| e.start_of_first_evlr.min(len));
-        Some(end.saturating_sub(u64::from(raw.offset_to_point_data)) / record)
+        let compressed =
+            las::point::Format::new(raw.point_data_record_format).map_or(true, |f| f.is_compressed);
+        let records = (!compressed && record > 0).then(|| {
+            let end = raw.evlr.map_or(len, |e| e.start_of_first_evlr.min(len));
+            end.saturating_sub(u64::from(raw.offset_to_point_data)) / record
+        });
+        Some((declared, records))
     })();
     let _ = read.seek(SeekFrom::Start(0));
     counted
-}
-
-/// The point count the raw header declares (the 64-bit one of LAS 1.4 where set); `None`
-/// for a header that does not read. Leaves `read` at its start.
-fn declared_points<R: Read + Seek>(read: &mut R) -> Option<u64> {
-    let _ = read.seek(SeekFrom::Start(0));
-    let raw = las::raw::Header::read_from(&mut *read).ok();
-    let _ = read.seek(SeekFrom::Start(0));
-    let raw = raw?;
-    Some(
-        raw.large_file
-            .map(|l| l.number_of_point_records)
-            .filter(|&n| n > 0)
-            .unwrap_or(u64::from(raw.number_of_point_records)),
-    )
 }
 
 /// Bytes of an EVLR's header: reserved (2), user id (16), record id (2), length (8),
