@@ -318,6 +318,22 @@ fn bad_geojson_names_the_file_and_the_json_path() {
     assert!(s.starts_with("bad.geojson:2:"), "{s}");
     let s = read_err(r#"{"features":[]}"#);
     assert!(s.contains("$.type"), "{s}");
+    // What the geojson crate refuses is placed at the feature and says why.
+    let s = read_err(&fc(r#"{"type":"Polygon"}"#));
+    assert!(
+        s.contains("$.features[0]: not a GeoJSON") && s.contains("coordinates"),
+        "{s}"
+    );
+    let s = read_err(&fc(r#"{"type":"Blob","coordinates":[]}"#));
+    assert!(
+        s.contains("$.features[0]: not a GeoJSON") && s.contains("Blob"),
+        "{s}"
+    );
+    let s = read_err(r#"{"type":"Polygon","coordinates":[[[0,0],[1,0],[1,null],[0,0]]]}"#);
+    assert!(
+        s.contains("$.coordinates[0][2][1]: expected a number"),
+        "{s}"
+    );
 }
 
 proptest! {

@@ -17,10 +17,19 @@
 //! 7946 asks readers not to reject them). The CRS is the `crs` property, else the
 //! `crs` member. Every error names the file and the JSON path of the offending value
 //! (`$.features[0].geometry.coordinates[2][0][5]`).
+//!
+//! The `geojson` crate holds the model, writes it and decodes each feature or geometry;
+//! this module adds what an extent needs on top (polygons only, closed rings, the CRS in
+//! either form) and the paths: the crate's decoder says what is wrong but not where, so
+//! the collection is walked feature by feature, and a coordinates array the crate refuses
+//! is searched for its first value that is not a number.
 
 use std::path::{Path, PathBuf};
 
-use serde_json::{Map, Value, json};
+use geojson::{
+    Feature, FeatureCollection, Geometry, GeometryValue, JsonObject, JsonValue, Position,
+};
+use serde_json::json;
 
 use super::trim::{Extent, ExtentError, Polygon, Ring};
 
@@ -60,6 +69,16 @@ pub enum GeoJsonError {
         /// What should be there.
         expected: &'static str,
     },
+    /// JSON the `geojson` crate does not decode as a feature or geometry.
+    #[error("{}: {at}: not a GeoJSON feature or geometry: {source}", path.display())]
+    Decode {
+        /// The file.
+        path: PathBuf,
+        /// The JSON path of the feature or geometry.
+        at: String,
+        /// The decoder's error.
+        source: serde_json::Error,
+    },
     /// No polygon in the file.
     #[error("{}: no Polygon or MultiPolygon geometry: the extent would be empty", path.display())]
     Empty {
@@ -81,49 +100,53 @@ fn epsg(crs: &str) -> Option<u32> {
     crs.strip_prefix("EPSG:")?.trim().parse().ok()
 }
 
-fn ring_json(ring: &Ring) -> Value {
-    // GeoJSON rings repeat their first position at the end.
-    let closed = ring.iter().chain(ring.first());
-    Value::Array(closed.map(|p| json!([p[0], p[1]])).collect())
+/// A ring as GeoJSON positions: the first one repeated at the end.
+fn closed_ring(ring: &Ring) -> Vec<Position> {
+    ring.iter()
+        .chain(ring.first())
+        .map(|&p| Position::from(p))
+        .collect()
 }
 
 impl Extent {
     /// The extent as GeoJSON text (see the module docs of `terrain::geojson`).
     #[must_use]
     pub fn to_geojson(&self) -> String {
-        let coordinates: Vec<Value> = self
+        let polygons = self
             .polygons()
             .iter()
             .map(|p| {
-                let rings = std::iter::once(&p.outer).chain(&p.holes);
-                Value::Array(rings.map(ring_json).collect())
+                std::iter::once(&p.outer)
+                    .chain(&p.holes)
+                    .map(closed_ring)
+                    .collect()
             })
             .collect();
-        let mut properties = Map::new();
+        let mut properties = JsonObject::new();
         if let Some(crs) = self.crs() {
             properties.insert("crs".into(), json!(crs));
         }
         if let Some(m) = self.max_edge() {
             properties.insert("max_edge".into(), json!(m));
         }
-        let mut root = Map::new();
-        root.insert("type".into(), json!("FeatureCollection"));
-        if let Some(code) = self.crs().and_then(epsg) {
-            root.insert(
-                "crs".into(),
-                json!({"type": "name", "properties": {"name": format!("{URN}{code}")}}),
-            );
-        }
-        root.insert(
-            "features".into(),
-            json!([{
-                "type": "Feature",
-                "properties": properties,
-                "geometry": {"type": "MultiPolygon", "coordinates": coordinates},
-            }]),
-        );
-        let mut text = serde_json::to_string_pretty(&Value::Object(root))
-            .unwrap_or_else(|_| String::from("{}"));
+        let feature = Feature {
+            geometry: Some(Geometry::new(GeometryValue::MultiPolygon {
+                coordinates: polygons,
+            })),
+            properties: Some(properties),
+            ..Feature::default()
+        };
+        let crs_member = self.crs().and_then(epsg).map(|code| {
+            let name = json!({"type": "name", "properties": {"name": format!("{URN}{code}")}});
+            JsonObject::from_iter([("crs".to_string(), name)])
+        });
+        let collection = FeatureCollection {
+            bbox: None,
+            features: vec![feature],
+            foreign_members: crs_member,
+        };
+        // Serialising plain numbers and strings into a String cannot fail.
+        let mut text = serde_json::to_string_pretty(&collection).unwrap_or_default();
         text.push('\n');
         text
     }
@@ -150,44 +173,60 @@ impl Extent {
 
     /// [`Extent::read_geojson`] on text; `path` only names the file in errors.
     pub fn from_geojson(text: &str, path: &Path) -> Result<Extent, GeoJsonError> {
-        let root: Value = serde_json::from_str(text).map_err(|e| GeoJsonError::Json {
+        let root: JsonValue = serde_json::from_str(text).map_err(|e| GeoJsonError::Json {
             path: path.into(),
             line: e.line(),
             column: e.column(),
             message: e.to_string(),
         })?;
         let r = Reader { path };
-        let mut polygons = Vec::new();
-        let mut crs = None;
-        let mut max_edge = None;
-        let obj = r.object(&root, "$")?;
-        match r.type_of(obj, "$")? {
+        let obj = root.as_object().ok_or_else(|| r.shape("$", "an object"))?;
+        let kind = obj
+            .get("type")
+            .ok_or_else(|| r.shape("$.type", "a member here (it is missing)"))?
+            .as_str()
+            .ok_or_else(|| r.shape("$.type", "a string"))?;
+        let mut extent = Parts::default();
+        match kind {
             "FeatureCollection" => {
-                let features = r.array(r.member(obj, "features", "$")?, "$.features")?;
+                let features = obj
+                    .get("features")
+                    .and_then(JsonValue::as_array)
+                    .ok_or_else(|| r.shape("$.features", "an array of features"))?;
                 for (i, f) in features.iter().enumerate() {
                     let at = format!("$.features[{i}]");
-                    r.feature(f, &at, &mut polygons, &mut crs, &mut max_edge)?;
+                    r.feature(&r.decode::<Feature>(f, &at)?, &at, &mut extent)?;
                 }
             }
-            "Feature" => r.feature(&root, "$", &mut polygons, &mut crs, &mut max_edge)?,
-            _ => r.geometry(obj, "$", &mut polygons)?,
+            "Feature" => r.feature(&r.decode::<Feature>(&root, "$")?, "$", &mut extent)?,
+            _ => r.geometry(&r.decode::<Geometry>(&root, "$")?, "$", &mut extent)?,
         }
-        if crs.is_none()
+        if extent.crs.is_none()
             && let Some(member) = obj.get("crs")
         {
-            crs = r.crs_member(member)?;
+            extent.crs = r.crs_member(member)?;
         }
-        if polygons.is_empty() {
+        if extent.polygons.is_empty() {
             return Err(GeoJsonError::Empty { path: path.into() });
         }
-        Extent::new(polygons, crs, max_edge).map_err(|source| GeoJsonError::Extent {
-            path: path.into(),
-            source,
+        Extent::new(extent.polygons, extent.crs, extent.max_edge).map_err(|source| {
+            GeoJsonError::Extent {
+                path: path.into(),
+                source,
+            }
         })
     }
 }
 
-/// The walk over the JSON tree, naming the file in its errors.
+/// What the features read so far add up to.
+#[derive(Default)]
+struct Parts {
+    polygons: Vec<Polygon>,
+    crs: Option<String>,
+    max_edge: Option<f64>,
+}
+
+/// The checks on the decoded features, naming the file in their errors.
 struct Reader<'a> {
     path: &'a Path,
 }
@@ -201,81 +240,64 @@ impl Reader<'_> {
         }
     }
 
-    fn object<'v>(&self, v: &'v Value, at: &str) -> Result<&'v Map<String, Value>, GeoJsonError> {
-        v.as_object().ok_or_else(|| self.shape(at, "an object"))
-    }
-
-    fn array<'v>(&self, v: &'v Value, at: &str) -> Result<&'v Vec<Value>, GeoJsonError> {
-        v.as_array().ok_or_else(|| self.shape(at, "an array"))
-    }
-
-    fn member<'v>(
+    /// The crate's decoding of `v` (found at `at`); a refusal names the first value
+    /// in the coordinates that is not a number where there is one, else `at`.
+    fn decode<T: serde::de::DeserializeOwned>(
         &self,
-        obj: &'v Map<String, Value>,
-        name: &'static str,
+        v: &JsonValue,
         at: &str,
-    ) -> Result<&'v Value, GeoJsonError> {
-        obj.get(name)
-            .ok_or_else(|| self.shape(&format!("{at}.{name}"), "a member here (it is missing)"))
+    ) -> Result<T, GeoJsonError> {
+        T::deserialize(v).map_err(|source| {
+            let coordinates = v.get("geometry").unwrap_or(v).get("coordinates");
+            let prefix = if v.get("geometry").is_some() {
+                format!("{at}.geometry.coordinates")
+            } else {
+                format!("{at}.coordinates")
+            };
+            match coordinates.and_then(|c| first_non_number(c, &prefix)) {
+                Some(leaf) => self.shape(&leaf, "a number (positions are arrays of numbers)"),
+                None => GeoJsonError::Decode {
+                    path: self.path.into(),
+                    at: at.to_string(),
+                    source,
+                },
+            }
+        })
     }
 
-    fn type_of<'v>(&self, obj: &'v Map<String, Value>, at: &str) -> Result<&'v str, GeoJsonError> {
-        self.member(obj, "type", at)?
-            .as_str()
-            .ok_or_else(|| self.shape(&format!("{at}.type"), "a string"))
-    }
-
-    fn feature(
-        &self,
-        f: &Value,
-        at: &str,
-        polygons: &mut Vec<Polygon>,
-        crs: &mut Option<String>,
-        max_edge: &mut Option<f64>,
-    ) -> Result<(), GeoJsonError> {
-        let obj = self.object(f, at)?;
-        if self.type_of(obj, at)? != "Feature" {
-            return Err(self.shape(&format!("{at}.type"), "\"Feature\""));
-        }
-        if let Some(props) = obj.get("properties").filter(|p| !p.is_null()) {
+    fn feature(&self, f: &Feature, at: &str, parts: &mut Parts) -> Result<(), GeoJsonError> {
+        if let Some(props) = &f.properties {
             let pat = format!("{at}.properties");
-            let props = self.object(props, &pat)?;
             if let Some(c) = props.get("crs") {
                 let c = c
                     .as_str()
                     .ok_or_else(|| self.shape(&format!("{pat}.crs"), "a string"))?;
-                crs.get_or_insert_with(|| c.to_string());
+                parts.crs.get_or_insert_with(|| c.to_string());
             }
             if let Some(m) = props.get("max_edge") {
                 let m = m
                     .as_f64()
                     .ok_or_else(|| self.shape(&format!("{pat}.max_edge"), "a number"))?;
-                max_edge.get_or_insert(m);
+                parts.max_edge.get_or_insert(m);
             }
         }
-        let gat = format!("{at}.geometry");
-        match self.member(obj, "geometry", at)? {
-            Value::Null => Ok(()),
-            g => self.geometry(self.object(g, &gat)?, &gat, polygons),
+        match &f.geometry {
+            None => Ok(()),
+            Some(g) => self.geometry(g, &format!("{at}.geometry"), parts),
         }
     }
 
-    fn geometry(
-        &self,
-        g: &Map<String, Value>,
-        at: &str,
-        polygons: &mut Vec<Polygon>,
-    ) -> Result<(), GeoJsonError> {
+    fn geometry(&self, g: &Geometry, at: &str, parts: &mut Parts) -> Result<(), GeoJsonError> {
         let cat = format!("{at}.coordinates");
-        match self.type_of(g, at)? {
-            "Polygon" => {
-                let c = self.member(g, "coordinates", at)?;
-                polygons.push(self.polygon(c, &cat)?);
+        match &g.value {
+            GeometryValue::Polygon { coordinates } => {
+                parts.polygons.push(self.polygon(coordinates, &cat)?);
             }
-            "MultiPolygon" => {
-                let c = self.array(self.member(g, "coordinates", at)?, &cat)?;
-                for (i, p) in c.iter().enumerate() {
-                    polygons.push(self.polygon(p, &format!("{cat}[{i}]"))?);
+            GeometryValue::MultiPolygon { coordinates } => {
+                for (i, p) in coordinates.iter().enumerate() {
+                    parts
+                        .polygons
+                        .push(self.polygon(p, &format!("{cat}[{i}]"))?);
                 }
             }
             _ => {
@@ -288,8 +310,7 @@ impl Reader<'_> {
         Ok(())
     }
 
-    fn polygon(&self, v: &Value, at: &str) -> Result<Polygon, GeoJsonError> {
-        let rings = self.array(v, at)?;
+    fn polygon(&self, rings: &[Vec<Position>], at: &str) -> Result<Polygon, GeoJsonError> {
         if rings.is_empty() {
             return Err(self.shape(at, "at least one ring (the outer one)"));
         }
@@ -302,23 +323,19 @@ impl Reader<'_> {
         Ok(Polygon { outer, holes: out })
     }
 
-    fn ring(&self, v: &Value, at: &str) -> Result<Ring, GeoJsonError> {
-        let positions = self.array(v, at)?;
+    fn ring(&self, positions: &[Position], at: &str) -> Result<Ring, GeoJsonError> {
         if positions.len() < 4 {
             return Err(self.shape(at, "a ring of at least 4 positions"));
         }
         let mut ring = positions
             .iter()
             .enumerate()
-            .map(|(i, p)| {
-                let pat = format!("{at}[{i}]");
-                let p = self.array(p, &pat)?;
-                let num = |k: usize| {
-                    p.get(k).and_then(Value::as_f64).ok_or_else(|| {
-                        self.shape(&pat, "a position [x, y] of at least two numbers")
-                    })
-                };
-                Ok([num(0)?, num(1)?])
+            .map(|(i, p)| match p.as_slice() {
+                [x, y, ..] => Ok([*x, *y]),
+                _ => Err(self.shape(
+                    &format!("{at}[{i}]"),
+                    "a position [x, y] of at least two numbers",
+                )),
             })
             .collect::<Result<Ring, GeoJsonError>>()?;
         if ring.first() != ring.last() {
@@ -330,17 +347,17 @@ impl Reader<'_> {
     }
 
     /// The CRS of a named `crs` member, `None` for other forms (linked CRSs).
-    fn crs_member(&self, member: &Value) -> Result<Option<String>, GeoJsonError> {
+    fn crs_member(&self, member: &JsonValue) -> Result<Option<String>, GeoJsonError> {
         let Some(obj) = member.as_object() else {
             return Ok(None);
         };
-        if obj.get("type").and_then(Value::as_str) != Some("name") {
+        if obj.get("type").and_then(JsonValue::as_str) != Some("name") {
             return Ok(None);
         }
         let name = obj
             .get("properties")
             .and_then(|p| p.get("name"))
-            .and_then(Value::as_str)
+            .and_then(JsonValue::as_str)
             .ok_or_else(|| self.shape("$.crs.properties.name", "a string naming the CRS"))?;
         let code = name
             .strip_prefix(URN)
@@ -351,5 +368,18 @@ impl Reader<'_> {
             Some(code) => format!("EPSG:{code}"),
             None => name.to_string(),
         }))
+    }
+}
+
+/// The JSON path of the first value under `v` (at `at`) that is neither an array nor a
+/// number, in document order.
+fn first_non_number(v: &JsonValue, at: &str) -> Option<String> {
+    match v {
+        JsonValue::Number(_) => None,
+        JsonValue::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, item)| first_non_number(item, &format!("{at}[{i}]"))),
+        _ => Some(at.to_string()),
     }
 }
