@@ -35,12 +35,12 @@ pub enum TerrainModelsError {
     #[error(transparent)]
     Cloud(#[from] crate::terrain::CloudError),
     /// An input's points make no cloud.
-    #[error("{}: {why}", path.display())]
+    #[error("{}: {source}", path.display())]
     Input {
         /// The file.
         path: PathBuf,
-        /// What went wrong.
-        why: String,
+        /// Why its points make no cloud.
+        source: crate::terrain::cloud::PointCloudError,
     },
     /// The comparison failed.
     #[error(transparent)]
@@ -61,13 +61,6 @@ pub fn synthetic_spec() -> SynthSpec {
     }
 }
 
-fn input(path: &Path, why: impl ToString) -> TerrainModelsError {
-    TerrainModelsError::Input {
-        path: path.to_path_buf(),
-        why: why.to_string(),
-    }
-}
-
 /// The cell centres of every `every`-th row and column of a DEM, as a cloud.
 fn dem_points(path: &Path, every: usize) -> Result<PointCloud, TerrainModelsError> {
     let dem = Dem::read(path)?;
@@ -80,7 +73,12 @@ fn dem_points(path: &Path, every: usize) -> Result<PointCloud, TerrainModelsErro
             }
         }
     }
-    PointCloud::from_absolute(&pts, None, dem.crs().map(str::to_string)).map_err(|e| input(path, e))
+    PointCloud::from_absolute(&pts, None, dem.crs().map(str::to_string)).map_err(|source| {
+        TerrainModelsError::Input {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
 }
 
 /// The three surveys, reading the real ones from `data`.
