@@ -367,3 +367,54 @@ fn a_glyph_field_takes_its_vector_from_the_named_channels() {
         "{err}"
     );
 }
+
+/// The stage counts `dunetess pipeline` prints: `(run, kept)`.
+fn pipeline_with(exe: &Path, surveys: &[PathBuf], out: &Path) -> (usize, usize) {
+    let o = std::process::Command::new(exe)
+        .arg("pipeline")
+        .args(surveys)
+        .args(["--resolution", "4", "--tolerance", "0.1", "--window", "11"])
+        .args(["--search", "4", "-o"])
+        .arg(out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // "<dir>: N stages, R run, K kept"
+    let count = |what: &str| -> usize {
+        let before = stdout.split(what).next().unwrap();
+        before.rsplit(" ").next().unwrap().parse().unwrap()
+    };
+    (count(" run,"), count(" kept"))
+}
+
+#[test]
+fn a_changed_build_reruns_every_stage_and_the_same_build_keeps_them() {
+    // Two builds of one version: the program, and the same bytes with one more byte at
+    // the end (which the loader ignores), so that only the build's identity differs.
+    let (s, _) = surveys();
+    let dir = out_dir("build");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = std::fs::read(env!("CARGO_BIN_EXE_dunetess")).unwrap();
+    let (a, b) = (dir.join("dunetess-a"), dir.join("dunetess-b"));
+    std::fs::write(&a, &exe).unwrap();
+    std::fs::write(&b, [exe.as_slice(), &[0]].concat()).unwrap();
+    for p in [&a, &b] {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let out = dir.join("run");
+    let (ran, kept) = pipeline_with(&a, &s[..2], &out);
+    assert!(ran > 5 && kept == 0, "first run: {ran} run, {kept} kept");
+    assert_eq!(pipeline_with(&a, &s[..2], &out), (0, ran), "same build");
+    assert_eq!(pipeline_with(&b, &s[..2], &out), (ran, 0), "another build");
+    assert_eq!(
+        pipeline_with(&b, &s[..2], &out),
+        (0, ran),
+        "that build again"
+    );
+}
