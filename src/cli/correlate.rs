@@ -55,6 +55,10 @@ pub struct CorrelateArgs {
     /// unless given.
     #[arg(long)]
     pub max_spread: Option<f64>,
+    /// The least share of a window's cells valid in both epochs for a match to be
+    /// scored on them (1: any nodata cell refuses the window).
+    #[arg(long, default_value_t = CorrelateOptions::default().min_valid)]
+    pub min_valid: f64,
 }
 
 /// Why `correlate` failed.
@@ -111,6 +115,7 @@ pub fn run(args: CorrelateArgs) -> Result<ExitCode, CliError> {
         levels: args.levels,
         min_correlation: args.min_correlation,
         max_spread: args.max_spread,
+        min_valid: args.min_valid,
         ..CorrelateOptions::default()
     };
     let bar = progress_bar(opts.levels);

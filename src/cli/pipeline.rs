@@ -40,6 +40,10 @@ pub struct PipelineArgs {
     /// Pixels between displacement nodes.
     #[arg(long, default_value_t = crate::workflow::stages::default_correlate().step)]
     pub step: usize,
+    /// The least share of a correlation window's cells valid in both epochs for a
+    /// match to be scored on them (1: any nodata cell refuses the window).
+    #[arg(long, default_value_t = crate::workflow::stages::default_correlate().min_valid)]
+    pub min_valid: f64,
 }
 
 pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
@@ -49,6 +53,7 @@ pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
     opts.correlate.window = args.window;
     opts.correlate.search = args.search;
     opts.correlate.step = args.step;
+    opts.correlate.min_valid = args.min_valid;
     let summary = run(&opts, &mut |line| eprintln!("{line}"))?;
     let ran = summary.ran().len();
     println!(

@@ -38,6 +38,8 @@ pub(crate) struct LevelTask<'a> {
     /// Where set (the finest level), a match whose spread ([`spread`]) exceeds this many
     /// pixels is [`Reason::LowTexture`]: the window does not pin it in every direction.
     pub max_spread: Option<f64>,
+    /// The fewest cells valid in both epochs a match is scored on.
+    pub min_count: usize,
 }
 
 /// A level's outcome, per node (row-major, row 0 at the top).
@@ -80,7 +82,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
         .map(|n| {
             let (k, l) = (n % nx, n / nx);
             let (cx, cy) = (node_pixel(k, task.step), node_pixel(l, task.step));
-            let window = Window::at(task.a, cx, cy, hw);
+            let window = Window::at(task.a, cx, cy, hw, task.min_count);
             let mut ncc = vec![f32::NAN; nl];
             let mut kind = vec![NO_DATA; nl];
             if let Some(w) = &window {

@@ -18,7 +18,7 @@
 //! ```text
 //! CorrelateOptions { window, search, step, levels, refine_radius, p1, p2,
 //!                    min_correlation, min_texture, ambiguity, subpixel,
-//!                    max_spread }                                         (Default)
+//!                    max_spread, min_valid }                              (Default)
 //! correlate(a: &Dem, b: &Dem, &opts, progress: impl FnMut(LevelDone))
 //!     -> Result<Displacement, CorrelateError>
 //! LevelDone { level, levels, displacement: &Displacement, seconds }       (per level)
@@ -99,6 +99,12 @@ pub struct CorrelateOptions {
     /// NCCs within 3 px, less two standard errors of the fit; see docs/correlation.md.
     /// `None` (the default) turns the test off.
     pub max_spread: Option<f64>,
+    /// The least share of a window's cells that must be valid in both epochs for a
+    /// match to be scored (0.6 by default): the NCC, its plane removal, the
+    /// oversampling and the least-squares step then use those cells only, so nodes
+    /// near the survey's outline and its holes are measured instead of dropped. 1
+    /// refuses any window touching nodata.
+    pub min_valid: f64,
 }
 
 impl Default for CorrelateOptions {
@@ -116,6 +122,7 @@ impl Default for CorrelateOptions {
             ambiguity: 0.05,
             subpixel: 0.05,
             max_spread: None,
+            min_valid: 0.6,
         }
     }
 }
@@ -275,7 +282,8 @@ pub enum CorrelateError {
 }
 
 impl CorrelateOptions {
-    fn check(&self) -> Result<(), CorrelateError> {
+    /// Each option in its range, else the first that is not, named.
+    pub fn check(&self) -> Result<(), CorrelateError> {
         let bad = |name, value: String, expected| {
             Err(CorrelateError::Option {
                 name,
@@ -338,7 +346,20 @@ impl CorrelateOptions {
                 "a finite spread > 0 pixels (or none: no test)",
             );
         }
+        if !(self.min_valid >= 0.25 && self.min_valid <= 1.0) {
+            return bad(
+                "min_valid",
+                self.min_valid.to_string(),
+                "a share of the window from 0.25 to 1",
+            );
+        }
         Ok(())
+    }
+
+    /// The fewest cells valid in both epochs a match is scored on.
+    fn min_count(&self) -> usize {
+        let n = self.window * self.window;
+        (libm::ceil(self.min_valid * n as f64) as usize).clamp(1, n)
     }
 
     /// The smallest grid side a level with candidates `-r..=r` can be matched on.
@@ -429,7 +450,10 @@ pub fn correlate(
             // Coarse levels only steer the next one; the finest gets the full
             // refinement.
             finest: if l == 0 { opts.subpixel } else { 0.25 },
-            strict_nodata: l == 0,
+            // Scored on their valid cells, candidates near a hole keep their costs;
+            // unmasked, a hole would hide the true match from the aggregation.
+            strict_nodata: l == 0 && opts.min_count() == opts.window * opts.window,
+            min_count: opts.min_count(),
             max_spread: opts.max_spread.filter(|_| l == 0),
         };
         let result = level::run(&task, opts);

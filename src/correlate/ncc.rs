@@ -17,6 +17,8 @@
 //! climb ([`Window::ncc_block`]). The least-squares step's normal equations are
 //! accumulated in one pass from raw sums, the plane removal being a projection.
 
+mod masked;
+
 use rayon::prelude::*;
 
 use super::image::{Image, floor, keys_weights};
@@ -42,26 +44,62 @@ pub(crate) struct Window {
     sa: f64,
     /// The RMS of `a`: the window's texture, in height units.
     pub texture: f64,
+    /// The raw values minus `mean`, NaN at the holes: what a masked match refits its
+    /// plane to.
+    centred: Vec<f64>,
+    /// Whether some of the window's cells are nodata (then every match is masked).
+    holes: bool,
+    /// The fewest cells valid in both epochs a match is scored on; the window's full
+    /// count turns masking off.
+    min_count: usize,
 }
 
 impl Window {
-    /// The window of side `2 hw + 1` at pixel `(cx, cy)`; `None` where any of it is
-    /// nodata or outside the grid.
-    pub fn at(img: &Image, cx: isize, cy: isize, hw: isize) -> Option<Window> {
+    /// The window of side `2 hw + 1` at pixel `(cx, cy)`, its matches scored on at
+    /// least `min_count` cells valid in both epochs; `None` where fewer of its own cells
+    /// are valid (outside the grid counts as nodata). With `min_count` the window's
+    /// full count, any nodata cell refuses the window, and a full window is the same
+    /// whatever `min_count`.
+    pub fn at(img: &Image, cx: isize, cy: isize, hw: isize, min_count: usize) -> Option<Window> {
         let side = (2 * hw + 1) as usize;
         let n = (side * side) as f64;
         let mut a = Vec::with_capacity(side * side);
+        let mut holes = 0;
         for v in -hw..=hw {
             for u in -hw..=hw {
                 let s = img.at(cx + u, cy + v);
-                if s.is_nan() {
-                    return None;
-                }
+                holes += usize::from(s.is_nan());
                 a.push(f64::from(s));
             }
         }
-        let mean = a.iter().sum::<f64>() / n;
         let su2 = su2(hw);
+        if holes > 0 {
+            if side * side - holes < min_count {
+                return None;
+            }
+            let (mean, a, count) = masked::plane_removed(&a, hw);
+            let nn: f64 = a.iter().map(|s| s * s).sum();
+            let centred = (0..side * side)
+                .map(|k| {
+                    let (u, v) = ((k % side) as isize - hw, (k / side) as isize - hw);
+                    f64::from(img.at(cx + u, cy + v)) - mean
+                })
+                .collect();
+            return Some(Window {
+                hw,
+                sa: a.iter().sum(),
+                norm: nn.sqrt(),
+                texture: (nn / count as f64).sqrt(),
+                a,
+                mean,
+                su2,
+                centred,
+                holes: true,
+                min_count,
+            });
+        }
+        let mean = a.iter().sum::<f64>() / n;
+        let centred = a.iter().map(|s| s - mean).collect();
         let (mut su, mut sv) = (0.0, 0.0);
         for (k, s) in a.iter_mut().enumerate() {
             *s -= mean;
@@ -85,7 +123,15 @@ impl Window {
             su2,
             sa,
             texture: (nn / n).sqrt(),
+            centred,
+            holes: false,
+            min_count: min_count.min(side * side),
         })
+    }
+
+    /// Whether matches may be scored on part of the window.
+    fn masking(&self) -> bool {
+        self.min_count < self.side() * self.side()
     }
 
     fn side(&self) -> usize {
@@ -96,6 +142,17 @@ impl Window {
     /// touches nodata or the grid's edge. `boxes` holds epoch 2's window sums, so only
     /// the cross term is summed here.
     pub fn ncc_whole(&self, b: &Image, boxes: &BoxSums, cx: isize, cy: isize) -> Option<f64> {
+        if self.holes {
+            return self.masked_whole(b, cx, cy);
+        }
+        match self.full_whole(b, boxes, cx, cy) {
+            None if self.masking() => self.masked_whole(b, cx, cy),
+            found => found,
+        }
+    }
+
+    /// [`Window::ncc_whole`] of a full window against a full one, from the box sums.
+    fn full_whole(&self, b: &Image, boxes: &BoxSums, cx: isize, cy: isize) -> Option<f64> {
         let hw = self.hw;
         let side = self.side();
         let (x0, y0) = (cx - hw, cy - hw);
@@ -183,6 +240,33 @@ impl Window {
     /// [`Image::cubic`] in its order, with the taps' weights computed once per axis
     /// instead of once per sample.
     pub fn ncc_block(
+        &self,
+        b: &Image,
+        xs: &[f64],
+        ys: &[f64],
+        want: impl Fn(usize, usize) -> bool,
+        out: &mut [Option<f64>],
+        scratch: &mut Scratch,
+    ) {
+        let nx = xs.len();
+        if !self.holes {
+            self.full_block(b, xs, ys, &want, out, scratch);
+            if !self.masking() {
+                return;
+            }
+        }
+        // A window with holes, or centres whose samples reach one: masked, one by one.
+        for (j, &y) in ys.iter().enumerate() {
+            for (i, &x) in xs.iter().enumerate() {
+                if want(i, j) && (self.holes || out[j * nx + i].is_none()) {
+                    out[j * nx + i] = self.masked_at(b, x, y);
+                }
+            }
+        }
+    }
+
+    /// [`Window::ncc_block`] of a full window, every sample's taps data.
+    fn full_block(
         &self,
         b: &Image,
         xs: &[f64],
@@ -284,6 +368,18 @@ impl Window {
     /// a gradient-weighted mean over the window.
     #[allow(clippy::needless_range_loop)]
     pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
+        if self.holes {
+            return self.masked_least_squares_step(b, x, y, m);
+        }
+        match self.full_least_squares_step(b, x, y, m) {
+            None if self.masking() => self.masked_least_squares_step(b, x, y, m),
+            found => found,
+        }
+    }
+
+    /// [`Window::least_squares_step`] of a full window, every sample's taps data.
+    #[allow(clippy::needless_range_loop)]
+    fn full_least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
         let hw = self.hw;
         let side = self.side();
         let n = (side * side) as f64;
@@ -585,6 +681,9 @@ fn uv(k: usize, side: usize, hw: isize) -> (f64, f64) {
 mod tests {
     use super::*;
 
+    /// The cell count of a window of half side 7: no masking.
+    const FULL: usize = 225;
+
     fn image(w: usize, h: usize, f: impl Fn(f64, f64) -> f64) -> Image {
         let mut v = Vec::new();
         for y in 0..h {
@@ -603,7 +702,7 @@ mod tests {
     fn a_plane_added_to_epoch_two_leaves_the_correlation_at_one() {
         let a = image(40, 40, bumps);
         let b = image(40, 40, |x, y| bumps(x, y) + 30.0 + 0.2 * x - 0.1 * y);
-        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let w = Window::at(&a, 20, 20, 7, FULL).unwrap();
         let boxes = BoxSums::of(&b, 7);
         let c = w.ncc_whole(&b, &boxes, 20, 20).unwrap();
         assert!((c - 1.0).abs() < 1e-9, "{c}");
@@ -620,13 +719,13 @@ mod tests {
         let crest = |x: f64, y: f64| libm::sin(0.3 * (x + y)) + 0.4 * libm::sin(0.11 * (x + y));
         let textured = |x: f64, y: f64| crest(x, y) + 0.5 * libm::sin(0.4 * (x - y));
         let flat = image(60, 60, crest);
-        let w = Window::at(&flat, 30, 30, 7).unwrap();
+        let w = Window::at(&flat, 30, 30, 7, FULL).unwrap();
         let k = w
             .peak_curvature(&flat, &BoxSums::of(&flat, 7), 30, 30)
             .unwrap();
         assert!(k <= 0.0, "{k}");
         let img = image(60, 60, textured);
-        let w = Window::at(&img, 30, 30, 7).unwrap();
+        let w = Window::at(&img, 30, 30, 7, FULL).unwrap();
         let k = w
             .peak_curvature(&img, &BoxSums::of(&img, 7), 30, 30)
             .unwrap();
@@ -666,7 +765,7 @@ mod tests {
         let mut b = image(40, 40, |x, y| bumps(x - 1.0, y + 2.0) + 300.0 + 0.3 * x);
         b.v[5 * 40 + 30] = f32::NAN;
         let boxes = BoxSums::of(&b, 7);
-        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let w = Window::at(&a, 20, 20, 7, FULL).unwrap();
         for (cx, cy) in [
             (20, 20),
             (21, 18),
@@ -696,7 +795,7 @@ mod tests {
         let a = image(40, 40, bumps);
         let mut b = image(40, 40, |x, y| bumps(x - 0.37, y + 0.21) + 50.0);
         b.v[34 * 40 + 12] = f32::NAN;
-        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let w = Window::at(&a, 20, 20, 7, FULL).unwrap();
         let mut scratch = Scratch::default();
         for (x, y, s) in [(20.0, 20.0, 0.5), (20.35, 19.8, 0.05), (11.2, 24.9, 0.25)] {
             let xs = [x - s, x, x + s];
@@ -733,7 +832,7 @@ mod tests {
         let a = image(60, 60, bumps);
         // Epoch 2 stretched by 3% in x about column 10: at column 30 the shift is 0.6.
         let b = image(60, 60, |x, y| bumps(10.0 + (x - 10.0) / 1.03, y));
-        let w = Window::at(&a, 30, 30, 7).unwrap();
+        let w = Window::at(&a, 30, 30, 7, FULL).unwrap();
         let (mut x, mut y, mut m) = (30.6, 30.0, [0.0; 4]);
         for _ in 0..8 {
             let s = w.least_squares_step(&b, x, y, m).unwrap();
@@ -754,7 +853,7 @@ mod tests {
     fn least_squares_finds_a_sub_pixel_shift() {
         let a = image(40, 40, bumps);
         let b = image(40, 40, |x, y| bumps(x - 0.37, y + 0.21));
-        let w = Window::at(&a, 20, 20, 7).unwrap();
+        let w = Window::at(&a, 20, 20, 7, FULL).unwrap();
         let (mut x, mut y, mut m) = (20.0, 20.0, [0.0; 4]);
         for _ in 0..6 {
             let s = w.least_squares_step(&b, x, y, m).unwrap();

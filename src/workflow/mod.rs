@@ -95,6 +95,9 @@ pub enum WorkflowError {
     /// A tolerance that is not a positive number.
     #[error("--tolerance {0}: expected a finite number > 0 (metres)")]
     Tolerance(f64),
+    /// A correlation option out of its range.
+    #[error(transparent)]
+    CorrelateOption(crate::correlate::CorrelateError),
     /// A survey that is missing or unreadable.
     #[error("{}: cannot read the survey: {source}", path.display())]
     Survey {
@@ -235,7 +238,7 @@ impl Summary {
 }
 
 /// Checks the options before anything is written: at least two surveys, each readable,
-/// and a positive resolution and tolerance.
+/// a positive resolution and tolerance, and correlation options in their ranges.
 pub fn validate(opts: &WorkflowOptions) -> Result<(), WorkflowError> {
     if opts.surveys.len() < 2 {
         return Err(WorkflowError::TooFewSurveys(opts.surveys.len()));
@@ -246,6 +249,9 @@ pub fn validate(opts: &WorkflowOptions) -> Result<(), WorkflowError> {
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0) {
         return Err(WorkflowError::Tolerance(opts.tolerance));
     }
+    opts.correlate
+        .check()
+        .map_err(WorkflowError::CorrelateOption)?;
     for path in &opts.surveys {
         std::fs::File::open(path).map_err(|source| WorkflowError::Survey {
             path: path.clone(),
