@@ -416,8 +416,9 @@ fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
     );
 }
 
-#[test]
-fn nodata_holes_and_edges_are_flagged_nodata_and_the_rest_stays_right() {
+/// A hole of radius 12 px in epoch 1 at (60, 70), one of 8 px in epoch 2 at (100, 40),
+/// the dunes moved by (1.4, -0.3) px between them.
+fn holey_pair() -> (Dem, Dem, impl Fn(f64, f64) -> bool) {
     let hole = |x: f64, y: f64| (x - 60.0).hypot(y - 70.0) < 12.0;
     let a = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
         if hole(x, y) { f64::NAN } else { dunes(x, y) }
@@ -430,7 +431,17 @@ fn nodata_holes_and_edges_are_flagged_nodata_and_the_rest_stays_right() {
             shifted(x, y)
         }
     });
-    let opts = CorrelateOptions::default();
+    (a, b, hole)
+}
+
+#[test]
+fn unmasked_holes_and_edges_are_flagged_nodata_and_the_rest_stays_right() {
+    let (a, b, hole) = holey_pair();
+    // A minimum valid share of 1: any window touching nodata is refused.
+    let opts = CorrelateOptions {
+        min_valid: 1.0,
+        ..CorrelateOptions::default()
+    };
     let d = correlate(&a, &b, &opts, |_| {}).unwrap();
     let hw = (opts.window / 2) as f64;
     for l in 0..d.height {
@@ -455,6 +466,97 @@ fn nodata_holes_and_edges_are_flagged_nodata_and_the_rest_stays_right() {
     );
     assert_eq!(e.far(), 0.0, "valid nodes a pixel off: {}", e.far());
     assert!(e.valid_fraction() > 0.6, "{}", e.valid_fraction());
+}
+
+#[test]
+fn masked_windows_measure_the_nodes_by_the_holes_and_edges_and_stay_right() {
+    let (a, b, hole) = holey_pair();
+    let opts = CorrelateOptions::default();
+    let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+    let unmasked = correlate(
+        &a,
+        &b,
+        &CorrelateOptions {
+            min_valid: 1.0,
+            ..opts.clone()
+        },
+        |_| {},
+    )
+    .unwrap();
+    let hw = (opts.window / 2) as isize;
+    let n = (opts.window * opts.window) as f64;
+    // Per node: the share of its epoch 1 window that is data (in the grid, not in the
+    // hole), and whether it is only partly so.
+    let share = |x: f64, y: f64| {
+        let (xi, yi) = (x as isize, y as isize);
+        let valid = (yi - hw..=yi + hw)
+            .flat_map(|j| (xi - hw..=xi + hw).map(move |i| (i, j)))
+            .filter(|&(i, j)| {
+                i >= 0 && j >= 0 && i < W as isize && j < W as isize && !hole(i as f64, j as f64)
+            })
+            .count();
+        valid as f64 / n
+    };
+    let (mut partial, mut partial_valid, mut refused) = (0, 0, 0);
+    let mut partial_err = Vec::new();
+    for l in 0..d.height {
+        for k in 0..d.width {
+            let [x, y] = node_px(&d, k, l);
+            let f = share(x, y);
+            if f < opts.min_valid {
+                // Too little of epoch 1's window to match on.
+                assert_eq!(d.reason(k, l), Reason::Nodata, "node {k},{l} at {x},{y}");
+                refused += 1;
+            } else if f < 1.0 && f > opts.min_valid + 0.1 {
+                partial += 1;
+                if d.reason(k, l) == Reason::Valid {
+                    partial_valid += 1;
+                    let i = l * d.width + k;
+                    partial_err.push((f64::from(d.dx[i]) - 1.4).hypot(f64::from(d.dy[i]) + 0.3));
+                }
+            }
+        }
+    }
+    for l in 0..d.height {
+        for k in 0..d.width {
+            let i = l * d.width + k;
+            if d.reason(k, l) == Reason::Valid
+                && (f64::from(d.dx[i]) - 1.4).hypot(f64::from(d.dy[i]) + 0.3) > 1.0
+            {
+                let [x, y] = node_px(&d, k, l);
+            }
+        }
+    }
+    let rms = (partial_err.iter().map(|e| e * e).sum::<f64>() / partial_err.len() as f64).sqrt();
+    let worst = partial_err.iter().copied().fold(0.0, f64::max);
+    let (e, u) = (
+        Errors::of(&d, |_| [1.4, -0.3]),
+        Errors::of(&unmasked, |_| [1.4, -0.3]),
+    );
+    eprintln!(
+        "masked: valid {:.3} (unmasked {:.3}); windows partly data {partial_valid} of {partial} valid, rms {rms:.4} px, worst {worst:.3} px; {refused} refused",
+        e.valid_fraction(),
+        u.valid_fraction()
+    );
+    assert!(
+        refused > 0 && partial > 200,
+        "{refused} refused, {partial} partial"
+    );
+    assert!(
+        partial_valid as f64 > 0.9 * partial as f64,
+        "{partial_valid} of {partial} partly-data windows valid"
+    );
+    assert!(
+        rms < 0.05 && worst < 0.5,
+        "partly-data windows: rms {rms}, worst {worst}"
+    );
+    assert_eq!(e.far(), 0.0, "valid nodes a pixel off: {}", e.far());
+    assert!(
+        e.valid_fraction() > u.valid_fraction() + 0.15,
+        "masked {} against unmasked {}",
+        e.valid_fraction(),
+        u.valid_fraction()
+    );
 }
 
 #[test]

@@ -27,13 +27,15 @@ pub(crate) struct LevelTask<'a> {
     pub limit: i32,
     /// Whole-pixel priors per node, this level's pixels.
     pub priors: Vec<[i32; 2]>,
-    /// Nodes whose prior came from an ambiguous coarser match.
+    /// Nodes whose prior came from an ambiguous coarser match: their match around the
+    /// prior is checked against the whole range's NCCs.
     pub inherited_ambiguity: Vec<bool>,
     /// The finest sub-pixel step of the oversampling.
     pub finest: f64,
-    /// Any candidate touching nodata makes the node nodata (the finest level: a match
-    /// whose true position is a hole would otherwise be taken elsewhere); coarser levels
-    /// only look at the best match's neighbours, to keep more nodes to steer by.
+    /// Any candidate with too little data makes the node nodata (the finest level: a
+    /// match whose true position is in a hole or beyond the grid would otherwise be
+    /// taken elsewhere, such as the other of two periodic peaks); coarser levels only
+    /// look at the best match's neighbours, to keep more nodes to steer by.
     pub strict_nodata: bool,
     /// Where set (the finest level), a match whose spread ([`spread`]) exceeds this many
     /// pixels is [`Reason::LowTexture`]: the window does not pin it in every direction.
@@ -83,25 +85,10 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             let (k, l) = (n % nx, n / nx);
             let (cx, cy) = (node_pixel(k, task.step), node_pixel(l, task.step));
             let window = Window::at(task.a, cx, cy, hw, task.min_count);
-            let mut ncc = vec![f32::NAN; nl];
-            let mut kind = vec![NO_DATA; nl];
-            if let Some(w) = &window {
-                let p = task.priors[n];
-                for oy in -r..=r {
-                    for ox in -r..=r {
-                        let i = ((oy + r) as usize) * side + (ox + r) as usize;
-                        let (dx, dy) = (p[0] as isize + ox, p[1] as isize + oy);
-                        if dx.abs() > task.limit as isize || dy.abs() > task.limit as isize {
-                            kind[i] = OUT_OF_RANGE;
-                            continue;
-                        }
-                        if let Some(c) = w.ncc_whole(task.b, &boxes, cx + dx, cy + dy) {
-                            ncc[i] = c as f32;
-                            kind[i] = OK;
-                        }
-                    }
-                }
-            }
+            let (ncc, kind) = match &window {
+                Some(w) => candidates(w, task, &boxes, [cx, cy], task.priors[n], r),
+                None => (vec![f32::NAN; nl], vec![NO_DATA; nl]),
+            };
             NodeCosts { window, ncc, kind }
         })
         .collect();
@@ -136,11 +123,60 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             let Some(w) = c.window.as_ref().filter(|_| active[n]) else {
                 return none;
             };
+            let (k, l) = (n % nx, n / nx);
+            let (cx, cy) = (node_pixel(k, task.step), node_pixel(l, task.step));
             let s = &total[n * nl..(n + 1) * nl];
             let best = (0..nl)
                 .filter(|&i| c.kind[i] == OK)
                 .min_by(|&i, &j| s[i].total_cmp(&s[j]).then(i.cmp(&j)))
                 .expect("an active node has an available candidate");
+            // A coarser level that found two peaks here may have steered this one to
+            // the wrong one: the match around the prior is checked against the whole
+            // range's NCCs. It stands if the best of the range is the same peak (the
+            // range then also says whether it lies on the range's border); the range's
+            // best replaces it if it scores clearly higher; else two peaks score alike
+            // and the node is ambiguous. `told` is the ambiguity so decided.
+            let ambiguous_on = |ncc: &[f32], r: isize, best: usize| {
+                second_peak(ncc, (2 * r + 1) as usize, best)
+                    .is_some_and(|c2| f64::from(c2) >= f64::from(ncc[best]) - opts.ambiguity)
+            };
+            let own;
+            let (ncc, kind, r, p, best, told) =
+                if task.inherited_ambiguity[n] && r < task.limit as isize {
+                    let rr = task.limit as isize;
+                    own = candidates(w, task, &boxes, [cx, cy], [0, 0], rr);
+                    let top = (0..own.0.len())
+                        .filter(|&i| own.1[i] == OK)
+                        .max_by(|&i, &j| own.0[i].total_cmp(&own.0[j]).then(j.cmp(&i)))
+                        .expect("the prior's own candidates are in the range");
+                    let at = |i: usize, r: isize| {
+                        let side = 2 * r + 1;
+                        [i as isize % side - r, i as isize / side - r]
+                    };
+                    let ([tx, ty], [bx, by], pr) = (at(top, rr), at(best, r), task.priors[n]);
+                    let same = (tx - (pr[0] as isize + bx)).abs() <= 1
+                        && (ty - (pr[1] as isize + by)).abs() <= 1;
+                    let clearly = f64::from(own.0[top]) > f64::from(c.ncc[best]) + opts.ambiguity;
+                    if same {
+                        // The regularised match is the range's best: another peak of
+                        // the range makes it ambiguous only if it is as high within the
+                        // NCC's noise (twice its shortfall from 1), since the
+                        // neighbours' agreement already chose this one.
+                        let peak = f64::from(own.0[top]);
+                        let noise = (2.0 * (1.0 - peak)).max(0.1 * opts.ambiguity);
+                        let rival = second_peak(&own.0, (2 * rr + 1) as usize, top)
+                            .is_some_and(|c2| f64::from(c2) >= peak - noise);
+                        let told = Some(rival || ambiguous_on(&c.ncc, r, best));
+                        (&own.0[..], &own.1[..], rr, [0, 0], top, told)
+                    } else if clearly {
+                        (&own.0[..], &own.1[..], rr, [0, 0], top, None)
+                    } else {
+                        (&c.ncc[..], &c.kind[..], r, pr, best, Some(true))
+                    }
+                } else {
+                    (&c.ncc[..], &c.kind[..], r, task.priors[n], best, None)
+                };
+            let side = (2 * r + 1) as usize;
             let (bx, by) = ((best % side) as isize - r, (best / side) as isize - r);
             // The neighbours the refinement needs: at the edge of the candidates or the
             // range, the true match may lie beyond it.
@@ -153,20 +189,17 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                         border = true;
                         continue;
                     }
-                    match c.kind[((y + r) as usize) * side + (x + r) as usize] {
+                    match kind[((y + r) as usize) * side + (x + r) as usize] {
                         OUT_OF_RANGE => border = true,
                         NO_DATA => hole = true,
                         _ => {}
                     }
                 }
             }
-            let p = task.priors[n];
-            let (k, l) = (n % nx, n / nx);
-            let (cx, cy) = (node_pixel(k, task.step), node_pixel(l, task.step));
             let (ix, iy) = (p[0] as isize + bx, p[1] as isize + by);
             let whole = [ix as f64, iy as f64];
-            if hole || (task.strict_nodata && c.kind.contains(&NO_DATA)) {
-                return ([f64::NAN; 2], f64::from(c.ncc[best]), Reason::Nodata);
+            if hole || (task.strict_nodata && kind.contains(&NO_DATA)) {
+                return ([f64::NAN; 2], f64::from(ncc[best]), Reason::Nodata);
             }
             let refined = if border {
                 None
@@ -181,7 +214,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             };
             let (d, corr) = match refined {
                 Some((x, y, corr)) => ([x - cx as f64, y - cy as f64], corr),
-                None => (whole, f64::from(c.ncc[best])),
+                None => (whole, f64::from(ncc[best])),
             };
             // The peak's breadth is judged where the refinement ended, to the nearest
             // pixel.
@@ -197,14 +230,9 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 ),
                 _ => None,
             };
-            let ambiguous = second_peak(&c.ncc, side, best)
-                .is_some_and(|c2| f64::from(c2) >= f64::from(c.ncc[best]) - opts.ambiguity);
-            // An ambiguity inherited from the coarser level explains a match on the
-            // border here (the prior was one of two peaks, or between them).
+            let ambiguous = told.unwrap_or_else(|| ambiguous_on(ncc, r, best));
             let reason = if w.texture < opts.min_texture {
                 Reason::LowTexture
-            } else if task.inherited_ambiguity[n] {
-                Reason::Ambiguous
             } else if border {
                 Reason::SearchBorder
             } else if refined.is_none() {
@@ -235,6 +263,37 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
         correlation: verdicts.iter().map(|v| v.1).collect(),
         reason: verdicts.iter().map(|v| v.2).collect(),
     }
+}
+
+/// The whole-pixel NCCs of node `(cx, cy)`'s window at the offsets `prior + (-r..=r)`
+/// in both axes, row-major, with why each one that has none has none (beyond the
+/// level's range, or too little data).
+fn candidates(
+    w: &Window,
+    task: &LevelTask,
+    boxes: &BoxSums,
+    [cx, cy]: [isize; 2],
+    prior: [i32; 2],
+    r: isize,
+) -> (Vec<f32>, Vec<u8>) {
+    let side = (2 * r + 1) as usize;
+    let mut ncc = vec![f32::NAN; side * side];
+    let mut kind = vec![NO_DATA; side * side];
+    for oy in -r..=r {
+        for ox in -r..=r {
+            let i = ((oy + r) as usize) * side + (ox + r) as usize;
+            let (dx, dy) = (prior[0] as isize + ox, prior[1] as isize + oy);
+            if dx.abs() > task.limit as isize || dy.abs() > task.limit as isize {
+                kind[i] = OUT_OF_RANGE;
+                continue;
+            }
+            if let Some(c) = w.ncc_whole(task.b, boxes, cx + dx, cy + dy) {
+                ncc[i] = c as f32;
+                kind[i] = OK;
+            }
+        }
+    }
+    (ncc, kind)
 }
 
 /// How far, in pixels, the match is free to move along the NCC peak's flattest

@@ -450,9 +450,7 @@ pub fn correlate(
             // Coarse levels only steer the next one; the finest gets the full
             // refinement.
             finest: if l == 0 { opts.subpixel } else { 0.25 },
-            // Scored on their valid cells, candidates near a hole keep their costs;
-            // unmasked, a hole would hide the true match from the aggregation.
-            strict_nodata: l == 0 && opts.min_count() == opts.window * opts.window,
+            strict_nodata: l == 0,
             min_count: opts.min_count(),
             max_spread: opts.max_spread.filter(|_| l == 0),
         };
