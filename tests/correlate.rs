@@ -339,12 +339,13 @@ fn noise(sigma: f64, e: u64, x: f64, y: f64) -> f64 {
 }
 
 #[test]
-fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
+fn straight_crests_give_the_component_across_them_and_no_vector() {
     // Crests run straight along y on the left (x < 60); from x = 60 to 90 ripples across
     // them fade in. The dunes move 1.3 px across the crests and 2.6 px along them, and
     // each epoch has its own noise. On the left a shift along the crests changes
-    // nothing, so the noise places the match along them: those nodes must be flagged,
-    // and every node kept valid must be right in both axes.
+    // nothing, so the noise places the match along them: those nodes must give no
+    // vector, only the component across the crests (east, 1.3 px), and every node kept
+    // valid must be right in both axes.
     let crest = |x: f64| (2.0 * PI * x / 24.0).sin() + 0.25 * (4.0 * PI * x / 24.0).sin();
     let ripples = |x: f64, y: f64| {
         let t = ((x - 60.0) / 30.0).clamp(0.0, 1.0);
@@ -362,11 +363,12 @@ fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
         seabed(x - truth[0], y - truth[1]) + noise(0.02, 2, x, y)
     });
     let opts = CorrelateOptions {
-        max_spread: Some(3.0),
+        max_spread: Some(0.25),
         ..CorrelateOptions::default()
     };
     let d = correlate(&a, &b, &opts, |_| {}).unwrap();
     let (mut straight, mut straight_valid, mut straight_spread) = (0, 0, 0);
+    let (mut across_err, mut angles): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
     let (mut textured, mut textured_valid) = (0, 0);
     let mut worst_along: f64 = 0.0;
     for l in 0..d.height {
@@ -379,9 +381,17 @@ fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
             if x < 50.0 {
                 straight += 1;
                 straight_valid += usize::from(r == Reason::Valid);
-                // Most straight-crest nodes are ambiguous already (the ridge has
-                // local maxima along it); the spread test flags the rest.
-                straight_spread += usize::from(r == Reason::LowTexture);
+                straight_spread += usize::from(r == Reason::AlongCrest);
+                if r == Reason::AlongCrest {
+                    // The component is measured along the node's own normal (east up
+                    // to the noise): the truth seen along it, in pixels of 8 m (rows
+                    // run south, so the normal's row component is minus its north one).
+                    let i = l * d.width + k;
+                    let a = f64::from(d.normal_angle[i]).to_radians();
+                    angles.push(a.to_degrees().abs());
+                    let seen = truth[0] * a.cos() - truth[1] * a.sin();
+                    across_err.push(f64::from(d.normal[i]) / 8.0 - seen);
+                }
             } else if x > 100.0 {
                 textured += 1;
                 textured_valid += usize::from(r == Reason::Valid);
@@ -394,7 +404,7 @@ fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
     }
     let e = Errors::of(&d, |_| truth);
     eprintln!(
-        "straight: {straight_valid} of {straight} valid, {straight_spread} low texture; \
+        "straight: {straight_valid} of {straight} valid, {straight_spread} across only; \
          textured: {textured_valid} of {textured} valid; worst along {worst_along:.3}, \
          rms {:.4} far {}",
         e.rms(),
@@ -406,9 +416,34 @@ fn straight_crests_are_flagged_not_matched_along_them_with_max_spread() {
     );
     assert_eq!(e.far(), 0.0, "valid nodes a pixel off: {}", e.far());
     assert_eq!(straight_valid, 0, "valid nodes on the straight crests");
+    // Most of the others are still refused (ambiguous: the ridge's maxima along the
+    // crests steer the coarser levels' checks; search border: the whole-pixel match
+    // runs along the ridge to the candidates' edge), so only a share gives the
+    // component yet.
     assert!(
-        straight_spread > 0,
-        "the spread test flagged none of {straight}"
+        straight_spread > 50,
+        "{straight_spread} of {straight} give the component across the crests"
+    );
+    let rms = (across_err.iter().map(|e| e * e).sum::<f64>() / across_err.len() as f64).sqrt();
+    let worst = across_err.iter().map(|e| e.abs()).fold(0.0, f64::max);
+    let mut abs: Vec<f64> = across_err.iter().map(|e| e.abs()).collect();
+    let median_err = dunetess::numeric::median(&mut abs).unwrap();
+    let median_angle = dunetess::numeric::median(&mut angles).unwrap();
+    eprintln!(
+        "across the straight crests: median error {median_err:.4} px, rms {rms:.4} px, \
+         worst {worst:.3} px, normal {median_angle:.2} degrees from east (median)"
+    );
+    // The component is taken along the node's own estimate of the normal, which the
+    // noise tilts by a few degrees: the match's free position along the crests (up to
+    // the search range) then leaks into it, so the tail is wider than the sigmas say
+    // (docs/correlation.md).
+    assert!(
+        median_err < 0.05 && rms < 0.2,
+        "across: median {median_err}, rms {rms}, worst {worst}"
+    );
+    assert!(
+        median_angle < 2.0,
+        "normals {median_angle} degrees from east"
     );
     assert!(
         textured_valid as f64 > 0.5 * textured as f64,
@@ -517,16 +552,6 @@ fn masked_windows_measure_the_nodes_by_the_holes_and_edges_and_stay_right() {
             }
         }
     }
-    for l in 0..d.height {
-        for k in 0..d.width {
-            let i = l * d.width + k;
-            if d.reason(k, l) == Reason::Valid
-                && (f64::from(d.dx[i]) - 1.4).hypot(f64::from(d.dy[i]) + 0.3) > 1.0
-            {
-                let [x, y] = node_px(&d, k, l);
-            }
-        }
-    }
     let rms = (partial_err.iter().map(|e| e * e).sum::<f64>() / partial_err.len() as f64).sqrt();
     let worst = partial_err.iter().copied().fold(0.0, f64::max);
     let (e, u) = (
@@ -557,6 +582,72 @@ fn masked_windows_measure_the_nodes_by_the_holes_and_edges_and_stay_right() {
         e.valid_fraction(),
         u.valid_fraction()
     );
+}
+
+/// Dunes whose crests are nearly straight across a window (wavelength 60 px, along y,
+/// bending by 3 px over 200 px) carrying ripples of 10 px oblique to them: the coarse
+/// levels see only the crests, so they cannot pin the shift along them, and the ripples
+/// repeat every 10 px along their normal.
+fn rippled_crests(x: f64, y: f64) -> f64 {
+    let theta = 2.0 * PI * (x + 3.0 * (2.0 * PI * y / 200.0).sin()) / 60.0;
+    let crest = theta.sin() + 0.25 * (2.0 * theta).sin();
+    let (c, s) = (0.6, 0.8);
+    let ripple = 0.12 * (2.0 * PI * (c * x + s * y) / 10.0).sin();
+    40.0 + crest + ripple
+}
+
+#[test]
+#[ignore = "the goal of issue 23 section 3, not met yet: at zero shift the valid nodes' \
+            median error is 0.1 px"]
+fn rippled_straight_crests_fool_no_level_at_any_shift_of_the_search_range() {
+    const R: usize = 256;
+    let opts = CorrelateOptions::default();
+    for (t, truth) in [
+        [0.0, 0.0],
+        [0.4, -0.3],
+        [2.6, 1.3],
+        [-4.2, 3.1],
+        [5.5, -6.4],
+        [-7.0, -7.0],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let e = t as u64 * 2;
+        let a = dem(R, R, 1.0, 0.0, 256.0, |x, y| {
+            rippled_crests(x, y) + noise(0.01, e, x, y)
+        });
+        let b = dem(R, R, 1.0, 0.0, 256.0, |x, y| {
+            rippled_crests(x - truth[0], y - truth[1]) + noise(0.01, e + 1, x, y)
+        });
+        let d = correlate(&a, &b, &opts, |_| {}).unwrap();
+        let err = Errors::of(&d, |_| truth);
+        let mut ex: Vec<f64> = err.e.iter().map(|e| e.0).collect();
+        let mut ey: Vec<f64> = err.e.iter().map(|e| e.1).collect();
+        let (mx, my) = (
+            dunetess::numeric::median(&mut ex).unwrap_or(f64::NAN),
+            dunetess::numeric::median(&mut ey).unwrap_or(f64::NAN),
+        );
+        let far = err.far() * err.valid as f64;
+        eprintln!(
+            "shift {truth:?}: {} valid of {}, {far} more than 1 px off, median error \
+             ({mx:.3}, {my:.3}) px, ambiguous {}",
+            err.valid,
+            err.nodes,
+            count(&d, Reason::Ambiguous)
+        );
+        assert_eq!(far, 0.0, "shift {truth:?}: valid nodes a pixel off");
+        assert!(
+            err.valid > err.nodes / 10,
+            "shift {truth:?}: only {} of {} valid",
+            err.valid,
+            err.nodes
+        );
+        assert!(
+            mx.abs() <= 0.05 && my.abs() <= 0.05,
+            "shift {truth:?}: median error ({mx}, {my})"
+        );
+    }
 }
 
 #[test]
@@ -591,11 +682,22 @@ fn epoch_two_on_another_grid_is_resampled_by_its_georeferencing() {
 }
 
 fn bits(d: &Displacement) -> Vec<u32> {
-    [&d.dx, &d.dy, &d.east, &d.north, &d.correlation]
-        .iter()
-        .flat_map(|c| c.iter().map(|v| v.to_bits()))
-        .chain(d.valid.iter().map(|&v| u32::from(v)))
-        .collect()
+    [
+        &d.dx,
+        &d.dy,
+        &d.east,
+        &d.north,
+        &d.correlation,
+        &d.cov_xx,
+        &d.cov_xy,
+        &d.cov_yy,
+        &d.normal,
+        &d.normal_angle,
+    ]
+    .iter()
+    .flat_map(|c| c.iter().map(|v| v.to_bits()))
+    .chain(d.valid.iter().map(|&v| u32::from(v)))
+    .collect()
 }
 
 #[test]
@@ -622,9 +724,9 @@ fn one_and_two_threads_give_bit_identical_fields() {
 }
 
 #[test]
-fn with_the_spread_test_one_and_two_threads_give_bit_identical_fields() {
-    // The spread test's fits run per node, so they must not depend on the threads
-    // either; noise makes some nodes fail it, so both verdicts are exercised.
+fn with_the_precision_split_one_and_two_threads_give_bit_identical_fields() {
+    // The covariances are computed per node, so they must not depend on the threads
+    // either; noise makes some nodes fail the split, so its verdicts are exercised.
     let a = dem(90, 90, 8.0, 0.0, 2000.0, |x, y| {
         dunes(x, y) + noise(0.05, 1, x, y)
     });
@@ -632,7 +734,7 @@ fn with_the_spread_test_one_and_two_threads_give_bit_identical_fields() {
         moved(dunes, [1.3, 0.4], [0.004, -0.003])(x, y) + noise(0.05, 2, x, y)
     });
     let opts = CorrelateOptions {
-        max_spread: Some(3.0),
+        max_spread: Some(0.25),
         ..CorrelateOptions::default()
     };
     let run = |threads| {
@@ -644,9 +746,12 @@ fn with_the_spread_test_one_and_two_threads_give_bit_identical_fields() {
     };
     let (one, two) = (run(1), run(2));
     assert_eq!(bits(&one), bits(&two));
-    let (valid, low) = (count(&one, Reason::Valid), count(&one, Reason::LowTexture));
-    eprintln!("valid {valid} low texture {low}");
-    assert!(valid > 0 && low > 0, "valid {valid}, low texture {low}");
+    let (valid, split) = (
+        count(&one, Reason::Valid),
+        count(&one, Reason::AlongCrest) + count(&one, Reason::LowTexture),
+    );
+    eprintln!("valid {valid}, split off {split}");
+    assert!(valid > 0 && split > 0, "valid {valid}, split off {split}");
 }
 
 #[test]
@@ -760,4 +865,47 @@ fn the_real_lidar_dem_warped_by_a_smooth_field_is_measured() {
     assert!(e.valid_fraction() > 0.5, "{}", e.valid_fraction());
     assert!(e.far() < 0.01, "{}", e.far());
     assert!(e.rms() < 0.1, "{}", e.rms());
+}
+
+#[test]
+fn the_sigmas_are_honest_error_over_sigma_has_a_deviation_near_one() {
+    // Dunes moved by a sub-pixel shift, each epoch with its own noise: per component,
+    // the error of the valid nodes over their own standard deviation must spread as a
+    // unit normal does (a deviation between 0.7 and 1.5), at two noise levels.
+    let truth = [1.37, -0.62];
+    for sigma in [0.005, 0.02] {
+        let a = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+            dunes(x, y) + noise(sigma, 0, x, y)
+        });
+        let b = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+            moved(dunes, truth, [0.0, 0.0])(x, y) + noise(sigma, 1, x, y)
+        });
+        let d = correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap();
+        let (mut zx, mut zy) = (Vec::new(), Vec::new());
+        for i in 0..d.dx.len() {
+            if d.valid[i] != Reason::Valid.code() {
+                continue;
+            }
+            let (ex, ey) = (f64::from(d.dx[i]) - truth[0], f64::from(d.dy[i]) - truth[1]);
+            zx.push(ex / f64::from(d.cov_xx[i]).sqrt());
+            zy.push(ey / f64::from(d.cov_yy[i]).sqrt());
+        }
+        let sd = |v: &[f64]| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|z| (z - m) * (z - m)).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let (sx, sy) = (sd(&zx), sd(&zy));
+        eprintln!(
+            "noise {sigma}: {} valid nodes, error over sigma has deviation {sx:.2} in x, \
+             {sy:.2} in y",
+            zx.len()
+        );
+        assert!(zx.len() > 3000, "{} valid", zx.len());
+        for s in [sx, sy] {
+            assert!(
+                (0.7..=1.5).contains(&s),
+                "noise {sigma}: deviation {sx}, {sy}"
+            );
+        }
+    }
 }

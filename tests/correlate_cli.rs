@@ -100,7 +100,22 @@ fn the_field_its_levels_and_the_report_are_written_and_read_as_the_glyph_layer_r
     let names: Vec<&str> = field.channels().iter().map(|(n, _)| n.as_str()).collect();
     // `reason`: the node's reason code, 0 for valid (named `valid` before, which said it
     // backwards; field::exr reads the old name as the new one).
-    assert_eq!(names, ["correlation", "east", "north", "reason"]);
+    assert_eq!(
+        names,
+        [
+            "correlation",
+            "cov_xx",
+            "cov_xy",
+            "cov_yy",
+            "east",
+            "normal",
+            "normal_angle",
+            "north",
+            "reason",
+            "sigma_major",
+            "sigma_minor"
+        ]
+    );
     // dx is 1.5 px and east 3 m wherever the node is valid (code 0).
     let valid = field.channel("reason").unwrap();
     let east = field.channel("east").unwrap();

@@ -106,7 +106,7 @@ pub(crate) fn keys_weights(t: f64) -> [f64; 4] {
 /// Catmull-Rom weights of the taps at -1, 0, 1, 2 for fraction `t`, and their
 /// derivatives in `t`.
 #[inline]
-fn keys(t: f64) -> ([f64; 4], [f64; 4]) {
+pub(crate) fn keys(t: f64) -> ([f64; 4], [f64; 4]) {
     let t2 = t * t;
     let w = keys_weights(t);
     let g = [

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::image::Image;
 use super::ncc::{BoxSums, Window};
+use super::precision::Ellipse;
 use super::sgm::{UNAVAILABLE, Volume};
 use super::subpixel::Refiner;
 use super::{CorrelateOptions, Reason};
@@ -37,9 +38,12 @@ pub(crate) struct LevelTask<'a> {
     /// taken elsewhere, such as the other of two periodic peaks); coarser levels only
     /// look at the best match's neighbours, to keep more nodes to steer by.
     pub strict_nodata: bool,
-    /// Where set (the finest level), a match whose spread ([`spread`]) exceeds this many
-    /// pixels is [`Reason::LowTexture`]: the window does not pin it in every direction.
+    /// Where set (the finest level), a match whose standard deviation exceeds this many
+    /// pixels along its error ellipse's major axis is [`Reason::AlongCrest`] (along the
+    /// minor axis too, or with no precision: [`Reason::LowTexture`]).
     pub max_spread: Option<f64>,
+    /// Whether each refined match gets its covariance (the finest level).
+    pub covariance: bool,
     /// The fewest cells valid in both epochs a match is scored on.
     pub min_count: usize,
 }
@@ -53,6 +57,9 @@ pub(crate) struct LevelResult {
     pub d: Vec<[f64; 2]>,
     pub correlation: Vec<f64>,
     pub reason: Vec<Reason>,
+    /// The match's covariance `[xx, xy, yy]`, this level's px^2 (NaN where none was
+    /// computed: levels above the finest, nodes without a refined match).
+    pub cov: Vec<[f64; 3]>,
 }
 
 /// The node grid of a `w x h` image with nodes every `step` pixels.
@@ -115,11 +122,11 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
     }
     .aggregate(opts.p1, opts.p2);
 
-    let verdicts: Vec<([f64; 2], f64, Reason)> = (0..nx * ny)
+    let verdicts: Vec<([f64; 2], f64, Reason, [f64; 3])> = (0..nx * ny)
         .into_par_iter()
         .map_init(Refiner::default, |refiner, n| {
             let c = &per_node[n];
-            let none = ([f64::NAN; 2], f64::NAN, Reason::Nodata);
+            let none = ([f64::NAN; 2], f64::NAN, Reason::Nodata, [f64::NAN; 3]);
             let Some(w) = c.window.as_ref().filter(|_| active[n]) else {
                 return none;
             };
@@ -199,7 +206,8 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             let (ix, iy) = (p[0] as isize + bx, p[1] as isize + by);
             let whole = [ix as f64, iy as f64];
             if hole || (task.strict_nodata && kind.contains(&NO_DATA)) {
-                return ([f64::NAN; 2], f64::from(ncc[best]), Reason::Nodata);
+                let nodata = Reason::Nodata;
+                return ([f64::NAN; 2], f64::from(ncc[best]), nodata, [f64::NAN; 3]);
             }
             let refined = if border {
                 None
@@ -213,24 +221,36 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 )
             };
             let (d, corr) = match refined {
-                Some((x, y, corr)) => ([x - cx as f64, y - cy as f64], corr),
+                Some(f) => ([f.x - cx as f64, f.y - cy as f64], f.ncc),
                 None => (whole, f64::from(ncc[best])),
             };
-            // The peak's breadth is judged where the refinement ended, to the nearest
-            // pixel.
-            let spread_px = match (task.max_spread, refined) {
-                (Some(_), Some((x, y, corr))) => Some(
-                    w.peak_curvature(
-                        task.b,
-                        &boxes,
-                        libm::round(x) as isize,
-                        libm::round(y) as isize,
-                    )
-                    .map(|k| spread(corr, k)),
-                ),
+            // The match's precision where the refinement ended: the least-squares
+            // match's covariance there, widened along the distance to the
+            // least-squares match where that converged elsewhere and the grid's answer
+            // was kept (two estimates that far apart bound the error from below). One
+            // that did not converge (it runs along a ridge) adds nothing: the
+            // covariance has that direction free already.
+            let cov = match (task.covariance, refined) {
+                (true, Some(f)) => w.covariance(task.b, f.x, f.y, f.m).map(|[xx, xy, yy]| {
+                    let [ex, ey] = f.disagreement.unwrap_or([0.0; 2]);
+                    [xx + ex * ex, xy + ex * ey, yy + ey * ey]
+                }),
                 _ => None,
             };
-            let ambiguous = told.unwrap_or_else(|| ambiguous_on(ncc, r, best));
+            // A match the split leaves free along one direction is a ridge of the
+            // NCC: its maxima along that direction are one peak.
+            let ellipse = cov.map(Ellipse::of);
+            let ridge = match (task.max_spread, ellipse) {
+                (Some(max), Some(e)) if e.major > max && e.minor <= max => {
+                    Some([-e.normal[1], e.normal[0]])
+                }
+                _ => None,
+            };
+            let ambiguous = told.unwrap_or_else(|| match ridge {
+                None => ambiguous_on(ncc, r, best),
+                Some(_) => second_peak_off(ncc, side, best, ridge)
+                    .is_some_and(|c2| f64::from(c2) >= f64::from(ncc[best]) - opts.ambiguity),
+            });
             let reason = if w.texture < opts.min_texture {
                 Reason::LowTexture
             } else if border {
@@ -241,17 +261,18 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 Reason::Ambiguous
             } else if corr < opts.min_correlation {
                 Reason::LowCorrelation
-            } else if spread_px == Some(None) {
-                // The peak's neighbourhood reaches nodata or the grid's edge.
-                Reason::Nodata
-            } else if let (Some(Some(s)), Some(max)) = (spread_px, task.max_spread)
-                && s > max
-            {
-                Reason::LowTexture
+            } else if let Some(max) = task.max_spread {
+                match ellipse {
+                    // The least-squares match did not converge or reaches nodata.
+                    None => Reason::LowTexture,
+                    Some(e) if e.minor > max => Reason::LowTexture,
+                    Some(e) if e.major > max => Reason::AlongCrest,
+                    Some(_) => Reason::Valid,
+                }
             } else {
                 Reason::Valid
             };
-            (d, corr, reason)
+            (d, corr, reason, cov.unwrap_or([f64::NAN; 3]))
         })
         .collect();
 
@@ -262,6 +283,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
         d: verdicts.iter().map(|v| v.0).collect(),
         correlation: verdicts.iter().map(|v| v.1).collect(),
         reason: verdicts.iter().map(|v| v.2).collect(),
+        cov: verdicts.iter().map(|v| v.3).collect(),
     }
 }
 
@@ -296,25 +318,15 @@ fn candidates(
     (ncc, kind)
 }
 
-/// How far, in pixels, the match is free to move along the NCC peak's flattest
-/// direction: `sqrt((1 - ncc) / k)`, `k` that direction's curvature
-/// ([`Window::peak_curvature`]), the distance at which the fitted peak has fallen by
-/// half the NCC's shortfall from 1. The shortfall measures what the noise does to the
-/// NCC (two windows of the same seabed with independent noise correlate at about
-/// `1 - noise variance / texture variance`), so a peak that falls by less than that
-/// over a few pixels is placed along that direction by the noise, not by the seabed:
-/// a ridge along straight crests, a broad peak on a quadratic flank. Infinite for a
-/// peak that does not fall in some direction.
-fn spread(ncc: f64, k: f64) -> f64 {
-    if k > 0.0 {
-        ((1.0 - ncc).max(0.0) / k).sqrt()
-    } else {
-        f64::INFINITY
-    }
-}
-
 /// The highest local maximum of the NCC at least two candidates away from `best`.
 fn second_peak(ncc: &[f32], side: usize, best: usize) -> Option<f32> {
+    second_peak_off(ncc, side, best, None)
+}
+
+/// [`second_peak`] among the maxima off the line through `best` along the unit vector
+/// `ridge` (more than 1.5 px from it), where given: the local maxima of a ridge are one
+/// peak, not two.
+fn second_peak_off(ncc: &[f32], side: usize, best: usize, ridge: Option<[f64; 2]>) -> Option<f32> {
     let (bx, by) = ((best % side) as isize, (best / side) as isize);
     let s = side as isize;
     let mut out: Option<f32> = None;
@@ -322,6 +334,12 @@ fn second_peak(ncc: &[f32], side: usize, best: usize) -> Option<f32> {
         for x in 0..s {
             if (x - bx).abs() < 2 && (y - by).abs() < 2 {
                 continue;
+            }
+            if let Some([rx, ry]) = ridge {
+                let (ox, oy) = ((x - bx) as f64, (y - by) as f64);
+                if (ox * ry - oy * rx).abs() <= 1.5 {
+                    continue;
+                }
             }
             let v = ncc[(y * s + x) as usize];
             if v.is_nan() {

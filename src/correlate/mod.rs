@@ -45,6 +45,7 @@
 mod image;
 mod level;
 mod ncc;
+mod precision;
 mod report;
 mod sgm;
 mod subpixel;
@@ -91,13 +92,17 @@ pub struct CorrelateOptions {
     pub ambiguity: f64,
     /// The finest sub-pixel step of the oversampling, in pixels (1/20 by default).
     pub subpixel: f64,
-    /// At the finest level, a match free to move farther than this many pixels along
-    /// its NCC peak's flattest direction is [`Reason::LowTexture`]: the window's texture
-    /// does not pin it in every direction (straight crests, along which a shift changes
-    /// nothing, or a quadratic flank). The spread is `sqrt((1 - ncc) / k)`, `k` the
-    /// peak's curvature in that direction from a quadratic fitted to the whole-pixel
-    /// NCCs within 3 px, less two standard errors of the fit; see docs/correlation.md.
-    /// `None` (the default) turns the test off.
+    /// At the finest level, the split of the matches by their precision: a match whose
+    /// standard deviation along its error ellipse's major axis exceeds this many
+    /// pixels keeps only its component along the minor axis
+    /// ([`Reason::AlongCrest`]: straight crests pin a match across them, not along
+    /// them), and one whose minor axis exceeds it too is [`Reason::LowTexture`]. The
+    /// ellipse is that of the least-squares match's covariance (see
+    /// docs/correlation.md). `None` (the default) turns the split off: every refined
+    /// match is valid whatever its precision (its covariance is written all the same).
+    /// On the demo's DEMs, smooth fits whose along-crest curvature is close to what
+    /// their fit noise makes, 0.25 px keeps 124 of the 738 full vectors that are all
+    /// within a pixel without it, so it is not on by default yet.
     pub max_spread: Option<f64>,
     /// The least share of a window's cells that must be valid in both epochs for a
     /// match to be scored (0.6 by default): the NCC, its plane removal, the
@@ -139,25 +144,31 @@ pub enum Reason {
     /// The best match lies on the edge of the search range: the true one may be beyond.
     SearchBorder = 2,
     /// Epoch 1's window is too flat to match ([`CorrelateOptions::min_texture`]), or its
-    /// texture does not pin the match in every direction: the NCC peak is a ridge or a
-    /// broad dome along which the noise, not the seabed, places the match
-    /// ([`CorrelateOptions::max_spread`]; straight crests, quadratic flanks).
+    /// texture pins the match in no direction within
+    /// [`CorrelateOptions::max_spread`].
     LowTexture = 3,
     /// A second peak nearly as high (periodic dunes shifted by about half a wavelength).
     Ambiguous = 4,
-    /// The window or its match touches nodata or the grid's edge.
+    /// Too little of the window or of its match is data (see
+    /// [`CorrelateOptions::min_valid`]), or the match reaches the grid's edge.
     Nodata = 5,
+    /// Along-crest unresolved: the match is pinned in one direction and free in the
+    /// other ([`CorrelateOptions::max_spread`]). Only the component along the pinned
+    /// direction is kept (the `normal` channel, with `normal_angle`); the full vector
+    /// is NaN.
+    AlongCrest = 6,
 }
 
 impl Reason {
     /// Every reason, by code.
-    pub const ALL: [Reason; 6] = [
+    pub const ALL: [Reason; 7] = [
         Reason::Valid,
         Reason::LowCorrelation,
         Reason::SearchBorder,
         Reason::LowTexture,
         Reason::Ambiguous,
         Reason::Nodata,
+        Reason::AlongCrest,
     ];
 
     /// The code stored in the `reason` channel.
@@ -182,6 +193,7 @@ impl Reason {
             Reason::LowTexture => "low_texture",
             Reason::Ambiguous => "ambiguous",
             Reason::Nodata => "nodata",
+            Reason::AlongCrest => "along_crest_unresolved",
         }
     }
 }
@@ -214,6 +226,23 @@ pub struct Displacement {
     pub north: Vec<f32>,
     /// The NCC of the match.
     pub correlation: Vec<f32>,
+    /// The match's covariance along columns, px^2 (NaN where it has none).
+    pub cov_xx: Vec<f32>,
+    /// Its covariance of columns and rows (down), px^2.
+    pub cov_xy: Vec<f32>,
+    /// Its covariance along rows (down), px^2.
+    pub cov_yy: Vec<f32>,
+    /// The error ellipse's standard deviation along its major axis, world units.
+    pub sigma_major: Vec<f32>,
+    /// Along its minor axis, world units: the precision of `normal`.
+    pub sigma_minor: Vec<f32>,
+    /// The displacement's component along the ellipse's minor axis (the direction
+    /// the texture pins: across straight crests), world units, on the valid and the
+    /// along-crest-unresolved nodes.
+    pub normal: Vec<f32>,
+    /// The direction `normal` is measured along, degrees counter-clockwise from east,
+    /// in (-90, 90].
+    pub normal_angle: Vec<f32>,
     /// [`Reason`] codes.
     pub valid: Vec<u8>,
     /// The summary (its `levels` list the levels run up to this one).
@@ -343,7 +372,7 @@ impl CorrelateOptions {
             return bad(
                 "max_spread",
                 s.to_string(),
-                "a finite spread > 0 pixels (or none: no test)",
+                "a finite standard deviation > 0 pixels (or none: no split)",
             );
         }
         if !(self.min_valid >= 0.25 && self.min_valid <= 1.0) {
@@ -453,6 +482,7 @@ pub fn correlate(
             strict_nodata: l == 0,
             min_count: opts.min_count(),
             max_spread: opts.max_spread.filter(|_| l == 0),
+            covariance: l == 0,
         };
         let result = level::run(&task, opts);
         let seconds = started.elapsed().as_secs_f64();
@@ -476,6 +506,65 @@ pub fn correlate(
     Ok(last.expect("at least one level runs"))
 }
 
+/// The precision channels of a level as they are filled, node by node.
+struct Precision {
+    cov_xx: Vec<f32>,
+    cov_xy: Vec<f32>,
+    cov_yy: Vec<f32>,
+    sigma_major: Vec<f32>,
+    sigma_minor: Vec<f32>,
+    normal: Vec<f32>,
+    normal_angle: Vec<f32>,
+}
+
+impl Precision {
+    fn with_capacity(n: usize) -> Precision {
+        let v = || Vec::with_capacity(n);
+        Precision {
+            cov_xx: v(),
+            cov_xy: v(),
+            cov_yy: v(),
+            sigma_major: v(),
+            sigma_minor: v(),
+            normal: v(),
+            normal_angle: v(),
+        }
+    }
+
+    /// One node: its covariance in its level's px^2, its displacement `d` in epoch
+    /// 1's pixels, the level's `scale` (2^level), the cell size, and whether its
+    /// across-crest component is kept.
+    fn push(&mut self, cov: [f64; 3], d: [f64; 2], scale: f64, cell: [f64; 2], across: bool) {
+        let s2 = scale * scale;
+        let cov = cov.map(|c| c * s2);
+        self.cov_xx.push(cov[0] as f32);
+        self.cov_xy.push(cov[1] as f32);
+        self.cov_yy.push(cov[2] as f32);
+        if !cov.iter().all(|c| c.is_finite()) {
+            for c in [
+                &mut self.sigma_major,
+                &mut self.sigma_minor,
+                &mut self.normal,
+                &mut self.normal_angle,
+            ] {
+                c.push(f32::NAN);
+            }
+            return;
+        }
+        let e = precision::Ellipse::of(cov);
+        // Square cells in every DEM the workflow writes; the mean side converts pixels
+        // to world units otherwise.
+        let cell_m = 0.5 * (cell[0] + cell[1]);
+        self.sigma_major.push((e.major * cell_m) as f32);
+        self.sigma_minor.push((e.minor * cell_m) as f32);
+        let keep = |v: f64| if across { v as f32 } else { f32::NAN };
+        self.normal.push(keep(e.across(d) * cell_m));
+        // Rows run down: the normal's north component is minus its row component.
+        let angle = libm::atan2(-e.normal[1], e.normal[0]).to_degrees();
+        self.normal_angle.push(keep(angle));
+    }
+}
+
 impl Displacement {
     fn of_level(a: &Dem, l: usize, res: &level::LevelResult, opts: &CorrelateOptions) -> Self {
         let g = a.geo();
@@ -490,6 +579,7 @@ impl Displacement {
             Vec::with_capacity(n),
         );
         let mut correlation = Vec::with_capacity(n);
+        let mut p = Precision::with_capacity(n);
         for i in 0..n {
             let ok = res.reason[i] == Reason::Valid;
             let [x, y] = res.d[i];
@@ -500,8 +590,29 @@ impl Displacement {
             east.push(nan(px * g.cell_width));
             north.push(nan(-py * g.cell_height));
             correlation.push(res.correlation[i] as f32);
+            let across = matches!(res.reason[i], Reason::Valid | Reason::AlongCrest);
+            p.push(
+                res.cov[i],
+                [px, py],
+                scale,
+                [g.cell_width, g.cell_height],
+                across,
+            );
         }
-        let report = Report::of(&dx, &dy, &east, &north, &correlation, &res.reason, opts);
+        let report = Report::of(
+            &report::Channels {
+                dx: &dx,
+                dy: &dy,
+                east: &east,
+                north: &north,
+                correlation: &correlation,
+                normal: &p.normal,
+                sigma_major: &p.sigma_major,
+                sigma_minor: &p.sigma_minor,
+            },
+            &res.reason,
+            opts,
+        );
         Displacement {
             width: res.nx,
             height: res.ny,
@@ -515,6 +626,13 @@ impl Displacement {
             east,
             north,
             correlation,
+            cov_xx: p.cov_xx,
+            cov_xy: p.cov_xy,
+            cov_yy: p.cov_yy,
+            sigma_major: p.sigma_major,
+            sigma_minor: p.sigma_minor,
+            normal: p.normal,
+            normal_angle: p.normal_angle,
             valid: res.reason.iter().map(|r| r.code()).collect(),
             report,
         }
@@ -557,7 +675,9 @@ impl Displacement {
     }
 
     /// The channels as the field layer stores them (rows bottom-up): `dx`, `dy`,
-    /// `east`, `north`, `correlation`, `reason` (the reason code as a float, 0 valid).
+    /// `east`, `north`, `correlation`, `reason` (the reason code as a float, 0 valid),
+    /// `normal`, `normal_angle`, `sigma_major`, `sigma_minor`, `cov_xx`, `cov_xy`,
+    /// `cov_yy` (see the fields of [`Displacement`]).
     #[must_use]
     pub fn channels(&self) -> FieldChannels {
         let flip =
@@ -573,6 +693,13 @@ impl Displacement {
                 ("north".into(), flip(&self.north)),
                 ("correlation".into(), flip(&self.correlation)),
                 ("reason".into(), flip(&reason)),
+                ("normal".into(), flip(&self.normal)),
+                ("normal_angle".into(), flip(&self.normal_angle)),
+                ("sigma_major".into(), flip(&self.sigma_major)),
+                ("sigma_minor".into(), flip(&self.sigma_minor)),
+                ("cov_xx".into(), flip(&self.cov_xx)),
+                ("cov_xy".into(), flip(&self.cov_xy)),
+                ("cov_yy".into(), flip(&self.cov_yy)),
             ],
         }
     }

@@ -23,9 +23,6 @@ use rayon::prelude::*;
 
 use super::image::{Image, floor, keys_weights};
 
-/// Half the side of the grid of whole-pixel offsets [`Window::peak_curvature`] fits.
-pub(crate) const PEAK_FIT: isize = 3;
-
 /// A plane-removed window of epoch 1 centred on a node.
 pub(crate) struct Window {
     /// Half the side: the window spans `-hw..=hw` in both axes.
@@ -174,54 +171,6 @@ impl Window {
         Some(self.finish_var(ab - self.mean * self.sa, boxes.var(i)))
     }
 
-    /// The curvature of the whole-pixel NCC peak around epoch 2's centre `(cx, cy)` in
-    /// its flattest direction, NCC per px^2 (positive for a peak): the smaller
-    /// eigenvalue of minus the Hessian of the quadratic fitted by least squares to the
-    /// NCCs of the `(2 PEAK_FIT + 1)^2` whole-pixel offsets around it. The fit spans
-    /// several pixels so that it measures the peak's breadth, which the seabed sets,
-    /// rather than the bumps the noise puts on it, less two standard errors of the fit.
-    /// `None` where any of those windows touches nodata or the grid's edge.
-    pub fn peak_curvature(&self, b: &Image, boxes: &BoxSums, cx: isize, cy: isize) -> Option<f64> {
-        let r = PEAK_FIT;
-        // On a square grid symmetric about 0, the basis 1, x, y, x^2 - m, xy, y^2 - m
-        // (m the mean of x^2) is orthogonal, so each coefficient is one projection.
-        let side = (2 * r + 1) as f64;
-        let m = (-r..=r).map(|t| (t * t) as f64).sum::<f64>() / side;
-        let (mut sxx, mut syy, mut sxy, mut nq, mut nxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        let (mut sz, mut szz, mut sx, mut sy, mut n1) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for oy in -r..=r {
-            for ox in -r..=r {
-                let z = self.ncc_whole(b, boxes, cx + ox, cy + oy)?;
-                let (x, y) = (ox as f64, oy as f64);
-                sxx += (x * x - m) * z;
-                syy += (y * y - m) * z;
-                sxy += x * y * z;
-                nq += (x * x - m) * (x * x - m);
-                nxy += x * x * y * y;
-                sz += z;
-                szz += z * z;
-                sx += x * z;
-                sy += y * z;
-                n1 += x * x;
-            }
-        }
-        // z = ... + a x^2 + b xy + c y^2: minus the Hessian is [[-2a, -b], [-b, -2c]].
-        let (kxx, kyy, kxy) = (-2.0 * sxx / nq, -2.0 * syy / nq, -sxy / nxy);
-        let half_diff = 0.5 * (kxx - kyy);
-        let k = 0.5 * (kxx + kyy) - (half_diff * half_diff + kxy * kxy).sqrt();
-        // The noise bends the fitted peak too: what the fit leaves unexplained gives the
-        // curvature's standard error, and a curvature within two of them of zero is no
-        // curvature (a ridge whose bumps the fit would otherwise take for a peak).
-        let count = side * side;
-        let explained = sz * sz / count
-            + (sx * sx + sy * sy) / n1
-            + (sxx * sxx + syy * syy) / nq
-            + sxy * sxy / nxy;
-        let residual = ((szz - explained) / (count - 6.0)).max(0.0);
-        let standard_error = 2.0 * (residual / nq).sqrt();
-        Some(k - 2.0 * standard_error)
-    }
-
     /// The NCC against epoch 2 sampled (Catmull-Rom) at the window's positions shifted
     /// to centre `(x, y)`; `None` where a sample's taps touch nodata or the grid's edge.
     pub fn ncc_at(&self, b: &Image, x: f64, y: f64, scratch: &mut Scratch) -> Option<f64> {
@@ -367,7 +316,7 @@ impl Window {
     /// field) still give the displacement at its centre, where a translation would give
     /// a gradient-weighted mean over the window.
     #[allow(clippy::needless_range_loop)]
-    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
+    pub fn least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<LsStep> {
         if self.holes {
             return self.masked_least_squares_step(b, x, y, m);
         }
@@ -379,7 +328,7 @@ impl Window {
 
     /// [`Window::least_squares_step`] of a full window, every sample's taps data.
     #[allow(clippy::needless_range_loop)]
-    fn full_least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 6]> {
+    fn full_least_squares_step(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<LsStep> {
         let hw = self.hw;
         let side = self.side();
         let n = (side * side) as f64;
@@ -395,9 +344,12 @@ impl Window {
         let mut tp = [[[0.0f64; 3]; 3]; 3];
         let mut tq = [[[0.0f64; 2]; 2]; 2];
         let mut te = [[0.0f64; 2]; 2];
+        let mut ee = 0.0f64;
+        let mut rough = [0.0f64; 2];
         let mut k = 0;
         for v in -hw..=hw {
             let vf = v as f64;
+            let mut prev = None;
             let mut rg = [[0.0f64; 3]; 2];
             let mut rp = [[0.0f64; 3]; 3];
             let mut rq = [[0.0f64; 2]; 2];
@@ -410,6 +362,10 @@ impl Window {
                 let [val, gx, gy] = b.cubic(px, py)?;
                 let e = self.a[k] - (val - self.mean);
                 k += 1;
+                if let Some(p) = prev.replace(e) {
+                    rough[0] += (e - p) * (e - p);
+                    rough[1] += 1.0;
+                }
                 let gr = [gx, gy];
                 let pr = [gx * gx, gx * gy, gy * gy];
                 let qr = [gx * e, gy * e];
@@ -426,6 +382,7 @@ impl Window {
                     rp[c][2] += pr[c] * u2;
                 }
                 re[0] += e;
+                ee += e * e;
                 re[1] += e * uf;
             }
             let vq = [1.0, vf, vf * vf];
@@ -483,7 +440,17 @@ impl Window {
                 h[c][r] = h[r][c];
             }
         }
-        crate::numeric::solve6(h, g)
+        let basis = [n, 0.0, 0.0, self.su2, 0.0, self.su2];
+        LsStep::of(h, g, ee - fit(&se, &se), side * side, basis, rough)
+    }
+
+    /// The covariance `[xx, xy, yy]` (px^2) of the match at `(x, y)` with affine part
+    /// `m`: the residual variance of the least-squares match there times the
+    /// translation block of its inverse normal matrix. `None` where the step has no
+    /// solution or no degrees of freedom.
+    pub fn covariance(&self, b: &Image, x: f64, y: f64, m: [f64; 4]) -> Option<[f64; 3]> {
+        let step = self.least_squares_step(b, x, y, m)?;
+        step.covariance(x - floor(x), y - floor(y))
     }
 
     fn finish(&self, s: &Sums) -> f64 {
@@ -500,6 +467,123 @@ impl Window {
             return 0.0;
         }
         (ab / (self.norm * var.sqrt())).clamp(-1.0, 1.0)
+    }
+}
+
+/// One Gauss-Newton step of the least-squares match ([`Window::least_squares_step`])
+/// and what it says of the match's precision.
+pub(crate) struct LsStep {
+    /// `[dx, dy, m11, m12, m21, m22]`.
+    pub delta: [f64; 6],
+    /// The normal matrix `J^T P J` (the curvature of the residual at the match).
+    normal: [[f64; 6]; 6],
+    /// `|P e|^2` after the step, to first order.
+    residual: f64,
+    /// The cells the sums ran over.
+    count: usize,
+    /// `[n, Σu, Σv, Σuu, Σuv, Σvv]` over those cells.
+    basis: [f64; 6],
+    /// The sum of the squared differences of the residuals of cells side by side in a
+    /// row, and how many pairs: the residual's white part (see
+    /// [`LsStep::covariance`]).
+    rough: [f64; 2],
+}
+
+impl LsStep {
+    /// The step solving `h delta = g`, with `|P e|^2 = e2` before it.
+    fn of(
+        h: [[f64; 6]; 6],
+        g: [f64; 6],
+        e2: f64,
+        count: usize,
+        basis: [f64; 6],
+        rough: [f64; 2],
+    ) -> Option<LsStep> {
+        let delta = crate::numeric::solve6(h, g)?;
+        let gain: f64 = g.iter().zip(&delta).map(|(g, d)| g * d).sum();
+        Some(LsStep {
+            delta,
+            normal: h,
+            residual: (e2 - gain).max(0.0),
+            count,
+            basis,
+            rough,
+        })
+    }
+
+    /// `[xx, xy, yy]` for a match at the fractional position `(tx, ty)`: the residual
+    /// variance per degree of freedom (the cells less the 6 parameters and the 3 of
+    /// the plane) times the translation block of the inverse normal matrix, the
+    /// classical precision of a least-squares match, with one correction.
+    ///
+    /// Why the correction: the normal matrix is built from epoch 2's gradients, and
+    /// those carry its noise. Along a direction the seabed does not pin (straight
+    /// crests) the true gradients vanish, but the noise's do not, so the matrix alone
+    /// claims about 1/sqrt(cells) px whatever the noise: on rippled crests with 1 cm of
+    /// noise, 0.05 px where the matches spread over 0.5. The noise's expected share of
+    /// the matrix (its variance, from the residual, times what the interpolation's
+    /// derivative weights make of it) is taken out first; a direction left with no
+    /// curvature has no precision (an infinite deviation, stored as 1e12 px^2).
+    pub fn covariance(&self, tx: f64, ty: f64) -> Option<[f64; 3]> {
+        let dof = self.count.checked_sub(9).filter(|&d| d > 0)? as f64;
+        let s2 = self.residual / dof;
+        let (wx, gx) = super::image::keys(tx);
+        let (wy, gy) = super::image::keys(ty);
+        let sum = |a: &[f64; 4], b: &[f64; 4]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+        let interp = sum(&wx, &wx) * sum(&wy, &wy);
+        // Epoch 2's noise variance: the residual holds both epochs' (taken alike), the
+        // second's through the interpolation. Only its white part makes noisy
+        // gradients, and a white residual's neighbours differ by twice its variance,
+        // where a smooth misfit (a motion that is not quite affine over the window)
+        // hardly differs: the residual's roughness measures the noise, its size alone
+        // would take the misfit for noise and take curvature that is there away.
+        let white = match self.rough {
+            [sum, pairs] if pairs > 0.0 => (0.5 * sum / pairs).min(s2),
+            _ => s2,
+        };
+        let noise = white / (1.0 + interp);
+        // The noise's variance in the gradient components, per cell.
+        let g = [
+            [sum(&gx, &gx) * sum(&wy, &wy), sum(&gx, &wx) * sum(&wy, &gy)],
+            [sum(&gx, &wx) * sum(&wy, &gy), sum(&wx, &wx) * sum(&gy, &gy)],
+        ];
+        // The noise's share is taken out of the translation's block of the normal
+        // matrix (columns: the gradient components times 1). The affine columns are
+        // left alone, so that their block stays positive definite: the translation
+        // block of the inverse is then the inverse of a Schur complement whose signs
+        // it shares, and a direction the correction leaves without curvature shows as
+        // a non-positive eigenvalue there. (Corrected too, the affine block can turn
+        // indefinite and its inverse hide that.)
+        let n = self.basis[0];
+        // The plane removal takes its share of the noise columns too. A sum of n
+        // squared noise gradients strays from its expectation by about sqrt(2 / n) of
+        // it, so three of those are taken out as well: a direction is pinned only by
+        // curvature that stands out of what the noise alone could give.
+        let kept = (n - 3.0).max(0.0) / n * (1.0 + 3.0 * (2.0 / n.max(1.0)).sqrt());
+        let mut h = self.normal;
+        for r in 0..2 {
+            for c in 0..2 {
+                h[r][c] -= noise * kept * g[r][c] * n;
+            }
+        }
+        let c0 = crate::numeric::solve6(h, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0])?;
+        let c1 = crate::numeric::solve6(h, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0])?;
+        let [a, b, c] = [c0[0], 0.5 * (c0[1] + c1[0]), c1[1]];
+        if ![a, b, c].iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let mean = 0.5 * (a + c);
+        let half = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+        let theta = 0.5 * libm::atan2(2.0 * b, a - c);
+        let (ct, st) = (libm::cos(theta), libm::sin(theta));
+        let fix = |k: f64| if k > 0.0 { (s2 * k).min(1e12) } else { 1e12 };
+        // Eigenvalue mean + half along (ct, st).
+        let (l1, l2) = (fix(mean + half), fix(mean - half));
+        Some([
+            l1 * ct * ct + l2 * st * st,
+            (l1 - l2) * ct * st,
+            l1 * st * st + l2 * ct * ct,
+        ])
     }
 }
 
@@ -710,31 +794,41 @@ mod tests {
     }
 
     #[test]
-    fn a_ridge_of_straight_crests_has_no_curvature_along_them_and_texture_has_some() {
-        // Crests along the diagonal (the height depends on x + y only): a shift along
-        // them changes nothing, so the NCC peak is flat in that direction and no
-        // curvature there stands out of the fit's misfit (the peak is not a quadratic
-        // across the crests), while the same profile with texture across the diagonal
-        // gives a clear peak.
+    fn straight_crests_leave_the_match_free_along_them_and_texture_pins_it() {
+        // Crests along the diagonal (the height depends on x + y only), with a little
+        // noise in each epoch: the covariance's major axis lies along the crests and is
+        // orders of magnitude longer than its minor one, across them; the same profile
+        // with texture across the diagonal pins both.
+        let noise = |x: f64, y: f64, e: f64| 0.01 * libm::sin(12.9898 * x + 78.233 * y + e);
         let crest = |x: f64, y: f64| libm::sin(0.3 * (x + y)) + 0.4 * libm::sin(0.11 * (x + y));
         let textured = |x: f64, y: f64| crest(x, y) + 0.5 * libm::sin(0.4 * (x - y));
-        let flat = image(60, 60, crest);
-        let w = Window::at(&flat, 30, 30, 7, FULL).unwrap();
-        let k = w
-            .peak_curvature(&flat, &BoxSums::of(&flat, 7), 30, 30)
-            .unwrap();
-        assert!(k <= 0.0, "{k}");
-        let img = image(60, 60, textured);
-        let w = Window::at(&img, 30, 30, 7, FULL).unwrap();
-        let k = w
-            .peak_curvature(&img, &BoxSums::of(&img, 7), 30, 30)
-            .unwrap();
-        assert!(k > 1e-3, "{k}");
-        // The fit needs every window of its grid: near the edge there is none.
-        let edge = 7 + PEAK_FIT - 1;
+        let ellipse = |f: &dyn Fn(f64, f64) -> f64| {
+            let a = image(60, 60, |x, y| f(x, y) + noise(x, y, 0.0));
+            let b = image(60, 60, |x, y| f(x, y) + noise(x, y, 1.7));
+            let w = Window::at(&a, 30, 30, 7, FULL).unwrap();
+            let cov = w.covariance(&b, 30.0, 30.0, [0.0; 4]).unwrap();
+            crate::correlate::precision::Ellipse::of(cov)
+        };
+        let flat = ellipse(&crest);
+        assert!(flat.major > 100.0 * flat.minor, "{flat:?}");
+        // The minor axis is across the crests, (1, 1) / sqrt 2.
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((flat.normal[0] - r).abs() < 0.05 && (flat.normal[1] - r).abs() < 0.05);
+        let pinned = ellipse(&textured);
         assert!(
-            w.peak_curvature(&img, &BoxSums::of(&img, 7), edge, 30)
-                .is_none()
+            pinned.major < 0.05 && pinned.major < 3.0 * pinned.minor,
+            "{pinned:?}"
+        );
+        // The noise sets the scale: ten times the noise, ten times the deviations.
+        let a = image(60, 60, |x, y| textured(x, y) + 10.0 * noise(x, y, 0.0));
+        let b = image(60, 60, |x, y| textured(x, y) + 10.0 * noise(x, y, 1.7));
+        let w = Window::at(&a, 30, 30, 7, FULL).unwrap();
+        let loud = crate::correlate::precision::Ellipse::of(
+            w.covariance(&b, 30.0, 30.0, [0.0; 4]).unwrap(),
+        );
+        assert!(
+            (loud.minor / pinned.minor - 10.0).abs() < 2.0,
+            "{loud:?} {pinned:?}"
         );
     }
 
@@ -835,7 +929,7 @@ mod tests {
         let w = Window::at(&a, 30, 30, 7, FULL).unwrap();
         let (mut x, mut y, mut m) = (30.6, 30.0, [0.0; 4]);
         for _ in 0..8 {
-            let s = w.least_squares_step(&b, x, y, m).unwrap();
+            let s = w.least_squares_step(&b, x, y, m).unwrap().delta;
             x += s[0];
             y += s[1];
             for i in 0..4 {
@@ -856,7 +950,7 @@ mod tests {
         let w = Window::at(&a, 20, 20, 7, FULL).unwrap();
         let (mut x, mut y, mut m) = (20.0, 20.0, [0.0; 4]);
         for _ in 0..6 {
-            let s = w.least_squares_step(&b, x, y, m).unwrap();
+            let s = w.least_squares_step(&b, x, y, m).unwrap().delta;
             x += s[0];
             y += s[1];
             for i in 0..4 {

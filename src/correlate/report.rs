@@ -19,6 +19,21 @@ pub struct InvalidCounts {
     pub ambiguous: usize,
     /// [`Reason::Nodata`].
     pub nodata: usize,
+    /// [`Reason::AlongCrest`]: only the across-crest component is measured.
+    #[serde(default)]
+    pub along_crest_unresolved: usize,
+}
+
+/// A level's channels, row-major, the same length each, that the report summarises.
+pub(crate) struct Channels<'a> {
+    pub dx: &'a [f32],
+    pub dy: &'a [f32],
+    pub east: &'a [f32],
+    pub north: &'a [f32],
+    pub correlation: &'a [f32],
+    pub normal: &'a [f32],
+    pub sigma_major: &'a [f32],
+    pub sigma_minor: &'a [f32],
 }
 
 /// One pyramid level's size and time.
@@ -63,6 +78,27 @@ pub struct Report {
     pub median_north_m: Option<f64>,
     /// Median correlation of the valid nodes.
     pub median_correlation: Option<f64>,
+    /// Nodes giving at least the component across the crests (the valid ones and
+    /// [`Reason::AlongCrest`]).
+    #[serde(default)]
+    pub across: usize,
+    /// `across / nodes`.
+    #[serde(default)]
+    pub across_fraction: f64,
+    /// Median of the across-crest component (`normal`, world units) over those nodes.
+    #[serde(default)]
+    pub median_normal_m: Option<f64>,
+    /// Median and 95th percentile of the error ellipse's major and minor standard
+    /// deviations (world units) over the valid nodes.
+    #[serde(default)]
+    pub sigma_major_m: [Option<f64>; 2],
+    /// As `sigma_major_m`, the minor axis.
+    #[serde(default)]
+    pub sigma_minor_m: [Option<f64>; 2],
+    /// As `sigma_minor_m` over the along-crest-unresolved nodes: the precision of
+    /// their across-crest component.
+    #[serde(default)]
+    pub sigma_across_unresolved_m: [Option<f64>; 2],
     /// Invalid nodes by reason.
     pub invalid: InvalidCounts,
     /// The levels run, coarsest first.
@@ -73,24 +109,26 @@ pub struct Report {
 
 impl Report {
     /// The statistics of the channels of a level (row-major, same length each).
-    pub(crate) fn of(
-        dx: &[f32],
-        dy: &[f32],
-        east: &[f32],
-        north: &[f32],
-        corr: &[f32],
-        valid: &[Reason],
-        options: &CorrelateOptions,
-    ) -> Report {
-        let pick = |c: &[f32]| -> Vec<f64> {
+    pub(crate) fn of(ch: &Channels, valid: &[Reason], options: &CorrelateOptions) -> Report {
+        let pick_of = |c: &[f32], want: &dyn Fn(Reason) -> bool| -> Vec<f64> {
             c.iter()
                 .zip(valid)
-                .filter(|(_, r)| **r == Reason::Valid)
+                .filter(|(v, r)| want(**r) && v.is_finite())
                 .map(|(v, _)| f64::from(*v))
                 .collect()
         };
-        let (mut x, mut y) = (pick(dx), pick(dy));
-        let (mut e, mut n, mut c) = (pick(east), pick(north), pick(corr));
+        let pick = |c: &[f32]| pick_of(c, &|r| r == Reason::Valid);
+        let (mut x, mut y) = (pick(ch.dx), pick(ch.dy));
+        let (mut e, mut n, mut c) = (pick(ch.east), pick(ch.north), pick(ch.correlation));
+        let across_nodes = |r: Reason| matches!(r, Reason::Valid | Reason::AlongCrest);
+        let mut normal = pick_of(ch.normal, &across_nodes);
+        let two = |mut v: Vec<f64>| {
+            [
+                crate::numeric::percentile_of(&mut v, 0.5),
+                crate::numeric::percentile_of(&mut v, 0.95),
+            ]
+        };
+        let across = valid.iter().filter(|r| across_nodes(**r)).count();
         let mut invalid = InvalidCounts::default();
         for r in valid {
             match r {
@@ -100,6 +138,7 @@ impl Report {
                 Reason::LowTexture => invalid.low_texture += 1,
                 Reason::Ambiguous => invalid.ambiguous += 1,
                 Reason::Nodata => invalid.nodata += 1,
+                Reason::AlongCrest => invalid.along_crest_unresolved += 1,
             }
         }
         let nodes = valid.len();
@@ -120,6 +159,16 @@ impl Report {
             median_east_m: crate::numeric::percentile_of(&mut e, 0.5),
             median_north_m: crate::numeric::percentile_of(&mut n, 0.5),
             median_correlation: crate::numeric::percentile_of(&mut c, 0.5),
+            across,
+            across_fraction: if nodes == 0 {
+                0.0
+            } else {
+                across as f64 / nodes as f64
+            },
+            median_normal_m: crate::numeric::percentile_of(&mut normal, 0.5),
+            sigma_major_m: two(pick(ch.sigma_major)),
+            sigma_minor_m: two(pick(ch.sigma_minor)),
+            sigma_across_unresolved_m: two(pick_of(ch.sigma_minor, &|r| r == Reason::AlongCrest)),
             invalid,
             levels: Vec::new(),
             options: options.clone(),

@@ -45,8 +45,8 @@ impl Refiner {
     /// Sub-pixel match around the whole-pixel one at `(x0, y0)`: the NCC on
     /// interpolated windows, climbing on grids of steps 1/2, 1/4, 1/10, 1/20 px (down to
     /// `finest`), then least-squares matching from there, kept when it converges within
-    /// a few steps of the grid's answer. Returns the centre in epoch 2's pixels and its
-    /// NCC; `None` where the interpolated windows touch nodata.
+    /// a few steps of the grid's answer; `None` where the interpolated windows touch
+    /// nodata.
     pub(crate) fn refine(
         &mut self,
         w: &Window,
@@ -54,7 +54,7 @@ impl Refiner {
         x0: f64,
         y0: f64,
         finest: f64,
-    ) -> Option<(f64, f64, f64)> {
+    ) -> Option<Refined> {
         let at = |k: [i32; 2]| (x0 + f64::from(k[0]) * UNIT, y0 + f64::from(k[1]) * UNIT);
         let mut best = w.ncc_at(b, x0, y0, &mut self.scratch)?;
         let mut k = [0i32; 2];
@@ -108,12 +108,12 @@ impl Refiner {
         if (x - x0).abs() > 1.0 || (y - y0).abs() > 1.0 {
             // Walked off the whole-pixel peak: the interpolated surface has its maximum
             // elsewhere, so keep the whole-pixel match's neighbourhood honest.
-            return Some((x, y, best));
+            return Some(Refined::grid(x, y, best, None));
         }
         let (mut lx, mut ly, mut m) = (x, y, [0.0f64; 4]);
         let mut converged = false;
         for _ in 0..10 {
-            let Some(s) = w.least_squares_step(b, lx, ly, m) else {
+            let Some(s) = w.least_squares_step(b, lx, ly, m).map(|s| s.delta) else {
                 break;
             };
             lx += s[0];
@@ -137,8 +137,42 @@ impl Refiner {
             && (ly - y).abs() <= near
             && let Some(c) = w.ncc_at(b, lx, ly, &mut self.scratch)
         {
-            return Some((lx, ly, c));
+            return Some(Refined {
+                x: lx,
+                y: ly,
+                ncc: c,
+                m,
+                disagreement: Some([0.0; 2]),
+            });
         }
-        Some((x, y, best))
+        let disagreement = converged.then_some([lx - x, ly - y]);
+        Some(Refined::grid(x, y, best, disagreement))
+    }
+}
+
+/// A refined match.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Refined {
+    /// The centre in epoch 2's pixels.
+    pub x: f64,
+    pub y: f64,
+    /// Its NCC.
+    pub ncc: f64,
+    /// The window's affine part there (zero for the grid's answer).
+    pub m: [f64; 4],
+    /// How far the least-squares match lies from this one: zero where it is this one,
+    /// `None` where it did not converge.
+    pub disagreement: Option<[f64; 2]>,
+}
+
+impl Refined {
+    fn grid(x: f64, y: f64, ncc: f64, disagreement: Option<[f64; 2]>) -> Refined {
+        Refined {
+            x,
+            y,
+            ncc,
+            m: [0.0; 4],
+            disagreement,
+        }
     }
 }

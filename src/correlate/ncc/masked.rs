@@ -11,7 +11,7 @@
 
 use glam::{DMat3, DVec3};
 
-use super::Window;
+use super::{LsStep, Window};
 use crate::correlate::image::Image;
 
 /// The sums over the valid pairs `(a, b)` at window offsets `(u, v)` from which the
@@ -150,7 +150,7 @@ impl Window {
         x: f64,
         y: f64,
         m: [f64; 4],
-    ) -> Option<[f64; 6]> {
+    ) -> Option<LsStep> {
         let hw = self.hw;
         let side = self.side();
         // J^T J, J^T Φ, Φ^T Φ, J^T e and Φ^T e over the valid cells, Φ = [1, u, v].
@@ -158,6 +158,9 @@ impl Window {
         let mut jp = [[0.0f64; 3]; 6];
         let mut pairs = Pairs::default();
         let mut je = [0.0f64; 6];
+        let mut ee = 0.0f64;
+        let mut rough = [0.0f64; 2];
+        let mut prev: Option<(usize, f64)> = None;
         for (k, &centred) in self.centred.iter().enumerate() {
             if centred.is_nan() {
                 continue;
@@ -169,6 +172,14 @@ impl Window {
                 continue;
             };
             let e = self.a[k] - (val - self.mean);
+            // Cells side by side in a row, both with a residual.
+            if let Some((pk, p)) = prev.replace((k, e))
+                && pk + 1 == k
+                && k % side != 0
+            {
+                rough[0] += (e - p) * (e - p);
+                rough[1] += 1.0;
+            }
             let j = [gx, gy, gx * u, gx * v, gy * u, gy * v];
             let phi = [1.0, u, v];
             for r in 0..6 {
@@ -181,6 +192,7 @@ impl Window {
                 je[r] += j[r] * e;
             }
             pairs.add(u, v, e, 0.0);
+            ee += e * e;
         }
         if pairs.count() < self.min_count {
             return None;
@@ -197,6 +209,13 @@ impl Window {
                 h[c][r] = h[r][c];
             }
         }
-        crate::numeric::solve6(h, g)
+        LsStep::of(
+            h,
+            g,
+            ee - pe.dot(inv * pe),
+            pairs.count(),
+            pairs.basis,
+            rough,
+        )
     }
 }
