@@ -887,6 +887,10 @@ fn the_sigmas_are_honest_error_over_sigma_has_a_deviation_near_one() {
                 continue;
             }
             let (ex, ey) = (f64::from(d.dx[i]) - truth[0], f64::from(d.dy[i]) - truth[1]);
+            assert!(
+                d.cov_xx[i].is_finite() && d.cov_yy[i].is_finite(),
+                "valid node {i} has no covariance"
+            );
             zx.push(ex / f64::from(d.cov_xx[i]).sqrt());
             zy.push(ey / f64::from(d.cov_yy[i]).sqrt());
         }
