@@ -4,10 +4,13 @@
 //! `cargo run --release --example demo_accuracy -- DIR [key=value ...]` correlates the
 //! DEMs `DIR/dem-K.tif` of a `dunetess demo` run (its `pipeline/` folder) again for
 //! each interval the demo reports, and prints the share of the truth nodes kept valid
-//! and of those more than one DEM cell (2 m) off. With no keys it reproduces the
-//! report's figures. Keys:
+//! and of those more than one DEM cell (2 m) off; the share giving at least the
+//! component across the crests (valid or along-crest unresolved) with that component's
+//! RMS error and share a cell off; and where the other truth nodes go, by reason. With
+//! no keys it reproduces the report's figures. Keys:
 //! - `window`, `search`, `levels`, `p1`, `p2`, `ambiguity`: the correlation's options;
-//! - `spread=P`: the spread test at P pixels (`max_spread`);
+//! - `spread=P`: the precision split at P pixels of standard deviation (`max_spread`);
+//! - `min_valid=S`: the least share of a window that must be data (`min_valid`);
 //! - `truth=window`: each large train's migration weighted by the plane-removed energy
 //!   of its own change over the node's window (what the window can see), instead of
 //!   by its squared amplitude at the node;
@@ -57,6 +60,7 @@ fn parse() -> Result<Args, String> {
             "p2" => a.opts.p2 = f()? as f32,
             "ambiguity" => a.opts.ambiguity = f()?,
             "spread" => a.opts.max_spread = Some(f()?),
+            "min_valid" => a.opts.min_valid = f()?,
             "truth" => a.window_truth = v == "window",
             "share" => a.share = Some(f()?),
             "seabed" => a.seabed = v == "true",
@@ -180,6 +184,8 @@ fn main() -> Result<(), String> {
         let [ox, oy] = spec.origin;
         let (mut nodes, mut valid, mut off) = (0usize, 0usize, 0usize);
         let mut sq = 0.0;
+        let (mut across, mut across_off, mut across_sq) = (0usize, 0usize, 0.0);
+        let mut reasons = std::collections::BTreeMap::new();
         for j in 0..d.height {
             for i in 0..d.width {
                 let x = d.origin[0] + i as f64 * d.node_step_m[0] - ox;
@@ -200,10 +206,19 @@ fn main() -> Result<(), String> {
                     t = w;
                 }
                 nodes += 1;
+                let n = j * d.width + i;
+                *reasons.entry(d.reason(i, j).name()).or_insert(0usize) += 1;
+                if matches!(d.reason(i, j), Reason::Valid | Reason::AlongCrest) {
+                    // The truth seen along the node's normal.
+                    let a = f64::from(d.normal_angle[n]).to_radians();
+                    let e = f64::from(d.normal[n]) - (t[0] * a.cos() + t[1] * a.sin());
+                    across += 1;
+                    across_sq += e * e;
+                    across_off += usize::from(e.abs() > d.pixel_m[0]);
+                }
                 if d.reason(i, j) != Reason::Valid {
                     continue;
                 }
-                let n = j * d.width + i;
                 let (de, dn) = (f64::from(d.east[n]) - t[0], f64::from(d.north[n]) - t[1]);
                 valid += 1;
                 sq += de * de + dn * dn;
@@ -216,6 +231,13 @@ fn main() -> Result<(), String> {
             100.0 * valid as f64 / nodes.max(1) as f64,
             (sq / v).sqrt(),
             100.0 * off as f64 / v
+        );
+        let c = across.max(1) as f64;
+        println!(
+            "  across the crests: {across} ({:.1}%), RMS {:.3} px, {:.1}% more than 1 px off; by reason {reasons:?}",
+            100.0 * across as f64 / nodes.max(1) as f64,
+            (across_sq / c).sqrt() / d.pixel_m[0],
+            100.0 * across_off as f64 / c
         );
     }
     Ok(())

@@ -43,6 +43,12 @@ struct Outcome {
     /// Valid nodes more than one cell off.
     off: usize,
     rms_m: f64,
+    /// Nodes giving at least the component across the crests (valid or along-crest
+    /// unresolved), the RMS of that component's error in cells and how many are a
+    /// cell off.
+    across: usize,
+    across_rms_px: f64,
+    across_off: usize,
 }
 
 fn measure(spec: &SynthSpec, dems: &[Dem], opts: &CorrelateOptions, a: usize, b: usize) -> Outcome {
@@ -54,8 +60,12 @@ fn measure(spec: &SynthSpec, dems: &[Dem], opts: &CorrelateOptions, a: usize, b:
         valid: 0,
         off: 0,
         rms_m: 0.0,
+        across: 0,
+        across_rms_px: 0.0,
+        across_off: 0,
     };
     let mut sq = 0.0;
+    let mut sq_across = 0.0;
     for l in 0..d.height {
         for k in 0..d.width {
             let x = d.origin[0] + k as f64 * d.node_step_m[0] - ox;
@@ -65,11 +75,19 @@ fn measure(spec: &SynthSpec, dems: &[Dem], opts: &CorrelateOptions, a: usize, b:
                 continue;
             }
             o.truth_nodes += 1;
+            let n = l * d.width + k;
+            if matches!(d.reason(k, l), Reason::Valid | Reason::AlongCrest) {
+                // The truth seen along the node's normal.
+                let a = f64::from(d.normal_angle[n]).to_radians();
+                let e = (f64::from(d.normal[n]) - (t[0] * a.cos() + t[1] * a.sin())) / RESOLUTION;
+                o.across += 1;
+                sq_across += e * e;
+                o.across_off += usize::from(e.abs() > 1.0);
+            }
             if d.reason(k, l) != Reason::Valid {
                 continue;
             }
             o.valid += 1;
-            let n = l * d.width + k;
             let e = [f64::from(d.east[n]) - t[0], f64::from(d.north[n]) - t[1]];
             let e2 = e[0] * e[0] + e[1] * e[1];
             sq += e2;
@@ -79,6 +97,7 @@ fn measure(spec: &SynthSpec, dems: &[Dem], opts: &CorrelateOptions, a: usize, b:
         }
     }
     o.rms_m = (sq / o.valid.max(1) as f64).sqrt();
+    o.across_rms_px = (sq_across / o.across.max(1) as f64).sqrt();
     o
 }
 
@@ -100,6 +119,24 @@ fn the_demo_dunes_are_measured_within_a_pixel_at_99_percent_of_the_valid_nodes()
         assert!(o.valid * 6 >= o.truth_nodes, "too few valid nodes: {o:?}");
         assert!(o.off * 100 < o.valid, "more than 1% a pixel off: {o:?}");
         assert!(o.rms_m < 0.5 * RESOLUTION, "RMS over half a pixel: {o:?}");
+        // The component across the crests: measured where the full vector is, and
+        // where straight crests leave only it (docs/workflow.md, "The demo").
+        assert!(o.across_rms_px <= 0.1, "across RMS over 0.1 px: {o:?}");
+        assert!(
+            o.across_off * 100 < o.across,
+            "more than 1% a pixel off: {o:?}"
+        );
+        if b == a + 1 {
+            // Over two steps (1 to 3) more of the crests' maxima stay ambiguous.
+            assert!(
+                o.across * 10 >= o.truth_nodes * 8,
+                "across under 80%: {o:?}"
+            );
+            assert!(
+                o.valid * 10 >= o.truth_nodes * 3,
+                "full vectors under 30%: {o:?}"
+            );
+        }
     }
 }
 

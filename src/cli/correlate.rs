@@ -19,7 +19,8 @@ use crate::field::exr::ExrFieldError;
 /// Examples shown by `--help`.
 pub const EXAMPLES: &str = "Examples:
   dunetess correlate out/run/dem-1.tif out/run/dem-2.tif -o out/disp.exr --report out/disp.json
-  dunetess correlate out/epoch-1.exr out/run/dem-2.tif -o out/disp-fine.exr --window 21 --search 12 --step 4 --levels 4";
+  dunetess correlate out/epoch-1.exr out/run/dem-2.tif -o out/disp-fine.exr --window 21 --search 12 --step 4 --levels 4
+  dunetess correlate out/run/dem-1.tif out/run/dem-2.tif -o out/disp-split.exr --min-valid 0.8 --max-spread 0.25";
 
 /// `dunetess correlate ...`
 #[derive(Debug, clap::Args)]
@@ -50,9 +51,10 @@ pub struct CorrelateArgs {
     /// Below this NCC a node is flagged low correlation.
     #[arg(long, default_value_t = CorrelateOptions::default().min_correlation)]
     pub min_correlation: f64,
-    /// Flag a node "low texture" where its match is free to move farther than this
-    /// many pixels along the NCC peak's flattest direction (straight crests); off
-    /// unless given.
+    /// Split the nodes by their precision: a match whose error ellipse's major axis
+    /// exceeds this standard deviation (pixels) keeps only its component across the
+    /// crests (reason 6), one whose minor axis does too is low texture; off unless
+    /// given.
     #[arg(long)]
     pub max_spread: Option<f64>,
     /// The least share of a window's cells valid in both epochs for a match to be

@@ -42,6 +42,10 @@ pub(crate) struct LevelTask<'a> {
     /// pixels along its error ellipse's major axis is [`Reason::AlongCrest`] (along the
     /// minor axis too, or with no precision: [`Reason::LowTexture`]).
     pub max_spread: Option<f64>,
+    /// Where set (the finest level), a match whose error ellipse is a ridge at this
+    /// many pixels and that is ambiguous only through maxima along that ridge is
+    /// [`Reason::AlongCrest`] rather than [`Reason::Ambiguous`].
+    pub ridge_spread: Option<f64>,
     /// Whether each refined match gets its covariance (the finest level).
     pub covariance: bool,
     /// The fewest cells valid in both epochs a match is scored on.
@@ -240,7 +244,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             // A match the split leaves free along one direction is a ridge of the
             // NCC: its maxima along that direction are one peak.
             let ellipse = cov.map(Ellipse::of);
-            let ridge = match (task.max_spread, ellipse) {
+            let ridge = match (task.max_spread.or(task.ridge_spread), ellipse) {
                 (Some(max), Some(e)) if e.major > max && e.minor <= max => {
                     Some([-e.normal[1], e.normal[0]])
                 }
@@ -251,6 +255,9 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 Some(_) => second_peak_off(ncc, side, best, ridge)
                     .is_some_and(|c2| f64::from(c2) >= f64::from(ncc[best]) - opts.ambiguity),
             });
+            // Ambiguous only through maxima on its own ridge: the match is pinned
+            // across the ridge and free along it.
+            let only_along = ridge.is_some() && told.is_none() && ambiguous_on(ncc, r, best);
             let reason = if w.texture < opts.min_texture {
                 Reason::LowTexture
             } else if border {
@@ -269,6 +276,8 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                     Some(e) if e.major > max => Reason::AlongCrest,
                     Some(_) => Reason::Valid,
                 }
+            } else if only_along {
+                Reason::AlongCrest
             } else {
                 Reason::Valid
             };

@@ -18,7 +18,7 @@
 //! ```text
 //! CorrelateOptions { window, search, step, levels, refine_radius, p1, p2,
 //!                    min_correlation, min_texture, ambiguity, subpixel,
-//!                    max_spread, min_valid }                              (Default)
+//!                    max_spread, min_valid, ridge_spread }                (Default)
 //! correlate(a: &Dem, b: &Dem, &opts, progress: impl FnMut(LevelDone))
 //!     -> Result<Displacement, CorrelateError>
 //! LevelDone { level, levels, displacement: &Displacement, seconds }       (per level)
@@ -110,6 +110,13 @@ pub struct CorrelateOptions {
     /// near the survey's outline and its holes are measured instead of dropped. 1
     /// refuses any window touching nodata.
     pub min_valid: f64,
+    /// The standard deviation (pixels) that makes a match's error ellipse a ridge for
+    /// the ambiguity test (0.25 by default): a match ambiguous only through maxima on
+    /// its own ridge (straight crests, along which the NCC has many) is
+    /// [`Reason::AlongCrest`], its component across the crests kept, instead of
+    /// [`Reason::Ambiguous`]. Valid matches stay valid, whatever their ellipse, unless
+    /// [`CorrelateOptions::max_spread`] is set. `None` turns it off.
+    pub ridge_spread: Option<f64>,
 }
 
 impl Default for CorrelateOptions {
@@ -128,6 +135,7 @@ impl Default for CorrelateOptions {
             subpixel: 0.05,
             max_spread: None,
             min_valid: 0.6,
+            ridge_spread: Some(0.25),
         }
     }
 }
@@ -375,6 +383,15 @@ impl CorrelateOptions {
                 "a finite standard deviation > 0 pixels (or none: no split)",
             );
         }
+        if let Some(s) = self.ridge_spread
+            && !(s > 0.0 && s.is_finite())
+        {
+            return bad(
+                "ridge_spread",
+                s.to_string(),
+                "a finite standard deviation > 0 pixels (or none)",
+            );
+        }
         if !(self.min_valid >= 0.25 && self.min_valid <= 1.0) {
             return bad(
                 "min_valid",
@@ -482,6 +499,7 @@ pub fn correlate(
             strict_nodata: l == 0,
             min_count: opts.min_count(),
             max_spread: opts.max_spread.filter(|_| l == 0),
+            ridge_spread: opts.ridge_spread.filter(|_| l == 0),
             covariance: l == 0,
         };
         let result = level::run(&task, opts);

@@ -121,6 +121,8 @@ pub struct TruthError {
     pub beyond_1px: f64,
     /// The truth's median length there, metres.
     pub truth_median_m: f64,
+    /// The truth nodes that are not valid, by reason name.
+    pub others: Vec<(&'static str, usize)>,
 }
 
 /// One scene on both paths.
@@ -255,7 +257,7 @@ fn against_truth(
             channel: n,
         })
     };
-    let (east, north) = (get("east")?, get("north")?);
+    let (east, north, reason) = (get("east")?, get("north")?, get("reason")?);
     let rect: [f64; 4] = summary
         .record(&format!("correlate-{k}-{l}"))
         .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok())
@@ -269,6 +271,7 @@ fn against_truth(
     let (mut sq_across, mut sq_along) = (0.0f64, 0.0f64);
     let mid = 0.5 * (k + l - 2) as f64;
     let mut lengths = Vec::new();
+    let mut others = std::collections::BTreeMap::new();
     for j in 0..h {
         for i in 0..w {
             // FieldChannels rows run bottom-up.
@@ -280,6 +283,12 @@ fn against_truth(
                 continue;
             }
             n_truth += 1;
+            let code = reason[j * w + i];
+            if code != 0.0 {
+                let name = crate::correlate::Reason::from_code(code as u8)
+                    .map_or("unknown", crate::correlate::Reason::name);
+                *others.entry(name).or_insert(0) += 1;
+            }
             let (e, n) = (f64::from(east[j * w + i]), f64::from(north[j * w + i]));
             if !(e.is_finite() && n.is_finite()) {
                 continue;
@@ -308,6 +317,7 @@ fn against_truth(
         bias_m: [be / nv, bn / nv],
         beyond_1px: beyond as f64 / nv,
         truth_median_m: crate::numeric::percentile(&lengths, 0.5).unwrap_or(f64::NAN),
+        others: others.into_iter().collect(),
     })
 }
 
@@ -462,6 +472,17 @@ fn report(
             t.bias_m[0],
             t.bias_m[1],
             100.0 * t.beyond_1px,
+        );
+    }
+    s.push_str("\nWhere the other truth nodes go, by reason (docs/correlation.md):\n\n");
+    for t in &o.truth {
+        let parts: Vec<String> = t.others.iter().map(|(n, c)| format!("{n} {c}")).collect();
+        let _ = writeln!(
+            s,
+            "- {} to {}: {}",
+            t.interval.0,
+            t.interval.1,
+            parts.join(", ")
         );
     }
     s.push_str("\n## The two paths\n\n");
