@@ -451,6 +451,32 @@ fn straight_crests_give_the_component_across_them_and_no_vector() {
     );
 }
 
+#[test]
+fn straight_crests_with_the_default_options_keep_the_component_and_no_wrong_vector() {
+    // Crests straight along y everywhere, moved 1.3 px across and 2.6 px along them,
+    // 2 cm of noise per epoch, the defaults (no strict split): the nodes whose NCC is
+    // a ridge along the crests, which the ambiguity test would refuse for the maxima
+    // along it, keep the component across the crests; none of those is given as valid.
+    let crest = |x: f64| 40.0 + (2.0 * PI * x / 24.0).sin() + 0.25 * (4.0 * PI * x / 24.0).sin();
+    let truth = [1.3, 2.6];
+    let a = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+        crest(x) + noise(0.02, 1, x, y)
+    });
+    let b = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
+        crest(x - truth[0]) + noise(0.02, 2, x, y)
+    });
+    let d = correlate(&a, &b, &CorrelateOptions::default(), |_| {}).unwrap();
+    let e = Errors::of(&d, |_| truth);
+    let along = count(&d, Reason::AlongCrest);
+    eprintln!(
+        "straight crests, defaults: {} valid ({} a pixel off), {along} across only, {} ambiguous",
+        e.valid,
+        e.far() * e.valid as f64,
+        count(&d, Reason::Ambiguous)
+    );
+    assert!(along > 0, "no node keeps the component across the crests");
+}
+
 /// A hole of radius 12 px in epoch 1 at (60, 70), one of 8 px in epoch 2 at (100, 40),
 /// the dunes moved by (1.4, -0.3) px between them.
 fn holey_pair() -> (Dem, Dem, impl Fn(f64, f64) -> bool) {
