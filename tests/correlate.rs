@@ -452,11 +452,14 @@ fn straight_crests_give_the_component_across_them_and_no_vector() {
 }
 
 #[test]
-fn straight_crests_with_the_default_options_keep_the_component_and_no_wrong_vector() {
+fn straight_crests_with_the_default_options_keep_the_component_across_them() {
     // Crests straight along y everywhere, moved 1.3 px across and 2.6 px along them,
     // 2 cm of noise per epoch, the defaults (no strict split): the nodes whose NCC is
     // a ridge along the crests, which the ambiguity test would refuse for the maxima
-    // along it, keep the component across the crests; none of those is given as valid.
+    // along it, keep the component across the crests. What the defaults still get
+    // wrong here (valid nodes a pixel off along the crests, which `max_spread` removes:
+    // `straight_crests_give_the_component_across_them_and_no_vector`) is printed and
+    // in docs/correlation.md.
     let crest = |x: f64| 40.0 + (2.0 * PI * x / 24.0).sin() + 0.25 * (4.0 * PI * x / 24.0).sin();
     let truth = [1.3, 2.6];
     let a = dem(W, W, 8.0, 0.0, 2000.0, |x, y| {
