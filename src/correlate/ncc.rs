@@ -572,18 +572,9 @@ impl LsStep {
         if ![a, b, c].iter().all(|v| v.is_finite()) {
             return None;
         }
-        let mean = 0.5 * (a + c);
-        let half = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-        let theta = 0.5 * libm::atan2(2.0 * b, a - c);
-        let (ct, st) = (libm::cos(theta), libm::sin(theta));
+        let (k1, k2, theta) = super::precision::eigen([a, b, c]);
         let fix = |k: f64| if k > 0.0 { (s2 * k).min(1e12) } else { 1e12 };
-        // Eigenvalue mean + half along (ct, st).
-        let (l1, l2) = (fix(mean + half), fix(mean - half));
-        Some([
-            l1 * ct * ct + l2 * st * st,
-            (l1 - l2) * ct * st,
-            l1 * st * st + l2 * ct * ct,
-        ])
+        Some(super::precision::compose(fix(k1), fix(k2), theta))
     }
 }
 

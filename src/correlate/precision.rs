@@ -22,15 +22,34 @@ pub(crate) struct Ellipse {
     pub normal: [f64; 2],
 }
 
+/// The eigen-decomposition of a symmetric 2 x 2 matrix `[xx, xy, yy]`: the larger
+/// eigenvalue, the smaller, and the angle of the larger one's eigenvector from the x
+/// axis (the smaller one's is a right angle further).
+pub(crate) fn eigen(m: [f64; 3]) -> (f64, f64, f64) {
+    let [a, b, c] = m;
+    let mean = 0.5 * (a + c);
+    let half = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    (mean + half, mean - half, 0.5 * libm::atan2(2.0 * b, a - c))
+}
+
+/// The symmetric 2 x 2 matrix `[xx, xy, yy]` with eigenvalue `l1` along the angle
+/// `theta` from the x axis and `l2` across it.
+pub(crate) fn compose(l1: f64, l2: f64, theta: f64) -> [f64; 3] {
+    let (c, s) = (libm::cos(theta), libm::sin(theta));
+    [
+        l1 * c * c + l2 * s * s,
+        (l1 - l2) * c * s,
+        l1 * s * s + l2 * c * c,
+    ]
+}
+
 impl Ellipse {
     /// The ellipse of `cov`.
     pub fn of(cov: [f64; 3]) -> Ellipse {
-        let [a, b, c] = cov;
-        let mean = 0.5 * (a + c);
-        let half = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-        let (l1, l2) = (mean + half, (mean - half).max(0.0));
+        let (l1, l2, major) = eigen(cov);
+        let l2 = l2.max(0.0);
         // The minor axis: the eigenvector of the smaller eigenvalue.
-        let theta = 0.5 * libm::atan2(2.0 * b, a - c) + std::f64::consts::FRAC_PI_2;
+        let theta = major + std::f64::consts::FRAC_PI_2;
         let (mut nx, mut ny) = (libm::cos(theta), libm::sin(theta));
         if nx < 0.0 || (nx == 0.0 && ny < 0.0) {
             (nx, ny) = (-nx, -ny);
