@@ -6,13 +6,14 @@
 //! to a 2x2 pyramid; at each level, from the coarsest, each node (every `step` pixels)
 //! compares a plane-removed window of epoch 1 with epoch 2 at every whole-pixel offset
 //! within the search range around the displacement carried from the coarser level
-//! (normalised cross-correlation, [`ncc`]); the costs are aggregated along 8 directions
-//! by dynamic programming ([`sgm`], semi-global: `p1` for a change of one pixel between
+//! (normalised cross-correlation, [`ncc`], on the cells valid in both epochs where the
+//! window touches nodata); the costs are aggregated along 8 directions by dynamic
+//! programming ([`sgm`], semi-global: `p1` for a change of one pixel between
 //! neighbours, `p2` for larger jumps), so the regularisation is part of the matching;
 //! the best aggregated match is refined by oversampling (interpolated windows on grids
-//! down to 1/20 px) and a least-squares step; each node gets a [`Reason`], at the
-//! finest level after a test of how sharply the NCC peak pins the match in its
-//! flattest direction (a ridge along straight crests gives no 2D displacement).
+//! down to 1/20 px) and a least-squares step; at the finest level each match gets its
+//! covariance ([`precision`]: the error ellipse, and the component across the crests
+//! where straight crests leave it free along them); each node gets a [`Reason`].
 //!
 //! Public surface:
 //! ```text
@@ -23,11 +24,13 @@
 //!     -> Result<Displacement, CorrelateError>
 //! LevelDone { level, levels, displacement: &Displacement, seconds }       (per level)
 //! Displacement { width, height, level, origin, node_step_m, pixel_m, crs,
-//!                dx, dy, east, north, correlation, valid, report }
+//!                dx, dy, east, north, correlation, cov_xx, cov_xy, cov_yy,
+//!                sigma_major, sigma_minor, normal, normal_angle, valid, report }
 //!     .rect_world() .rect_local(&a) .channels() .write_exr(path) .reason(k, l)
 //! Report { median_dx_px, median_dy_px, p5/p95_dx_px, p5/p95_dy_px,
 //!          valid_fraction, invalid: InvalidCounts, levels: [LevelReport], ... } (serde)
-//! Reason: Valid 0, LowCorrelation 1, SearchBorder 2, LowTexture 3, Ambiguous 4, Nodata 5
+//! Reason: Valid 0, LowCorrelation 1, SearchBorder 2, LowTexture 3, Ambiguous 4, Nodata 5,
+//!         AlongCrest 6
 //! ```
 //!
 //! Conventions:
