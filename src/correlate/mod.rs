@@ -49,6 +49,7 @@ mod image;
 mod level;
 mod ncc;
 mod precision;
+pub mod rate;
 mod report;
 mod sgm;
 mod subpixel;

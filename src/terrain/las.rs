@@ -98,6 +98,21 @@ pub fn read_las(path: &Path, classes: Option<&[u8]>) -> Result<PointCloud, Cloud
     read_from(BufReader::new(file), path, classes)
 }
 
+/// The survey date in the header of the LAS or LAZ file at `path` (its creation day
+/// and year), `None` where the header sets none. A file that does not open is an
+/// error; a header that does not read gives `None` here, since reading the points
+/// reports what is wrong with it.
+pub fn survey_date(path: &Path) -> Result<Option<chrono::NaiveDate>, CloudError> {
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut read = BufReader::new(file);
+    Ok(las::raw::Header::read_from(&mut read).ok().and_then(|raw| {
+        super::dates::from_year_day(raw.file_creation_year, raw.file_creation_day_of_year)
+    }))
+}
+
 /// Parses LAS or LAZ bytes held in memory; `path` names them in errors.
 pub fn parse_las(
     bytes: &[u8],

@@ -7,6 +7,8 @@
 //!
 //! - [`cloud`]: [`PointCloud`], an f64 local origin with f64 coordinates relative to it,
 //!   optional classification and the CRS; [`read_points`] dispatches on the extension.
+//! - [`dates`]: survey dates (`YYYY-MM-DD`, from LAS headers or given) and the years
+//!   between them, the time base of migration rates.
 //! - [`xyz`]: ASCII XYZ (whitespace or comma separated, header lines, `#` comments).
 //! - [`models`]: regular DEMs, a TIN and LR surfaces on the same points, by
 //!   held-out error against size and fitting time.
@@ -19,6 +21,7 @@
 //! - [`grid`]: a surface sampled to a [`crate::field::Dem`] on an aligned grid.
 
 pub mod cloud;
+pub mod dates;
 pub mod fit;
 pub mod geojson;
 pub mod georef;

@@ -25,7 +25,7 @@
 //!   again (a bounded number of times) until at least 8 % of the extent has no large dune
 //!   and each train dominates somewhere. A small train rides on one large train (its
 //!   host) and takes the host's field as its own.
-//! - **Migration**: a train at epoch `e` is its epoch-0 self translated by `e·m` (field,
+//! - **Migration**: a train at epoch `e` is its epoch-0 self translated by `t_e·m` (field,
 //!   crests, forks and all), `m` its migration vector: large trains draw |m| from the
 //!   lower 60 % of the spec's migration range, small trains from the upper 60 %, and the
 //!   direction is `k` turned by up to the spec's `obliquity` (35° by default) either
@@ -117,7 +117,8 @@ pub struct Train {
     pub field: DuneField,
     /// For a small train, the index of its host among the trains.
     pub host: Option<usize>,
-    /// Translation between consecutive epochs, metres (x, y).
+    /// Translation per year (between consecutive epochs of an undated spec), metres
+    /// (x, y).
     pub migration: [f64; 2],
 }
 
@@ -152,6 +153,10 @@ pub struct Truth {
     pub floor: Floor,
     /// Large trains first, then small ones.
     pub trains: Vec<Train>,
+    /// Each epoch's time in years after the first ([`super::SynthSpec::epoch_times`]);
+    /// an epoch past its end (or a truth read back without it) is that many years on.
+    #[serde(skip)]
+    pub times: Vec<f64>,
 }
 
 fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
@@ -272,6 +277,7 @@ impl Truth {
             extent: spec.extent,
             floor,
             trains,
+            times: spec.epoch_times(),
         }
     }
 
@@ -292,14 +298,21 @@ impl Truth {
             + a * libm::sin(TAU * s / l + ph)
     }
 
+    /// The time of `epoch` (0 the first survey) in years after the first survey.
+    #[must_use]
+    pub fn time_of(&self, epoch: usize) -> f64 {
+        self.times.get(epoch).copied().unwrap_or(epoch as f64)
+    }
+
     /// The true seabed height (negative, metres) at local `(x, y)` at epoch `epoch`
     /// (0 is the first survey, written as `epoch-1`). Defined for any epoch and point.
     #[must_use]
     pub fn height(&self, epoch: usize, x: f64, y: f64) -> f64 {
-        self.height_at_time(epoch as f64, x, y)
+        self.height_at_time(self.time_of(epoch), x, y)
     }
 
-    /// [`Truth::height`] at a fractional epoch (the trains move linearly).
+    /// [`Truth::height`] at a time in years after the first survey (the trains move
+    /// linearly).
     #[must_use]
     pub fn height_at_time(&self, time: f64, x: f64, y: f64) -> f64 {
         let centre = self.centre();
@@ -333,11 +346,20 @@ impl Truth {
     /// epoch `a` to epoch `b`, as the module docs define it; NaN on flat seabed.
     #[must_use]
     pub fn displacement(&self, a: usize, b: usize, x: f64, y: f64) -> [f64; 2] {
-        let mid = 0.5 * (a as f64 + b as f64);
-        let steps = b as f64 - a as f64;
-        let amps = self.amplitudes(mid, x, y);
+        let (ta, tb) = (self.time_of(a), self.time_of(b));
+        let steps = tb - ta;
+        match self.weighted_migration(0.5 * (ta + tb), x, y) {
+            Some((dx, dy, wsum)) => [steps * dx / wsum, steps * dy / wsum],
+            None => [f64::NAN; 2],
+        }
+    }
+
+    /// The large trains' migrations at `(x, y)` at `time`, each weighted by its squared
+    /// local amplitude, and the sum of the weights; `None` on flat seabed.
+    fn weighted_migration(&self, time: f64, x: f64, y: f64) -> Option<(f64, f64, f64)> {
+        let amps = self.amplitudes(time, x, y);
         if amps.iter().sum::<f64>() < MIN_AMPLITUDE {
-            return [f64::NAN; 2];
+            return None;
         }
         let (mut wsum, mut dx, mut dy) = (0.0, 0.0, 0.0);
         for (t, amp) in self.trains.iter().zip(&amps) {
@@ -346,7 +368,18 @@ impl Truth {
             dx += w * t.migration[0];
             dy += w * t.migration[1];
         }
-        [steps * dx / wsum, steps * dy / wsum]
+        Some((dx, dy, wsum))
+    }
+
+    /// The true migration rate `[east, north]` (metres per year) at local `(x, y)` at
+    /// time `time` (years after the first survey): the energy-weighted migration of the
+    /// large trains, as [`Truth::displacement`] per year; NaN on flat seabed.
+    #[must_use]
+    pub fn rate(&self, time: f64, x: f64, y: f64) -> [f64; 2] {
+        match self.weighted_migration(time, x, y) {
+            Some((dx, dy, wsum)) => [dx / wsum, dy / wsum],
+            None => [f64::NAN; 2],
+        }
     }
 }
 

@@ -35,6 +35,14 @@ pub use write::{Format, displacement_field, write_survey};
 /// Why a synthetic survey could not be made or written; each names the field or file.
 #[derive(Debug, thiserror::Error)]
 pub enum SynthError {
+    /// The spec's `dates` are not one date per epoch in time order.
+    #[error("synth spec: dates = {value}: expected {expected}")]
+    Dates {
+        /// The dates as given, comma-separated.
+        value: String,
+        /// What they should be.
+        expected: String,
+    },
     /// A spec field out of range.
     #[error("synth spec: {field} = {value}: expected {expected}")]
     Spec {

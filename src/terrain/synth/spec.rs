@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::SynthError;
+use crate::terrain::dates;
 
 /// How many gaps each epoch's survey has (each epoch draws its own).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,9 +51,10 @@ pub struct SynthSpec {
     pub points: usize,
     /// Epochs (surveys of the same seabed). Default 2.
     pub epochs: usize,
-    /// Range of each dune train's migration between consecutive epochs, metres. Large
-    /// dunes draw from the lower 60 % of the range, small dunes from the upper 60 %.
-    /// Default 3 to 20.
+    /// Range of each dune train's migration per year, metres (without `dates`, the
+    /// epochs are a year apart, so this is also the migration between consecutive
+    /// epochs). Large dunes draw from the lower 60 % of the range, small dunes from the
+    /// upper 60 %. Default 3 to 20.
     pub migration: [f64; 2],
     /// Standard deviation of the depth noise at nadir in 50 m of water, metres; it grows
     /// with depth and beam angle (see the module docs of `survey`). Default 0.05.
@@ -89,6 +91,11 @@ pub struct SynthSpec {
     /// Cell size of the true displacement fields written beside the points, metres.
     /// Default 10.
     pub truth_cell: f64,
+    /// The survey date of each epoch, `YYYY-MM-DD`, strictly increasing, written into
+    /// each LAS header; the dunes move by their migration times the years since the
+    /// first date. Empty (the default): the epochs are a year apart and undated.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub dates: Vec<String>,
 }
 
 impl Default for SynthSpec {
@@ -113,6 +120,7 @@ impl Default for SynthSpec {
             crs: "EPSG:32630".into(),
             origin: [360_000.0, 5_362_000.0],
             truth_cell: 10.0,
+            dates: Vec::new(),
         }
     }
 }
@@ -268,7 +276,43 @@ impl SynthSpec {
                 "a positive cell size giving at most 1e8 cells",
             );
         }
+        self.parsed_dates()?;
         Ok(())
+    }
+
+    /// The dates parsed: empty without `dates`, else one per epoch in time order.
+    pub fn parsed_dates(&self) -> Result<Vec<chrono::NaiveDate>, SynthError> {
+        if self.dates.is_empty() {
+            return Ok(Vec::new());
+        }
+        let bad = |expected: String| SynthError::Dates {
+            value: self.dates.join(","),
+            expected,
+        };
+        if self.dates.len() != self.epochs {
+            return Err(bad(format!(
+                "one date per epoch ({}), or none",
+                self.epochs
+            )));
+        }
+        let dates = self
+            .dates
+            .iter()
+            .enumerate()
+            .map(|(i, d)| dates::parse(d).map_err(|e| bad(format!("date {}: {e}", i + 1))))
+            .collect::<Result<Vec<_>, _>>()?;
+        dates::check_increasing(&dates).map_err(bad)?;
+        Ok(dates)
+    }
+
+    /// Each epoch's time in years after the first: from `dates`, else 0, 1, 2, ...
+    /// Call on a validated spec.
+    #[must_use]
+    pub fn epoch_times(&self) -> Vec<f64> {
+        match self.parsed_dates() {
+            Ok(d) if !d.is_empty() => dates::years_from_first(&d),
+            _ => (0..self.epochs).map(|e| e as f64).collect(),
+        }
     }
 }
 

@@ -62,7 +62,7 @@ pub fn displacement_field(
 ) -> Result<Field, crate::field::FieldError> {
     let [w, h] = truth.extent;
     let (nx, ny) = ((w / cell).ceil() as usize, (h / cell).ceil() as usize);
-    let mid = 0.5 * (a as f64 + b as f64);
+    let mid = 0.5 * (truth.time_of(a) + truth.time_of(b));
     let n = nx * ny;
     let (mut dx, mut dy, mut amp) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::new());
     for j in 0..ny {
@@ -287,6 +287,9 @@ fn write_laz(survey: &Survey, e: usize, tmp: &Path, path: &Path) -> Result<(), S
     b.point_format.is_compressed = true;
     b.generating_software = "dunetess synth".into();
     b.system_identifier = "synthetic multibeam".into();
+    // The survey date, where the spec dates its epochs (the las crate's own default
+    // would be today's, which no two runs share).
+    b.date = spec.parsed_dates().ok().and_then(|d| d.get(e).copied());
     let t = |offset| las::Transform {
         scale: SCALE,
         offset,
