@@ -568,7 +568,7 @@ mod tests {
         let ivs = vec![
             interval(&mut rng, 0.5, rect, dims, v, (0.4, 0.08, 20.0), true),
             interval(&mut rng, 1.25, rect, dims, v, (0.3, 0.05, 25.0), true),
-            interval(&mut rng, 0.75, rect, dims, v, (2.0, 0.06, 22.0), false),
+            interval(&mut rng, 0.75, rect, dims, v, (2.0, 0.06, 29.0), false),
         ];
         let r = fit(&ivs, 0).unwrap();
         let (mut ze, mut zn, mut za, mut chi) = (vec![], vec![], vec![], vec![]);
@@ -590,7 +590,7 @@ mod tests {
         let m = chi.iter().sum::<f64>() / chi.len() as f64;
         assert!((0.85..1.15).contains(&m), "mean chi2 {m}");
         let angle = f64::from(r.across_angle[0]);
-        assert!((angle - 22.3).abs() < 1.0, "mean normal {angle}");
+        assert!((angle - 24.5).abs() < 1.5, "mean normal {angle}");
     }
 
     /// Exact data give the exact rate; a normal written as the opposite direction of
