@@ -19,11 +19,21 @@ pub struct DemoArgs {
         default_value = "out"
     )]
     out: PathBuf,
+    /// Run the time-series variant: four dated epochs, migration rates and tracked
+    /// crests checked against the truth.
+    #[arg(long)]
+    series: bool,
 }
 
 pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
     println!("dunetess demo");
-    let outcome = crate::workflow::demo::run(&args.out, &mut |line| println!("  {line}"))?;
+    let variant = if args.series {
+        crate::workflow::demo::Variant::Series
+    } else {
+        crate::workflow::demo::Variant::Pair
+    };
+    let outcome =
+        crate::workflow::demo::run_variant(&args.out, variant, &mut |line| println!("  {line}"))?;
     for t in &outcome.truth {
         println!(
             "  displacement {} to {} against the truth: RMS {:.3} m, {:.2}% of valid nodes more than 1 px off, {} of {} nodes valid",
@@ -33,6 +43,16 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
             100.0 * t.beyond_1px,
             t.valid,
             t.truth_nodes
+        );
+    }
+    if let Some(r) = &outcome.rates {
+        println!(
+            "  rates against the truth: {:.1}% of {} full rates and {:.1}% of {} across-crest rates within {:.0}% of the true speed",
+            100.0 * r.full_share(),
+            r.full.0,
+            100.0 * r.across_share(),
+            r.across.0,
+            100.0 * crate::workflow::demo::RATE_TOLERANCE
         );
     }
     println!("wrote {}", outcome.report.display());

@@ -9,9 +9,11 @@ use crate::workflow::{WorkflowOptions, run};
 
 pub const EXAMPLES: &str = "Examples:
   dunetess pipeline out/survey/epoch-1.laz out/survey/epoch-2.laz --resolution 2 -o out/run
-  dunetess pipeline out/series/epoch-1.laz out/series/epoch-2.laz out/series/epoch-3.laz --resolution 2 --against-first -o out/series-run
+  dunetess pipeline out/series/epoch-1.laz out/series/epoch-2.laz out/series/epoch-3.laz --resolution 2 --against-first --dates 2014-03-01,2015-03-01,2016-03-01 -o out/series-run
+  dunetess pipeline out/dated/epoch-1.laz out/dated/epoch-2.laz out/dated/epoch-3.laz out/dated/epoch-4.laz --resolution 2 -o out/dated-run
 
-(out/survey and out/series as `dunetess synth --help` makes them.)";
+(out/survey, out/series and out/dated as `dunetess synth --help` makes them; out/dated's
+surveys carry their dates in their LAS headers.)";
 
 #[derive(Debug, clap::Args)]
 pub struct PipelineArgs {
@@ -44,6 +46,19 @@ pub struct PipelineArgs {
     /// match to be scored on them (1: any nodata cell refuses the window).
     #[arg(long, default_value_t = crate::workflow::stages::default_correlate().min_valid)]
     pub min_valid: f64,
+    /// The survey dates, YYYY-MM-DD, comma-separated, epoch 1 first; without it the LAS
+    /// headers' dates are used where every survey has one. With three or more dated
+    /// epochs the run fits migration rates (rate.exr).
+    #[arg(long, value_parser = parse_dates)]
+    pub dates: Option<Dates>,
+}
+
+/// The dates of `--dates`, one value on the command line.
+#[derive(Clone, Debug)]
+pub struct Dates(pub Vec<chrono::NaiveDate>);
+
+fn parse_dates(text: &str) -> Result<Dates, String> {
+    crate::terrain::dates::parse_list(text).map(Dates)
 }
 
 pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
@@ -54,6 +69,7 @@ pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
     opts.correlate.search = args.search;
     opts.correlate.step = args.step;
     opts.correlate.min_valid = args.min_valid;
+    opts.dates = args.dates.map(|d| d.0);
     let summary = run(&opts, &mut |line| eprintln!("{line}"))?;
     let ran = summary.ran().len();
     println!(

@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use super::CliError;
 use crate::terrain::synth::{self, Format, SynthSpec};
 
-pub const EXAMPLES: &str = "Examples:\n  dunetess synth -o out/survey --points 40000 --extent 600x400\n  dunetess synth -o out/series --points 40000 --extent 600x400 --epochs 3 --seed 7\n  dunetess synth -o out/xyz --format xyz --points 20000 --extent 800x600 --sigma 0.1 --spikes 0.001";
+pub const EXAMPLES: &str = "Examples:\n  dunetess synth -o out/survey --points 40000 --extent 600x400\n  dunetess synth -o out/series --points 40000 --extent 600x400 --epochs 3 --seed 7\n  dunetess synth -o out/dated --points 40000 --extent 600x400 --epochs 4 --dates 2014-03-01,2014-09-12,2015-03-02,2016-02-20\n  dunetess synth -o out/xyz --format xyz --points 20000 --extent 800x600 --sigma 0.1 --spikes 0.001";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum FormatArg {
@@ -38,7 +38,7 @@ pub struct SynthArgs {
     /// Surveyed rectangle, metres: WIDTHxHEIGHT.
     #[arg(long, default_value = "1500x1000", value_parser = pair('x'))]
     extent: [f64; 2],
-    /// Migration between epochs, metres: MIN,MAX.
+    /// Migration per year (between epochs, without --dates), metres: MIN,MAX.
     #[arg(long, default_value = "3,20", value_parser = pair(','))]
     migration: [f64; 2],
     /// Wavelengths the large dunes draw from, metres: MIN,MAX.
@@ -71,6 +71,10 @@ pub struct SynthArgs {
     /// Cell size of the true displacement fields, metres.
     #[arg(long, default_value_t = 10.0)]
     truth_cell: f64,
+    /// Survey dates, YYYY-MM-DD, comma-separated, one per epoch: written into the LAS
+    /// headers; the dunes move by their migration per year between them.
+    #[arg(long, value_delimiter = ',')]
+    dates: Vec<String>,
 }
 
 /// A parser of two numbers separated by `sep`.
@@ -105,6 +109,7 @@ pub fn run(args: SynthArgs) -> Result<ExitCode, CliError> {
         crs: args.crs,
         origin: args.origin,
         truth_cell: args.truth_cell,
+        dates: args.dates,
         ..defaults
     };
     let format = match args.format {

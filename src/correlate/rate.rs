@@ -23,6 +23,10 @@
 //!   left out (a crest normal that changes that much is not one direction to measure a
 //!   rate along).
 //!
+//! A full rate is kept only where it is precise ([`RateOptions::max_sigma_share`]): on
+//! straight crests the along-crest part of each match is poorly pinned, and a rate
+//! built on it is the noise of that part divided by the time.
+//!
 //! Each fit needs [`MIN_INTERVALS`] intervals; the residual is the RMS misfit in
 //! metres and `chi2` the full fit's misfit per degree of freedom in units of the
 //! matches' own variances (near 1 where they are honest and the motion steady).
@@ -38,6 +42,28 @@ pub const MIN_INTERVALS: usize = 2;
 
 /// The most an interval's crest normal may turn from the node's mean normal, degrees.
 pub const MAX_NORMAL_TURN_DEG: f64 = 10.0;
+
+/// The default of [`RateOptions::max_sigma_share`].
+pub const MAX_SIGMA_SHARE: f64 = 0.02;
+
+/// How rates are fitted.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RateOptions {
+    /// A node keeps its full rate only where the rate's standard deviation along its
+    /// least precise direction is at most this share of its speed; elsewhere it gives
+    /// the across-crest rate alone. On the 4-epoch demo, 0.02 keeps the full rates of
+    /// which 98 % are within 10 % of the truth; 0.05 would keep twice as many, a fifth
+    /// of them further off (docs/workflow.md).
+    pub max_sigma_share: f64,
+}
+
+impl Default for RateOptions {
+    fn default() -> Self {
+        RateOptions {
+            max_sigma_share: MAX_SIGMA_SHARE,
+        }
+    }
+}
 
 /// One correlated interval: its length in years, where its nodes are and what they
 /// measured.
@@ -180,7 +206,11 @@ pub struct Rates {
 }
 
 /// Fits the rates of `intervals` on the node grid of `intervals[reference]`.
-pub fn fit(intervals: &[Interval], reference: usize) -> Result<Rates, RateError> {
+pub fn fit(
+    intervals: &[Interval],
+    reference: usize,
+    opts: &RateOptions,
+) -> Result<Rates, RateError> {
     let first = intervals.get(reference).ok_or(RateError::NoInterval)?;
     for (index, i) in intervals.iter().enumerate() {
         if !(i.years.is_finite() && i.years > 0.0) {
@@ -215,7 +245,10 @@ pub fn fit(intervals: &[Interval], reference: usize) -> Result<Rates, RateError>
         intervals_across: vec![0.0; n],
     };
     for node in 0..n {
-        let full = full_fit(&grids, node);
+        let full = full_fit(&grids, node).filter(|f| {
+            let (major, _, _) = super::precision::eigen(f.cov);
+            major.sqrt() <= opts.max_sigma_share * f.v[0].hypot(f.v[1])
+        });
         if let Some(a) = across_fit(&grids, node, full.as_ref().map(|f| f.v)) {
             out.across[node] = a.rate as f32;
             out.across_angle[node] = a.angle_deg as f32;
@@ -351,6 +384,16 @@ fn across_fit(grids: &[OnGrid], node: usize, full: Option<[f64; 2]>) -> Option<A
         if turn.abs() > MAX_NORMAL_TURN_DEG {
             continue;
         }
+        let sign = if turns as i64 % 2 == 0 { 1.0 } else { -1.0 };
+        let (cos, sin) = (libm::cos(turn.to_radians()), libm::sin(turn.to_radians()));
+        let along = full.map_or(0.0, |v| (v[0] * t[0] + v[1] * t[1]) * g.years);
+        let mut sample = (
+            g.years,
+            (sign * g.normal[node] - sin * along) / cos,
+            g.minor[node] / cos,
+        );
+        // The projection of the full vector, where it is the more precise of the two
+        // (a long major axis leaks into any axis it is not square to).
         let d = [g.east[node], g.north[node]];
         if d.iter().all(|x| x.is_finite()) && g.major[node].is_finite() {
             let c = compose(
@@ -359,17 +402,11 @@ fn across_fit(grids: &[OnGrid], node: usize, full: Option<[f64; 2]>) -> Option<A
                 g.angle[node].to_radians() + std::f64::consts::FRAC_PI_2,
             );
             let var = n[0] * n[0] * c[0] + 2.0 * n[0] * n[1] * c[1] + n[1] * n[1] * c[2];
-            samples.push((g.years, d[0] * n[0] + d[1] * n[1], var.sqrt()));
-            continue;
+            if var.sqrt() < sample.2 {
+                sample = (g.years, d[0] * n[0] + d[1] * n[1], var.sqrt());
+            }
         }
-        let sign = if turns as i64 % 2 == 0 { 1.0 } else { -1.0 };
-        let (cos, sin) = (libm::cos(turn.to_radians()), libm::sin(turn.to_radians()));
-        let along = full.map_or(0.0, |v| (v[0] * t[0] + v[1] * t[1]) * g.years);
-        samples.push((
-            g.years,
-            (sign * g.normal[node] - sin * along) / cos,
-            g.minor[node] / cos,
-        ));
+        samples.push(sample);
     }
     if samples.len() < MIN_INTERVALS {
         return None;
@@ -570,7 +607,14 @@ mod tests {
             interval(&mut rng, 1.25, rect, dims, v, (0.3, 0.05, 25.0), true),
             interval(&mut rng, 0.75, rect, dims, v, (2.0, 0.06, 29.0), false),
         ];
-        let r = fit(&ivs, 0).unwrap();
+        let r = fit(
+            &ivs,
+            0,
+            &RateOptions {
+                max_sigma_share: f64::INFINITY,
+            },
+        )
+        .unwrap();
         let (mut ze, mut zn, mut za, mut chi) = (vec![], vec![], vec![], vec![]);
         for i in 0..r.east.len() {
             assert_eq!(r.intervals[i], 2.0);
@@ -617,7 +661,14 @@ mod tests {
                 ch.1[0] = val;
             }
         }
-        let r = fit(&ivs, 0).unwrap();
+        let r = fit(
+            &ivs,
+            0,
+            &RateOptions {
+                max_sigma_share: f64::INFINITY,
+            },
+        )
+        .unwrap();
         assert!((f64::from(r.east[0]) - 1.0).abs() < 1e-5, "{}", r.east[0]);
         assert!((f64::from(r.north[0]) - 3.0).abs() < 1e-5, "{}", r.north[0]);
         assert!(f64::from(r.residual[0]) < 1e-5);
@@ -638,14 +689,30 @@ mod tests {
             .iter_mut()
             .find(|c| c.0 == "normal_angle");
         angle.unwrap().1[0] = 58.0;
-        let r = fit(&ivs, 0).unwrap();
+        let r = fit(
+            &ivs,
+            0,
+            &RateOptions {
+                max_sigma_share: f64::INFINITY,
+            },
+        )
+        .unwrap();
         assert!(r.across[0].is_nan());
-        let r = fit(&ivs[..1], 0).unwrap();
+        let r = fit(&ivs[..1], 0, &RateOptions::default()).unwrap();
         assert!(r.east[0].is_nan() && r.across[0].is_nan());
-        assert_eq!(fit(&[], 0).unwrap_err(), RateError::NoInterval);
+        assert_eq!(
+            fit(&[], 0, &RateOptions::default()).unwrap_err(),
+            RateError::NoInterval
+        );
         ivs[0].years = 0.0;
         assert!(matches!(
-            fit(&ivs, 0),
+            fit(
+                &ivs,
+                0,
+                &RateOptions {
+                    max_sigma_share: f64::INFINITY
+                }
+            ),
             Err(RateError::Years { index: 0, .. })
         ));
     }

@@ -90,7 +90,7 @@ const RENAMED: [(&str, &str); 1] = [("valid", "reason")];
 
 /// Every channel of the file's first layer, rows bottom-up, in the file's order, renamed
 /// channels under their new names ([`RENAMED`]).
-fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
+pub fn read_all(path: &Path) -> Result<FieldChannels, ExrFieldError> {
     let image = read_first_flat_layer_from_file(path).map_err(|source| ExrFieldError::Read {
         path: path.into(),
         source,

@@ -33,6 +33,35 @@ use crate::terrain::synth::{
 /// The embedded survey spec (JSON of [`SynthSpec`]).
 pub const SPEC: &str = include_str!("demo-spec.json");
 
+/// The embedded spec of the time-series variant (`dunetess demo --series`): the same
+/// seabed surveyed four times on unequally spaced dates (about 0.53, 0.47 and 0.97
+/// years apart), each date in its LAS header.
+pub const SERIES_SPEC: &str = include_str!("demo-series-spec.json");
+
+/// Which demo runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// Three undated epochs a year apart ([`SPEC`]).
+    Pair,
+    /// Four dated epochs ([`SERIES_SPEC`]): the migration rates and tracked crests are
+    /// checked against the truth as well.
+    Series,
+}
+
+impl Variant {
+    /// The variant's embedded spec text.
+    #[must_use]
+    pub fn spec_text(self) -> &'static str {
+        match self {
+            Variant::Pair => SPEC,
+            Variant::Series => SERIES_SPEC,
+        }
+    }
+}
+
+/// A rate is "within 10 %" where its error is at most this share of the true speed.
+pub const RATE_TOLERANCE: f64 = 0.1;
+
 /// The DEM resolution of the demo, metres.
 pub const RESOLUTION: f64 = 2.0;
 
@@ -146,6 +175,42 @@ pub struct PathAgreement {
     pub time_s: f64,
 }
 
+/// The migration rates against the truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RateTruth {
+    /// Nodes of the rate grid where the truth is defined.
+    pub truth_nodes: usize,
+    /// Of those, the nodes with a full rate, and how many are within
+    /// [`RATE_TOLERANCE`] of the true speed.
+    pub full: (usize, usize),
+    /// The nodes with an across-crest rate, and how many are within [`RATE_TOLERANCE`]
+    /// of the true speed of the true rate's component along their normal.
+    pub across: (usize, usize),
+    /// RMS error of the full rates, m/yr.
+    pub rms_full: f64,
+    /// RMS error of the across-crest rates, m/yr.
+    pub rms_across: f64,
+    /// The true speed's median over the truth nodes, m/yr.
+    pub truth_median: f64,
+    /// The full rates' error over their sigma, per component: its RMS (near 1 where the
+    /// sigmas are honest).
+    pub z_rms: f64,
+}
+
+impl RateTruth {
+    /// Share of the nodes with a full rate that are within tolerance.
+    #[must_use]
+    pub fn full_share(&self) -> f64 {
+        self.full.1 as f64 / self.full.0.max(1) as f64
+    }
+
+    /// Share of the nodes with an across-crest rate that are within tolerance.
+    #[must_use]
+    pub fn across_share(&self) -> f64 {
+        self.across.1 as f64 / self.across.0.max(1) as f64
+    }
+}
+
 /// What the demo found.
 #[derive(Clone, Debug)]
 pub struct DemoOutcome {
@@ -153,6 +218,8 @@ pub struct DemoOutcome {
     pub pipeline: Summary,
     /// Each interval against the truth.
     pub truth: Vec<TruthError>,
+    /// The migration rates against the truth (the series variant).
+    pub rates: Option<RateTruth>,
     /// Each scene on both paths; `Err` with why where OpenGL is missing.
     pub gpu: Result<(String, Vec<PathAgreement>), String>,
     /// The report's path.
@@ -166,8 +233,17 @@ pub fn spec() -> Result<SynthSpec, DemoError> {
 
 /// Runs the demo into `out`; `log` gets a line per step.
 pub fn run(out: &Path, log: &mut dyn FnMut(&str)) -> Result<DemoOutcome, DemoError> {
+    run_variant(out, Variant::Pair, log)
+}
+
+/// Runs `variant` of the demo into `out`; `log` gets a line per step.
+pub fn run_variant(
+    out: &Path,
+    variant: Variant,
+    log: &mut dyn FnMut(&str),
+) -> Result<DemoOutcome, DemoError> {
     let started = Instant::now();
-    let spec = spec()?;
+    let spec: SynthSpec = serde_json::from_str(variant.spec_text()).map_err(DemoError::Spec)?;
     let survey = generate(&spec)?;
     let survey_dir = out.join("survey");
     let files = write_survey(&survey, &survey_dir, Format::Laz)?;
@@ -192,6 +268,11 @@ pub fn run(out: &Path, log: &mut dyn FnMut(&str)) -> Result<DemoOutcome, DemoErr
         .into_iter()
         .map(|(k, l)| against_truth(&survey, &opts, &summary, k, l))
         .collect::<Result<Vec<_>, _>>()?;
+    let rates = if summary.record("rates").is_some() {
+        Some(rates_against_truth(&survey, &opts)?)
+    } else {
+        None
+    };
     let gpu = match crate::gpu::GlContext::new() {
         Ok(ctx) => {
             let mut rows = Vec::new();
@@ -216,6 +297,7 @@ pub fn run(out: &Path, log: &mut dyn FnMut(&str)) -> Result<DemoOutcome, DemoErr
     let outcome = DemoOutcome {
         pipeline: summary,
         truth,
+        rates,
         gpu,
         report: out.join("report.md"),
     };
@@ -269,7 +351,7 @@ fn against_truth(
     let (mut n_truth, mut n_valid, mut beyond) = (0usize, 0usize, 0usize);
     let (mut sq, mut be, mut bn) = (0.0f64, 0.0f64, 0.0f64);
     let (mut sq_across, mut sq_along) = (0.0f64, 0.0f64);
-    let mid = 0.5 * (k + l - 2) as f64;
+    let mid = 0.5 * (survey.truth.time_of(k - 1) + survey.truth.time_of(l - 1));
     let mut lengths = Vec::new();
     let mut others = std::collections::BTreeMap::new();
     for j in 0..h {
@@ -319,6 +401,82 @@ fn against_truth(
         truth_median_m: crate::numeric::percentile(&lengths, 0.5).unwrap_or(f64::NAN),
         others: others.into_iter().collect(),
     })
+}
+
+/// `rate.exr` against the truth's rate at each node, taken at the series' mid time.
+fn rates_against_truth(survey: &Survey, opts: &WorkflowOptions) -> Result<RateTruth, DemoError> {
+    let path = opts.out.join("rate.exr");
+    let ch = crate::field::exr::read_all(&path)?;
+    let get = |n: &'static str| {
+        ch.channel(n).ok_or_else(|| DemoError::NoChannel {
+            path: path.clone(),
+            channel: n,
+        })
+    };
+    let (east, north) = (get("rate_east")?, get("rate_north")?);
+    let (se, sn) = (get("sigma_rate_east")?, get("sigma_rate_north")?);
+    let (across, angle) = (get("rate_across")?, get("rate_angle")?);
+    let rect = crate::workflow::cache::Stages::read(&opts.out)
+        .ok()
+        .and_then(|s| {
+            s.get("rates").and_then(|r| {
+                serde_json::from_value::<[f64; 4]>(r.figures["rect_world"].clone()).ok()
+            })
+        })
+        .ok_or_else(|| DemoError::NoRect {
+            stage: "rates".into(),
+        })?;
+    let truth = &survey.truth;
+    let mid = 0.5 * truth.time_of(survey.epochs.len() - 1);
+    let [ox, oy] = survey.spec.origin;
+    let (w, h) = (ch.width, ch.height);
+    let mut out = RateTruth {
+        truth_nodes: 0,
+        full: (0, 0),
+        across: (0, 0),
+        rms_full: 0.0,
+        rms_across: 0.0,
+        truth_median: f64::NAN,
+        z_rms: 0.0,
+    };
+    let (mut sq_full, mut sq_across, mut sq_z) = (0.0f64, 0.0f64, 0.0f64);
+    let mut speeds = Vec::new();
+    for j in 0..h {
+        for i in 0..w {
+            let x = rect[0] + (i as f64 + 0.5) * (rect[2] - rect[0]) / w as f64 - ox;
+            let y = rect[1] + (j as f64 + 0.5) * (rect[3] - rect[1]) / h as f64 - oy;
+            let [tx, ty] = truth.rate(mid, x, y);
+            if !(tx.is_finite() && ty.is_finite()) {
+                continue;
+            }
+            out.truth_nodes += 1;
+            let speed = tx.hypot(ty);
+            speeds.push(speed);
+            let k = j * w + i;
+            let (e, n) = (f64::from(east[k]), f64::from(north[k]));
+            if e.is_finite() && n.is_finite() {
+                let err = (e - tx).hypot(n - ty);
+                out.full.0 += 1;
+                out.full.1 += usize::from(err <= RATE_TOLERANCE * speed);
+                sq_full += err * err;
+                sq_z +=
+                    ((e - tx) / f64::from(se[k])).powi(2) + ((n - ty) / f64::from(sn[k])).powi(2);
+            }
+            let a = f64::from(across[k]);
+            if a.is_finite() {
+                let t = f64::from(angle[k]).to_radians();
+                let err = a - (tx * libm::cos(t) + ty * libm::sin(t));
+                out.across.0 += 1;
+                out.across.1 += usize::from(err.abs() <= RATE_TOLERANCE * speed);
+                sq_across += err * err;
+            }
+        }
+    }
+    out.rms_full = (sq_full / out.full.0.max(1) as f64).sqrt();
+    out.rms_across = (sq_across / out.across.0.max(1) as f64).sqrt();
+    out.z_rms = (sq_z / (2 * out.full.0).max(1) as f64).sqrt();
+    out.truth_median = crate::numeric::median(&mut speeds).unwrap_or(f64::NAN);
+    Ok(out)
 }
 
 /// The unit crest normal, `[east, north]`, of the large train with the largest amplitude
@@ -483,6 +641,34 @@ fn report(
             t.interval.0,
             t.interval.1,
             parts.join(", ")
+        );
+    }
+    if let Some(r) = &o.rates {
+        let _ = writeln!(
+            s,
+            "\n## Migration rates against the truth\n\n\
+             `rate.exr`, fitted per node over every interval ({} dates, from the surveys' \
+             LAS headers), against the synth's true rate (the large dunes' migration per \
+             year, energy-weighted, at the series' mid time) at the nodes where the truth is \
+             defined. A rate is within tolerance where its error is at most {:.0} % of the \
+             true speed; the across-crest rate is compared with the true rate's component \
+             along the node's normal.\n\n\
+             | truth nodes | true speed, median (m/yr) | full rates | within {:.0} % | RMS error (m/yr) | error / sigma, RMS | across-crest rates | within {:.0} % | RMS error (m/yr) |\n\
+             | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n\
+             | {} | {:.2} | {} | {:.1}% | {:.3} | {:.2} | {} | {:.1}% | {:.3} |",
+            opts.surveys.len(),
+            100.0 * RATE_TOLERANCE,
+            100.0 * RATE_TOLERANCE,
+            100.0 * RATE_TOLERANCE,
+            r.truth_nodes,
+            r.truth_median,
+            r.full.0,
+            100.0 * r.full_share(),
+            r.rms_full,
+            r.z_rms,
+            r.across.0,
+            100.0 * r.across_share(),
+            r.rms_across,
         );
     }
     s.push_str("\n## The two paths\n\n");

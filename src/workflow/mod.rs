@@ -54,6 +54,9 @@ pub struct WorkflowOptions {
     pub against_first: bool,
     /// The correlation's settings.
     pub correlate: stages::CorrelateSettings,
+    /// The survey dates, epoch 1 first (`--dates`); `None`: from the LAS headers where
+    /// every survey has one.
+    pub dates: Option<Vec<chrono::NaiveDate>>,
 }
 
 impl WorkflowOptions {
@@ -67,6 +70,7 @@ impl WorkflowOptions {
             out,
             against_first: false,
             correlate: stages::default_correlate(),
+            dates: None,
         }
     }
 
@@ -95,6 +99,20 @@ pub enum WorkflowError {
     /// A tolerance that is not a positive number.
     #[error("--tolerance {0}: expected a finite number > 0 (metres)")]
     Tolerance(f64),
+    /// Dates that are not one per survey in time order.
+    #[error("--dates: {0}")]
+    Dates(String),
+    /// Survey dates read from the LAS headers that are not in time order.
+    #[error("the surveys' LAS header dates: {0} (give --dates to set them)")]
+    HeaderDates(String),
+    /// The rates could not be fitted.
+    #[error("{}: {source}", path.display())]
+    Rates {
+        /// `stages.json`, whose records give the intervals.
+        path: PathBuf,
+        /// Why.
+        source: crate::correlate::rate::RateError,
+    },
     /// A correlation option out of its range.
     #[error(transparent)]
     CorrelateOption(crate::correlate::CorrelateError),
@@ -263,7 +281,40 @@ pub fn validate(opts: &WorkflowOptions) -> Result<(), WorkflowError> {
             return Err(crate::terrain::CloudError::Extension { path: path.clone() }.into());
         }
     }
+    epoch_dates(opts)?;
     Ok(())
+}
+
+/// The survey dates of `opts`: `--dates` where given (one per survey, in time order),
+/// else those of the LAS headers where every survey is a LAS or LAZ file that has
+/// one; `None` otherwise (then there are no rates).
+pub fn epoch_dates(
+    opts: &WorkflowOptions,
+) -> Result<Option<Vec<chrono::NaiveDate>>, WorkflowError> {
+    use crate::terrain::cloud::CloudFormat;
+    if let Some(dates) = &opts.dates {
+        if dates.len() != opts.surveys.len() {
+            return Err(WorkflowError::Dates(format!(
+                "{} date(s) for {} surveys: expected one per survey, epoch 1 first",
+                dates.len(),
+                opts.surveys.len()
+            )));
+        }
+        crate::terrain::dates::check_increasing(dates).map_err(WorkflowError::Dates)?;
+        return Ok(Some(dates.clone()));
+    }
+    let mut dates = Vec::with_capacity(opts.surveys.len());
+    for path in &opts.surveys {
+        if CloudFormat::of(path) != Some(CloudFormat::Las) {
+            return Ok(None);
+        }
+        match crate::terrain::las::survey_date(path)? {
+            Some(d) => dates.push(d),
+            None => return Ok(None),
+        }
+    }
+    crate::terrain::dates::check_increasing(&dates).map_err(WorkflowError::HeaderDates)?;
+    Ok(Some(dates))
 }
 
 /// Runs the pipeline (see the module docs); `log` gets one line per stage as it ends.

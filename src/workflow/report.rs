@@ -165,6 +165,41 @@ pub fn render(opts: &WorkflowOptions, stages: &Stages) -> String {
         );
     }
 
+    if let Some(r) = stages.get("rates") {
+        let m = &r.figures["summary"];
+        s.push_str("\n## Migration rates (`rate.exr`, `rate.json`)\n\n");
+        let dates: Vec<String> = r.figures["dates"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|d| value(d, 0))
+            .collect();
+        let _ = writeln!(
+            s,
+            "Epoch dates {}; a constant velocity per node fitted by weighted least squares \
+             over every interval (at least two).\n",
+            dates.join(", ")
+        );
+        s.push_str(
+            "| nodes | full rate | across-crest rate | median speed (m/yr) | median sigma (m/yr) | median across (m/yr) | median sigma across (m/yr) | median residual (m) | median chi2 | time (s) |\n\
+             | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        );
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} |",
+            value(&m["nodes"], 0),
+            value(&m["full"], 0),
+            value(&m["across"], 0),
+            value(&m["median_speed_m_per_yr"], 2),
+            value(&m["median_sigma_m_per_yr"], 3),
+            value(&m["median_across_m_per_yr"], 2),
+            value(&m["median_sigma_across_m_per_yr"], 3),
+            value(&m["median_residual_m"], 3),
+            value(&m["median_chi2"], 2),
+            r.time_s
+        );
+    }
+
     if let Some(r) = stages.get("crests") {
         s.push_str("\n## Crests (`crests.png`, `crests.json`)\n\n");
         s.push_str("| epoch | crest cells | median distance to the previous epoch's nearest crest cell (m) |\n| ---: | ---: | ---: |\n");

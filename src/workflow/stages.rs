@@ -10,6 +10,7 @@
 //! | `correlate-K-L` | `dem-K.tif`, `dem-L.tif` | `disp-K-L.exr`, `disp-K-L.json` |
 //! | `surface-K` | `fit-K.lr`, `errors-K.xyz`, `dem-K.tif` | `surface-K.toml`, `surface-K.png` |
 //! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.exr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
+//! | `rates` | every `disp-K-L.exr` (3 or more dated epochs) | `rate.exr`, `rate.json` |
 //! | `crests` | every `dem-K.tif` | `crests.png`, `crests.json` |
 
 use std::path::{Path, PathBuf};
@@ -78,6 +79,11 @@ pub fn run_all(opts: &WorkflowOptions, runner: &mut Runner) -> Result<(), Workfl
     let intervals = opts.intervals();
     for &(k, l) in &intervals {
         correlate_stage(opts, runner, k, l)?;
+    }
+    if n >= 3
+        && let Some(dates) = super::epoch_dates(opts)?
+    {
+        rates_stage(runner, &intervals, &dates)?;
     }
     for k in 1..=n {
         surface_stage(opts, runner, k)?;
@@ -252,6 +258,79 @@ fn correlate_stage(
     Ok(())
 }
 
+/// The rectangle of the field of `correlate-K-L`, from its record.
+fn field_rect(runner: &Runner, k: usize, l: usize) -> Result<[f64; 4], WorkflowError> {
+    let correlated = format!("correlate-{k}-{l}");
+    let rect: Option<[f64; 4]> = runner
+        .record(&correlated)
+        .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok());
+    rect.ok_or_else(|| WorkflowError::NoRect {
+        path: runner.dir().join(super::cache::FILE),
+        stage: correlated,
+    })
+}
+
+fn rates_stage(
+    runner: &mut Runner,
+    intervals: &[(usize, usize)],
+    dates: &[chrono::NaiveDate],
+) -> Result<(), WorkflowError> {
+    let fields: Vec<PathBuf> = intervals
+        .iter()
+        .map(|(k, l)| runner.path(&format!("disp-{k}-{l}.exr")))
+        .collect();
+    let rects = intervals
+        .iter()
+        .map(|&(k, l)| field_rect(runner, k, l))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (exr, json_name) = ("rate.exr".to_string(), "rate.json".to_string());
+    let outputs = [exr.clone(), json_name.clone()];
+    let names: Vec<String> = dates.iter().map(ToString::to_string).collect();
+    let stages_file = runner.dir().join(super::cache::FILE);
+    runner.stage(
+        "rates",
+        &fields,
+        json!({
+            "dates": names,
+            "intervals": intervals,
+            "rects": rects,
+            "rate": crate::correlate::rate::RateOptions::default(),
+        }),
+        &outputs,
+        |out| {
+            let mut series = Vec::with_capacity(intervals.len());
+            for ((&(k, l), path), &rect) in intervals.iter().zip(&fields).zip(&rects) {
+                series.push(crate::correlate::rate::Interval {
+                    years: crate::terrain::dates::years_between(dates[k - 1], dates[l - 1]),
+                    rect,
+                    channels: crate::field::exr::read(path)?,
+                });
+            }
+            let rates = crate::correlate::rate::fit(
+                &series,
+                0,
+                &crate::correlate::rate::RateOptions::default(),
+            )
+            .map_err(|source| WorkflowError::Rates {
+                path: stages_file.clone(),
+                source,
+            })?;
+            crate::field::exr::write(&out.path(&exr), &rates.channels())?;
+            let figures = json!({
+                "dates": names,
+                "intervals": intervals,
+                "years": series.iter().map(|s| s.years).collect::<Vec<_>>(),
+                "rect_world": rates.rect,
+                "summary": rates.summary(),
+            });
+            let text = serde_json::to_string_pretty(&figures).expect("plain data") + "\n";
+            out.write(&json_name, text.as_bytes())?;
+            Ok(figures)
+        },
+    )?;
+    Ok(())
+}
+
 fn surface_stage(
     opts: &WorkflowOptions,
     runner: &mut Runner,
@@ -294,14 +373,7 @@ fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowE
     );
     let outputs = [field.clone(), toml.clone(), png.clone()];
     let dir = runner.dir().to_path_buf();
-    let correlated = format!("correlate-{k}-{l}");
-    let rect: Option<[f64; 4]> = runner
-        .record(&correlated)
-        .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok());
-    let rect = rect.ok_or_else(|| WorkflowError::NoRect {
-        path: dir.join(super::cache::FILE),
-        stage: correlated,
-    })?;
+    let rect = field_rect(runner, k, l)?;
     runner.stage(
         &stem,
         &[lr.clone(), dem.clone(), disp.clone()],
