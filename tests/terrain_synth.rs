@@ -548,3 +548,62 @@ fn the_true_heights_are_written_as_a_georeferenced_dem_per_epoch() {
         }
     }
 }
+
+/// A dated spec: each LAS header carries its epoch's date, the dunes move by their
+/// migration per year times the years between the dates (so the true displacement over
+/// an interval is the truth's rate times its length), and an undated survey's headers
+/// carry no date.
+#[test]
+fn dated_epochs_carry_their_dates_and_move_by_the_years_between_them() {
+    let spec = SynthSpec {
+        points: 5_000,
+        epochs: 3,
+        dates: vec![
+            "2014-03-01".into(),
+            "2014-09-12".into(),
+            "2016-03-01".into(),
+        ],
+        ..SynthSpec::default()
+    };
+    let survey = synth::generate(&spec).unwrap();
+    let dir = out_dir("dated");
+    synth::write_survey(&survey, &dir, Format::Laz).unwrap();
+    for (e, date) in spec.dates.iter().enumerate() {
+        let got = dunetess::terrain::las::survey_date(&dir.join(format!("epoch-{}.laz", e + 1)))
+            .unwrap()
+            .map(|d| d.to_string());
+        assert_eq!(got.as_deref(), Some(date.as_str()));
+    }
+    let years = [195.0 / 365.25, (195.0 + 536.0) / 365.25];
+    let (mut checked, truth) = (0, &survey.truth);
+    for j in 0..20 {
+        for i in 0..30 {
+            let (x, y) = (50.0 * i as f64 + 25.0, 50.0 * j as f64 + 25.0);
+            let d = truth.displacement(1, 2, x, y);
+            let mid = 0.5 * (years[0] + years[1]);
+            let r = truth.rate(mid, x, y);
+            if d[0].is_nan() {
+                assert!(r[0].is_nan());
+                continue;
+            }
+            for k in 0..2 {
+                let want = r[k] * (years[1] - years[0]);
+                assert!((d[k] - want).abs() < 1e-9, "{d:?} vs {want}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked} nodes with dunes");
+    let undated = synth::generate(&SynthSpec {
+        dates: Vec::new(),
+        ..spec.clone()
+    })
+    .unwrap();
+    assert_eq!(undated.truth.time_of(2), 2.0);
+    let plain = out_dir("undated");
+    synth::write_survey(&undated, &plain, Format::Laz).unwrap();
+    assert_eq!(
+        dunetess::terrain::las::survey_date(&plain.join("epoch-1.laz")).unwrap(),
+        None
+    );
+}

@@ -418,3 +418,74 @@ fn a_changed_build_reruns_every_stage_and_the_same_build_keeps_them() {
         "that build again"
     );
 }
+
+/// Three epochs: undated, there are no rates; with `--dates` (or dates in the LAS
+/// headers) the `rates` stage fits them into `rate.exr`, every node's full rate a
+/// weighted fit of the intervals, and the report has their table. Headers whose dates
+/// are not in time order, and a wrong number of dates, are errors before anything runs.
+#[test]
+fn dated_epochs_give_migration_rates() {
+    let (s, _) = surveys();
+    let out = out_dir("rates");
+    let mut opts = options(s.clone(), out.clone());
+    let summary = run(&opts, &mut quiet()).unwrap();
+    assert!(
+        summary.record("rates").is_none(),
+        "undated surveys gave rates"
+    );
+    opts.dates =
+        Some(dunetess::terrain::dates::parse_list("2014-03-01,2014-09-12,2015-03-02").unwrap());
+    let summary = run(&opts, &mut quiet()).unwrap();
+    assert_eq!(summary.ran(), ["rates"], "only the rates are new");
+    let rec = summary.record("rates").unwrap();
+    assert_eq!(rec.figures["dates"][1], "2014-09-12");
+    let ch = dunetess::field::exr::read_all(&out.join("rate.exr")).unwrap();
+    for name in [
+        "rate_east",
+        "rate_north",
+        "sigma_rate_east",
+        "rate_across",
+        "chi2",
+    ] {
+        assert!(ch.channel(name).is_some(), "no {name}");
+    }
+    let across = ch.channel("rate_across").unwrap();
+    assert!(
+        across.iter().any(|v| v.is_finite()),
+        "no across rate at all"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Migration rates"), "{report}");
+
+    // The LAS headers' dates, read when no --dates is given: here out of order.
+    let dated = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("workflow-dated");
+    let _ = std::fs::remove_dir_all(&dated);
+    let mut spec = spec(9);
+    spec.dates = vec![
+        "2014-03-01".into(),
+        "2014-09-12".into(),
+        "2015-03-02".into(),
+    ];
+    let files = write_survey(&generate(&spec).unwrap(), &dated, Format::Laz).unwrap();
+    let mut reversed: Vec<PathBuf> = files[..3].to_vec();
+    reversed.reverse();
+    let bad = options(reversed, out_dir("rates-reversed"));
+    let err = run(&bad, &mut quiet()).unwrap_err().to_string();
+    assert!(
+        err.contains("LAS header dates: date 2 (2014-09-12) is not after date 1 (2015-03-02)"),
+        "{err}"
+    );
+    assert!(!bad.out.exists());
+    let mut bad = options(s[..2].to_vec(), out_dir("rates-count"));
+    bad.dates = opts.dates.clone();
+    let err = run(&bad, &mut quiet()).unwrap_err().to_string();
+    assert!(err.contains("--dates: 3 date(s) for 2 surveys"), "{err}");
+    assert!(!bad.out.exists());
+    // In order, the headers' dates give rates without --dates.
+    let summary = run(
+        &options(files[..3].to_vec(), out_dir("rates-headers")),
+        &mut quiet(),
+    )
+    .unwrap();
+    assert!(summary.record("rates").is_some());
+}

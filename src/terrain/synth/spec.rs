@@ -375,6 +375,44 @@ mod tests {
             ..SynthSpec::default()
         };
         assert!(s.validate().unwrap_err().to_string().contains("obliquity"));
+        for (dates, expected) in [
+            (vec!["2014-03-01"], "one date per epoch (2), or none"),
+            (
+                vec!["2014-03-01", "2014-02-01"],
+                "date 2 (2014-02-01) is not after",
+            ),
+            (vec!["2014-03-01", "2014-02-30"], "date 2: `2014-02-30`"),
+        ] {
+            s = SynthSpec {
+                dates: dates.into_iter().map(String::from).collect(),
+                ..SynthSpec::default()
+            };
+            let e = s.validate().unwrap_err().to_string();
+            assert!(
+                e.starts_with("synth spec: dates = ") && e.contains(expected),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn dated_epochs_are_years_after_the_first_and_undated_ones_a_year_apart() {
+        let undated = SynthSpec {
+            epochs: 3,
+            ..SynthSpec::default()
+        };
+        assert_eq!(undated.epoch_times(), [0.0, 1.0, 2.0]);
+        let dated = SynthSpec {
+            epochs: 3,
+            dates: vec![
+                "2014-03-01".into(),
+                "2014-09-12".into(),
+                "2016-03-01".into(),
+            ],
+            ..SynthSpec::default()
+        };
+        dated.validate().unwrap();
+        assert_eq!(dated.epoch_times(), [0.0, 195.0 / 365.25, 731.0 / 365.25]);
     }
 
     #[test]
