@@ -55,6 +55,13 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
             100.0 * crate::workflow::demo::RATE_TOLERANCE
         );
     }
+    if let Some(c) = &outcome.crests {
+        println!(
+            "  tracked crests against the truth: ids kept for {:.1}% of the crest length the truth associates, one true crest per id for {:.1}%",
+            100.0 * c.kept_share(),
+            100.0 * c.pure_share()
+        );
+    }
     println!("wrote {}", outcome.report.display());
     Ok(ExitCode::SUCCESS)
 }

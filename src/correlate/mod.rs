@@ -48,7 +48,7 @@
 mod image;
 mod level;
 mod ncc;
-mod precision;
+pub(crate) mod precision;
 pub mod rate;
 mod report;
 mod sgm;

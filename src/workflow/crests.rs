@@ -29,13 +29,26 @@ pub const MIN_RELIEF: f64 = 0.5;
 /// The crest cells of `dem`: world `(x, y)` of their centres, row by row from the top.
 #[must_use]
 pub fn extract(dem: &Dem) -> Vec<[f64; 2]> {
+    let w = dem.width();
+    mask(dem)
+        .iter()
+        .enumerate()
+        .filter(|&(_, &m)| m)
+        .map(|(i, _)| dem.cell_centre(i % w, i / w))
+        .collect()
+}
+
+/// Whether each cell of `dem` (row-major from the top) is a crest cell.
+#[must_use]
+pub fn mask(dem: &Dem) -> Vec<bool> {
     let (w, h) = (dem.width(), dem.height());
     let g = dem.geo();
     let r = (TREND_RADIUS_M / g.cell_width).round().max(1.0) as usize;
     let relief = detrend(dem.values(), w, h, r);
+    let mut out = vec![false; w * h];
     let finite: Vec<f64> = relief.iter().copied().filter(|v| v.is_finite()).collect();
     if finite.is_empty() {
-        return Vec::new();
+        return out;
     }
     let rms = (finite.iter().map(|v| v * v).sum::<f64>() / finite.len() as f64).sqrt();
     let d = (PROBE_M / g.cell_width).round().max(1.0) as isize;
@@ -46,7 +59,6 @@ pub fn extract(dem: &Dem) -> Vec<[f64; 2]> {
             relief[r as usize * w + c as usize]
         }
     };
-    let mut out = Vec::new();
     for row in 0..h as isize {
         for col in 0..w as isize {
             let v = at(col, row);
@@ -64,9 +76,7 @@ pub fn extract(dem: &Dem) -> Vec<[f64; 2]> {
                     a.is_finite() && b.is_finite() && v >= a && v >= b
                 })
                 .count();
-            if maxima >= 2 {
-                out.push(dem.cell_centre(col as usize, row as usize));
-            }
+            out[row as usize * w + col as usize] = maxima >= 2;
         }
     }
     out

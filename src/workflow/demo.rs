@@ -116,6 +116,14 @@ pub enum DemoError {
         /// The stage.
         stage: String,
     },
+    /// The crest lines could not be read back.
+    #[error("{}: {what}", path.display())]
+    Crests {
+        /// `crests.geojson`.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        what: String,
+    },
     /// A folder could not be made.
     #[error("{}: {source}", path.display())]
     Io {
@@ -211,6 +219,43 @@ impl RateTruth {
     }
 }
 
+/// The tracked crests against the truth: each vertex of a line of epoch 2 onwards is
+/// moved back by the true displacement since the epoch before; where it lands within
+/// the tracking's match radius of a line of that epoch, the two lines are one crest by
+/// the truth, and the vertex's length counts as kept where their ids agree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CrestTruth {
+    /// Crest length of epochs 2 onwards the truth associates with a line before, metres.
+    pub associated_m: f64,
+    /// Of it, the length whose id is that line's.
+    pub kept_m: f64,
+    /// Crest length of epochs 2 onwards, metres.
+    pub total_m: f64,
+    /// Crests (distinct ids).
+    pub crests: usize,
+    /// Crest length of every epoch on a true crest (away from flat seabed), metres.
+    pub labelled_m: f64,
+    /// Of it, per id and train, the length on the train's crest most of the id's length
+    /// on that train is on in that epoch: an id that joins two crests of one train loses
+    /// the lesser one's length (one crest running on from one train's field into the
+    /// other's is not a join).
+    pub pure_m: f64,
+}
+
+impl CrestTruth {
+    /// Share of the associated crest length whose id is kept.
+    #[must_use]
+    pub fn kept_share(&self) -> f64 {
+        self.kept_m / self.associated_m.max(f64::MIN_POSITIVE)
+    }
+
+    /// Share of the labelled crest length whose id holds one true crest.
+    #[must_use]
+    pub fn pure_share(&self) -> f64 {
+        self.pure_m / self.labelled_m.max(f64::MIN_POSITIVE)
+    }
+}
+
 /// What the demo found.
 #[derive(Clone, Debug)]
 pub struct DemoOutcome {
@@ -220,6 +265,8 @@ pub struct DemoOutcome {
     pub truth: Vec<TruthError>,
     /// The migration rates against the truth (the series variant).
     pub rates: Option<RateTruth>,
+    /// The tracked crests against the truth (the series variant).
+    pub crests: Option<CrestTruth>,
     /// Each scene on both paths; `Err` with why where OpenGL is missing.
     pub gpu: Result<(String, Vec<PathAgreement>), String>,
     /// The report's path.
@@ -268,10 +315,13 @@ pub fn run_variant(
         .into_iter()
         .map(|(k, l)| against_truth(&survey, &opts, &summary, k, l))
         .collect::<Result<Vec<_>, _>>()?;
-    let rates = if summary.record("rates").is_some() {
-        Some(rates_against_truth(&survey, &opts)?)
+    let (rates, crests) = if summary.record("rates").is_some() {
+        (
+            Some(rates_against_truth(&survey, &opts)?),
+            Some(crests_against_truth(&survey, &opts)?),
+        )
     } else {
-        None
+        (None, None)
     };
     let gpu = match crate::gpu::GlContext::new() {
         Ok(ctx) => {
@@ -298,6 +348,7 @@ pub fn run_variant(
         pipeline: summary,
         truth,
         rates,
+        crests,
         gpu,
         report: out.join("report.md"),
     };
@@ -401,6 +452,102 @@ fn against_truth(
         truth_median_m: crate::numeric::percentile(&lengths, 0.5).unwrap_or(f64::NAN),
         others: others.into_iter().collect(),
     })
+}
+
+/// `crests.geojson` against the truth (see [`CrestTruth`]).
+fn crests_against_truth(survey: &Survey, opts: &WorkflowOptions) -> Result<CrestTruth, DemoError> {
+    use crate::workflow::crest_track::{MATCH_CELLS, nearest_line, polyline_length};
+    let path = opts.out.join("crests.geojson");
+    let bad = |what: String| DemoError::Crests {
+        path: path.clone(),
+        what,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+    let collection: geojson::FeatureCollection = text
+        .parse::<geojson::GeoJson>()
+        .map_err(|e| bad(e.to_string()))?
+        .try_into()
+        .map_err(|e: geojson::Error| bad(e.to_string()))?;
+    // (epoch, id, vertices) per feature.
+    let mut lines: Vec<(usize, usize, Vec<[f64; 2]>)> = Vec::new();
+    for (i, f) in collection.features.iter().enumerate() {
+        let prop = |k: &str| {
+            f.property(k)
+                .and_then(serde_json::Value::as_u64)
+                .map(|v| v as usize)
+                .ok_or_else(|| bad(format!("feature {i}: no `{k}`")))
+        };
+        let Some(geojson::GeometryValue::LineString { coordinates }) =
+            f.geometry.as_ref().map(|g| &g.value)
+        else {
+            return Err(bad(format!("feature {i}: not a LineString")));
+        };
+        let pts = coordinates.iter().map(|p| [p[0], p[1]]).collect();
+        lines.push((prop("epoch")?, prop("crest")?, pts));
+    }
+    let radius = MATCH_CELLS * opts.resolution;
+    let [ox, oy] = survey.spec.origin;
+    let mut out = CrestTruth {
+        associated_m: 0.0,
+        kept_m: 0.0,
+        total_m: 0.0,
+        crests: 0,
+        labelled_m: 0.0,
+        pure_m: 0.0,
+    };
+    let mut ids: Vec<usize> = lines.iter().map(|l| l.1).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    out.crests = ids.len();
+    // Purity: per epoch and id, the length on each true crest.
+    for e in 1..=survey.epochs.len() {
+        let time = survey.truth.time_of(e - 1);
+        let mut on: std::collections::BTreeMap<(usize, (usize, i64)), f64> =
+            std::collections::BTreeMap::new();
+        for (_, id, pts) in lines.iter().filter(|l| l.0 == e) {
+            for w in pts.windows(2) {
+                let mid = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
+                if let Some(c) = survey.truth.crest_at(time, mid[0] - ox, mid[1] - oy) {
+                    *on.entry((*id, c)).or_insert(0.0) += polyline_length(w);
+                }
+            }
+        }
+        let mut best: std::collections::BTreeMap<(usize, usize), f64> =
+            std::collections::BTreeMap::new();
+        for (&(id, (train, _)), &len) in &on {
+            out.labelled_m += len;
+            let b = best.entry((id, train)).or_insert(0.0);
+            *b = b.max(len);
+        }
+        out.pure_m += best.values().sum::<f64>();
+    }
+    for e in 2..=survey.epochs.len() {
+        let before: Vec<&(usize, usize, Vec<[f64; 2]>)> =
+            lines.iter().filter(|l| l.0 == e - 1).collect();
+        let shapes: Vec<Vec<[f64; 2]>> = before.iter().map(|l| l.2.clone()).collect();
+        for (_, id, pts) in lines.iter().filter(|l| l.0 == e) {
+            for w in pts.windows(2) {
+                // Each segment's length goes to its midpoint.
+                let len = polyline_length(w);
+                let mid = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
+                out.total_m += len;
+                let d = survey
+                    .truth
+                    .displacement(e - 2, e - 1, mid[0] - ox, mid[1] - oy);
+                if !(d[0].is_finite() && d[1].is_finite()) {
+                    continue;
+                }
+                let back = [mid[0] - d[0], mid[1] - d[1]];
+                if let Some((i, _)) = nearest_line(&shapes, back, radius) {
+                    out.associated_m += len;
+                    if before[i].1 == *id {
+                        out.kept_m += len;
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// `rate.exr` against the truth's rate at each node, taken at the series' mid time.
@@ -669,6 +816,25 @@ fn report(
             r.across.0,
             100.0 * r.across_share(),
             r.rms_across,
+        );
+    }
+    if let Some(c) = &o.crests {
+        let _ = writeln!(
+            s,
+            "\n## Tracked crests against the truth\n\n\
+             `crests.geojson`: {} crests. Each stretch of a crest line of epoch 2 onwards, \
+             moved back by the true displacement since the epoch before, lands on a line of \
+             that epoch for {:.0} of its {:.0} m; the tracking gave it that line's id for \
+             {:.0} m, **{:.1} %** of the crest length the truth associates. Each id holds \
+             one true crest per train (the dominant train's crest number at each stretch) \
+             for **{:.1} %** of the crest length on dunes: the ids do not join parallel \
+             crests.",
+            c.crests,
+            c.associated_m,
+            c.total_m,
+            c.kept_m,
+            100.0 * c.kept_share(),
+            100.0 * c.pure_share()
         );
     }
     s.push_str("\n## The two paths\n\n");

@@ -16,7 +16,8 @@
 //!   skipped.
 //! - [`stages`][]: the stages themselves.
 //! - [`scenes`][]: the scene files of the results.
-//! - [`crests`][]: crest lines of a DEM.
+//! - [`crests`][]: the crest cells of a DEM.
+//! - [`crest_track`][]: crest lines per epoch, tracked across epochs (`crests.geojson`).
 //! - [`report`][]: `report.md`.
 //! - [`demo`][]: `dunetess demo`, the pipeline on an embedded synthetic survey checked
 //!   against its truth and on both render paths.
@@ -28,6 +29,7 @@
 //! written.
 
 pub mod cache;
+pub mod crest_track;
 pub mod crests;
 pub mod demo;
 pub mod report;

@@ -201,7 +201,7 @@ pub fn render(opts: &WorkflowOptions, stages: &Stages) -> String {
     }
 
     if let Some(r) = stages.get("crests") {
-        s.push_str("\n## Crests (`crests.png`, `crests.json`)\n\n");
+        s.push_str("\n## Crests (`crests.png`, `crests.json`, `crests.geojson`, `crest-migration.png`)\n\n");
         s.push_str("| epoch | crest cells | median distance to the previous epoch's nearest crest cell (m) |\n| ---: | ---: | ---: |\n");
         for e in r.figures["epochs"].as_array().into_iter().flatten() {
             let _ = writeln!(
@@ -212,7 +212,33 @@ pub fn render(opts: &WorkflowOptions, stages: &Stages) -> String {
                 value(&e["median_nearest_crest_m"], 2)
             );
         }
-        let _ = writeln!(s, "\n![crests](crests.png)\n\nTime {:.2} s.", r.time_s);
+        let t = &r.figures["tracked"];
+        let _ = writeln!(
+            s,
+            "\nCrest lines traced per epoch and tracked across epochs (`crests.geojson`, one \
+             LineString per crest per epoch with its id): {} crests.\n\n\
+             | epoch | lines | length (m) | continuing a crest of the epoch before | median migration normal to the crest (m) |\n\
+             | ---: | ---: | ---: | ---: | ---: |",
+            value(&t["crests"], 0)
+        );
+        for e in t["epochs"].as_array().into_iter().flatten() {
+            let share = e["tracked_share"]
+                .as_f64()
+                .map_or("-".into(), |v| format!("{:.1}%", 100.0 * v));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {share} | {} |",
+                value(&e["epoch"], 0),
+                value(&e["lines"], 0),
+                value(&e["length_m"], 0),
+                value(&e["median_migration_m"], 2)
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\n![crests](crests.png)\n\n![crest migration](crest-migration.png)\n\nTime {:.2} s.",
+            r.time_s
+        );
     }
 
     s.push_str("\n## Stage times\n\n| stage | time (s) |\n| --- | ---: |\n");

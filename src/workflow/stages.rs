@@ -11,13 +11,13 @@
 //! | `surface-K` | `fit-K.lr`, `errors-K.xyz`, `dem-K.tif` | `surface-K.toml`, `surface-K.png` |
 //! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.exr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
 //! | `rates` | every `disp-K-L.exr` (3 or more dated epochs) | `rate.exr`, `rate.json` |
-//! | `crests` | every `dem-K.tif` | `crests.png`, `crests.json` |
+//! | `crests` | every `dem-K.tif`, the consecutive `disp-K-L.exr` | `crests.png`, `crests.json`, `crests.geojson`, `crest-migration.png` |
 
 use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
-use super::{Runner, WorkflowError, WorkflowOptions, crests, scenes};
+use super::{Runner, WorkflowError, WorkflowOptions, crest_track, crests, scenes};
 use crate::correlate::{CorrelateOptions, correlate};
 use crate::field::Dem;
 use crate::layers;
@@ -80,10 +80,11 @@ pub fn run_all(opts: &WorkflowOptions, runner: &mut Runner) -> Result<(), Workfl
     for &(k, l) in &intervals {
         correlate_stage(opts, runner, k, l)?;
     }
+    let dates = super::epoch_dates(opts)?;
     if n >= 3
-        && let Some(dates) = super::epoch_dates(opts)?
+        && let Some(dates) = &dates
     {
-        rates_stage(runner, &intervals, &dates)?;
+        rates_stage(runner, &intervals, dates)?;
     }
     for k in 1..=n {
         surface_stage(opts, runner, k)?;
@@ -91,7 +92,7 @@ pub fn run_all(opts: &WorkflowOptions, runner: &mut Runner) -> Result<(), Workfl
     for &(k, l) in &intervals {
         glyphs_stage(runner, k, l)?;
     }
-    crests_stage(runner, n)
+    crests_stage(runner, n, dates.as_deref())
 }
 
 fn fit_stage(
@@ -398,28 +399,162 @@ fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowE
     Ok(())
 }
 
-fn crests_stage(runner: &mut Runner, n: usize) -> Result<(), WorkflowError> {
+fn crests_stage(
+    runner: &mut Runner,
+    n: usize,
+    dates: Option<&[chrono::NaiveDate]>,
+) -> Result<(), WorkflowError> {
     let dems: Vec<PathBuf> = (1..=n)
         .map(|k| runner.path(&format!("dem-{k}.tif")))
         .collect();
-    let (png, json_name) = ("crests.png".to_string(), "crests.json".to_string());
-    let outputs = [png.clone(), json_name.clone()];
+    let fields: Vec<PathBuf> = (1..n)
+        .map(|k| runner.path(&format!("disp-{k}-{}.exr", k + 1)))
+        .collect();
+    let rects = (1..n)
+        .map(|k| field_rect(runner, k, k + 1))
+        .collect::<Result<Vec<_>, _>>()?;
+    let names = [
+        "crests.png",
+        "crests.json",
+        "crests.geojson",
+        "crest-migration.png",
+    ]
+    .map(String::from);
+    let [png, json_name, geojson_name, chart] = names.clone();
+    let date_names: Option<Vec<String>> =
+        dates.map(|d| d.iter().map(ToString::to_string).collect());
     runner.stage(
         "crests",
-        &dems,
-        json!({ "crests": crests::VERSION }),
-        &outputs,
+        &[dems.clone(), fields.clone()].concat(),
+        json!({
+            "crests": crests::VERSION,
+            "tracking": crest_track::VERSION,
+            "dates": date_names,
+            "rects": rects,
+        }),
+        &names,
         |out| {
             let dems = dems.iter().map(Dem::read).collect::<Result<Vec<_>, _>>()?;
-            let lines: Vec<Vec<[f64; 2]>> = dems.iter().map(crests::extract).collect();
-            crate::figures::crests::write_crest_chart(&out.path(&png), &dems[0], &lines)?;
-            let summary = crests::summary(&lines);
+            let shifts = fields
+                .iter()
+                .zip(&rects)
+                .map(|(f, &rect)| Ok(FieldShift::new(&crate::field::exr::read(f)?, rect)))
+                .collect::<Result<Vec<_>, WorkflowError>>()?;
+            let cells: Vec<Vec<[f64; 2]>> = dems.iter().map(crests::extract).collect();
+            let traced: Vec<_> = dems.iter().map(crest_track::trace).collect();
+            let cell = dems[0].geo().cell_width;
+            let tracked = crest_track::track(&traced, &|e, p| shifts[e].at(p), cell);
+            let drawn: Vec<crate::figures::crests::Tracked<'_>> = tracked
+                .iter()
+                .map(|l| crate::figures::crests::Tracked {
+                    epoch: l.epoch,
+                    id: l.id,
+                    points: &l.points,
+                    migration_m: l.migration_m,
+                })
+                .collect();
+            crate::figures::crests::write_crest_chart(&out.path(&png), &dems[0], n, &drawn)?;
+            let (times, unit) = match dates {
+                Some(d) => (crate::terrain::dates::years_from_first(d), "years"),
+                None => ((0..n).map(|e| e as f64).collect(), "epochs"),
+            };
+            crate::figures::crests::write_migration_chart(&out.path(&chart), &times, unit, &drawn)?;
+            let text = crest_track::to_geojson(&tracked, dates, dems[0].crs());
+            out.write(&geojson_name, text.as_bytes())?;
+            let mut summary = crests::summary(&cells);
+            summary["tracked"] = crest_track::summary(&tracked, n);
             let text = serde_json::to_string_pretty(&summary).expect("plain data") + "\n";
             out.write(&json_name, text.as_bytes())?;
             Ok(summary)
         },
     )?;
     Ok(())
+}
+
+/// The displacement of one interval at any point, for moving crest lines: at the node
+/// nearest the point that measured something (the full vector, else the across-crest
+/// component along its normal, the part that moves a crest line), within
+/// [`FieldShift::REACH`] nodes; else the field's median.
+struct FieldShift {
+    width: usize,
+    height: usize,
+    rect: [f64; 4],
+    vectors: Vec<Option<[f64; 2]>>,
+    median: [f64; 2],
+}
+
+impl FieldShift {
+    /// How far, in nodes, a point looks for a node that measured something.
+    const REACH: isize = 3;
+
+    fn new(ch: &crate::field::exr::FieldChannels, rect: [f64; 4]) -> FieldShift {
+        let get = |n: &str| ch.channel(n).map(<[f32]>::to_vec);
+        let count = ch.width * ch.height;
+        let nan = vec![f32::NAN; count];
+        let (east, north) = (
+            get("east").unwrap_or_else(|| nan.clone()),
+            get("north").unwrap_or_else(|| nan.clone()),
+        );
+        let (normal, angle) = (
+            get("normal").unwrap_or_else(|| nan.clone()),
+            get("normal_angle").unwrap_or(nan),
+        );
+        let vectors: Vec<Option<[f64; 2]>> = (0..count)
+            .map(|i| {
+                let (e, n) = (f64::from(east[i]), f64::from(north[i]));
+                if e.is_finite() && n.is_finite() {
+                    return Some([e, n]);
+                }
+                let (a, t) = (f64::from(normal[i]), f64::from(angle[i]).to_radians());
+                (a.is_finite() && t.is_finite()).then(|| [a * libm::cos(t), a * libm::sin(t)])
+            })
+            .collect();
+        let mut xs: Vec<f64> = vectors.iter().flatten().map(|v| v[0]).collect();
+        let mut ys: Vec<f64> = vectors.iter().flatten().map(|v| v[1]).collect();
+        let median = [
+            crate::numeric::median(&mut xs).unwrap_or(0.0),
+            crate::numeric::median(&mut ys).unwrap_or(0.0),
+        ];
+        FieldShift {
+            width: ch.width,
+            height: ch.height,
+            rect,
+            vectors,
+            median,
+        }
+    }
+
+    fn at(&self, p: [f64; 2]) -> [f64; 2] {
+        let [x0, y0, x1, y1] = self.rect;
+        let (w, h) = (self.width as isize, self.height as isize);
+        // Rows of the channels run bottom-up.
+        let c = ((p[0] - x0) / (x1 - x0) * w as f64 - 0.5).round() as isize;
+        let r = ((p[1] - y0) / (y1 - y0) * h as f64 - 0.5).round() as isize;
+        for reach in 0..=Self::REACH {
+            let mut best: Option<(isize, [f64; 2])> = None;
+            for dr in -reach..=reach {
+                for dc in -reach..=reach {
+                    if dr.abs().max(dc.abs()) != reach {
+                        continue;
+                    }
+                    let (cc, rr) = (c + dc, r + dr);
+                    if cc < 0 || rr < 0 || cc >= w || rr >= h {
+                        continue;
+                    }
+                    if let Some(v) = self.vectors[(rr * w + cc) as usize] {
+                        let d = dr * dr + dc * dc;
+                        if best.is_none_or(|b| d < b.0) {
+                            best = Some((d, v));
+                        }
+                    }
+                }
+            }
+            if let Some((_, v)) = best {
+                return v;
+            }
+        }
+        self.median
+    }
 }
 
 /// Renders `scene` on the oracle into `path` (PNG) and says what it drew.

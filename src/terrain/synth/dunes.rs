@@ -371,6 +371,23 @@ impl Truth {
         Some((dx, dy, wsum))
     }
 
+    /// Which crest is nearest local `(x, y)` at `time`: the index of the large train
+    /// with the largest amplitude there and the number of its crest (the crest of phase
+    /// `n + stoss` is number `n`); `None` on flat seabed. Two points on one crest line
+    /// have the same answer, away from the forks (where the phase jumps).
+    #[must_use]
+    pub fn crest_at(&self, time: f64, x: f64, y: f64) -> Option<(usize, i64)> {
+        let amps = self.amplitudes(time, x, y);
+        if amps.iter().sum::<f64>() < MIN_AMPLITUDE {
+            return None;
+        }
+        let (k, _) = amps.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+        let t = &self.trains[k];
+        let q = shifted(x, y, t.migration, time);
+        let u = t.phase_at(q, self.centre());
+        Some((k, libm::round(u - t.stoss) as i64))
+    }
+
     /// The true migration rate `[east, north]` (metres per year) at local `(x, y)` at
     /// time `time` (years after the first survey): the energy-weighted migration of the
     /// large trains, as [`Truth::displacement`] per year; NaN on flat seabed.
