@@ -149,17 +149,29 @@ pub fn write_migration_chart(
     let mut ids: Vec<usize> = lines.iter().map(|l| l.id).collect();
     ids.sort_unstable();
     ids.dedup();
-    // Each crest's cumulative migration at each epoch it is seen in.
+    // Each crest's cumulative migration at each epoch it is seen in, from the epoch it
+    // is first seen until one where it moved by no measured amount; an epoch's
+    // migration of a crest in several pieces is the pieces' mean weighted by length.
     let mut series: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
     for id in ids {
-        let mut seen: Vec<&Tracked<'_>> = lines.iter().filter(|l| l.id == id).collect();
-        seen.sort_by_key(|l| l.epoch);
+        let of: Vec<&Tracked<'_>> = lines.iter().filter(|l| l.id == id).collect();
+        let first = of.iter().map(|l| l.epoch).min().unwrap_or(1);
         let mut total = 0.0;
-        let mut pts = vec![(times[seen[0].epoch - 1], 0.0)];
-        for l in &seen[1..] {
-            let Some(m) = l.migration_m else { break };
-            total += m;
-            pts.push((times[l.epoch - 1], total));
+        let mut pts = vec![(times[first - 1], 0.0)];
+        for e in first + 1..=times.len() {
+            let (mut sum, mut len) = (0.0, 0.0);
+            for l in of.iter().filter(|l| l.epoch == e) {
+                if let Some(m) = l.migration_m {
+                    let w = polyline_len(l.points);
+                    sum += w * m;
+                    len += w;
+                }
+            }
+            if len == 0.0 {
+                break;
+            }
+            total += sum / len;
+            pts.push((times[e - 1], total));
         }
         if pts.len() >= 2 {
             series.push((id, pts));
@@ -199,7 +211,7 @@ pub fn write_migration_chart(
         left,
         h - 30.0,
         TEXT,
-        &format!("epoch (time in {unit})"),
+        &format!("epoch, placed by its time ({unit})"),
         INK,
     );
     for (k, (id, pts)) in series.iter().enumerate() {
@@ -223,4 +235,11 @@ pub fn write_migration_chart(
 fn polyline(c: &mut Canvas, px: &[(f32, f32)], color: Rgba, width: f32) {
     let segments: Vec<_> = px.windows(2).map(|w| (w[0], w[1])).collect();
     c.segments(&segments, color, width);
+}
+
+fn polyline_len(points: &[[f64; 2]]) -> f64 {
+    points
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
 }
