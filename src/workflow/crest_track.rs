@@ -260,6 +260,9 @@ pub fn nearest_line(lines: &[Vec<[f64; 2]>], p: [f64; 2], radius: f64) -> Option
     best
 }
 
+/// A traced line while tracking: its epoch, vertices and migration.
+type Traced<'a> = (usize, &'a Vec<[f64; 2]>, Option<f64>);
+
 /// Tracks `lines[e]` (the lines of epoch `e + 1`) across the epochs; `shift(e, p)` is
 /// the displacement measured at world `p` from epoch `e + 1` to `e + 2`, and `cell` the
 /// DEM's cell size.
@@ -270,7 +273,7 @@ pub fn track(
 ) -> Vec<CrestLine> {
     let radius = MATCH_CELLS * cell;
     // Every line of every epoch, in order, with the union-find parent of its crest.
-    let mut all: Vec<(usize, &Vec<[f64; 2]>, Option<f64>)> = Vec::new();
+    let mut all: Vec<Traced<'_>> = Vec::new();
     let mut parent: Vec<usize> = Vec::new();
     let mut previous: Vec<usize> = Vec::new();
     for (e, epoch_lines) in lines.iter().enumerate() {

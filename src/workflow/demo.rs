@@ -366,6 +366,9 @@ fn scene_names(opts: &WorkflowOptions) -> Vec<String> {
             .iter()
             .map(|(k, l)| format!("glyphs-{k}-{l}")),
     );
+    if opts.out.join("rates.toml").is_file() {
+        names.push("rates".into());
+    }
     names
 }
 
@@ -876,7 +879,12 @@ fn report(
     for name in scene_names(opts) {
         let _ = writeln!(s, "- [{name}](pipeline/{name}.png)");
     }
-    s.push_str("- [crests](pipeline/crests.png): the dune crests of every epoch on one map\n");
+    s.push_str(
+        "- [crests](pipeline/crests.png): the dune crests of every epoch on one map, tracked\n",
+    );
+    if o.crests.is_some() {
+        s.push_str("- [crest migration](pipeline/crest-migration.png): each tracked crest's migration over time\n");
+    }
     s.push_str("\n## Time\n\n| step | time (s) |\n| --- | ---: |\n");
     let _ = writeln!(s, "| synth (write the survey) | {synth_s:.2} |");
     for st in &o.pipeline.stages {

@@ -151,7 +151,11 @@ pub fn render(opts: &WorkflowOptions, stages: &Stages) -> String {
 
     s.push_str("\n## Scenes, rendered by the oracle (`NAME.toml`, `NAME.png`)\n\n");
     s.push_str("| scene | patches | points | glyphs | triangles | time (s) |\n| --- | ---: | ---: | ---: | ---: | ---: |\n");
-    for r in records(stages, "surface-").chain(records(stages, "glyphs-")) {
+    let rate_map = stages.get("rate-map").into_iter();
+    for r in records(stages, "surface-")
+        .chain(records(stages, "glyphs-"))
+        .chain(rate_map)
+    {
         let _ = writeln!(
             s,
             "| [{}]({}.png) | {} | {} | {} | {} | {:.2} |",

@@ -9,8 +9,9 @@
 //! | `grid-K` | `fit-K.lr`, `extent-K.geojson` | `dem-K.tif` |
 //! | `correlate-K-L` | `dem-K.tif`, `dem-L.tif` | `disp-K-L.exr`, `disp-K-L.json` |
 //! | `surface-K` | `fit-K.lr`, `errors-K.xyz`, `dem-K.tif` | `surface-K.toml`, `surface-K.png` |
-//! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.exr`, `glyphs-K-L.toml`, `glyphs-K-L.png` |
+//! | `glyphs-K-L` | `fit-K.lr`, `dem-K.tif`, `disp-K-L.exr` | `glyphs-K-L.exr`, `glyphs-K-L.toml`, `glyphs-K-L.png` (with the colour bar) |
 //! | `rates` | every `disp-K-L.exr` (3 or more dated epochs) | `rate.exr`, `rate.json` |
+//! | `rate-map` | `fit-1.lr`, `dem-1.tif`, `rate.exr` | `rates.exr`, `rates.toml`, `rates.png` |
 //! | `crests` | every `dem-K.tif`, the consecutive `disp-K-L.exr` | `crests.png`, `crests.json`, `crests.geojson`, `crest-migration.png` |
 
 use std::path::{Path, PathBuf};
@@ -91,6 +92,9 @@ pub fn run_all(opts: &WorkflowOptions, runner: &mut Runner) -> Result<(), Workfl
     }
     for &(k, l) in &intervals {
         glyphs_stage(runner, k, l)?;
+    }
+    if runner.record("rates").is_some() {
+        rate_map_stage(runner)?;
     }
     crests_stage(runner, n, dates.as_deref())
 }
@@ -356,7 +360,7 @@ fn surface_stage(
             out.write(&toml, text.as_bytes())?;
             // The scene names its files relative to the folder they end up in.
             let scene = Scene::parse(&text, &dir.join(&toml))?;
-            render_to(&scene, &out.path(&png))
+            render_to(&scene, &out.path(&png), None)
         },
     )?;
     Ok(())
@@ -393,7 +397,44 @@ fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowE
             // copy's text, naming the staged file.
             let staged = text.replace(&format!("\"{field}\""), &format!("\".stage-{field}\""));
             let scene = Scene::parse(&staged, &dir.join(&toml))?;
-            render_to(&scene, &out.path(&png))
+            render_to(&scene, &out.path(&png), Some("correlation"))
+        },
+    )?;
+    Ok(())
+}
+
+fn rate_map_stage(runner: &mut Runner) -> Result<(), WorkflowError> {
+    let lr = runner.path("fit-1.lr");
+    let dem = runner.path("dem-1.tif");
+    let rate = runner.path("rate.exr");
+    let field = scenes::RATE_FIELD.to_string();
+    let (toml, png) = ("rates.toml".to_string(), "rates.png".to_string());
+    let outputs = [field.clone(), toml.clone(), png.clone()];
+    let dir = runner.dir().to_path_buf();
+    let rect: Option<[f64; 4]> = runner
+        .record("rates")
+        .and_then(|r| serde_json::from_value(r.figures["rect_world"].clone()).ok());
+    let rect = rect.ok_or_else(|| WorkflowError::NoRect {
+        path: dir.join(super::cache::FILE),
+        stage: "rates".into(),
+    })?;
+    runner.stage(
+        "rate-map",
+        &[lr.clone(), dem.clone(), rate.clone()],
+        json!({ "scene": scenes::GLYPHS_VERSION, "rect_world": rect }),
+        &outputs,
+        |out| {
+            let (_, georef) = lr_of(&lr)?;
+            let dem = Dem::read(&dem)?;
+            let channels = crate::field::exr::read_all(&rate)?;
+            let standing =
+                scenes::rate_field(&channels, &dem, &georef, rect, scenes::glyph_lift(&dem));
+            crate::field::exr::write(&out.path(&field), &standing)?;
+            let text = scenes::rate_scene(&dem, &standing, &georef, rect);
+            out.write(&toml, text.as_bytes())?;
+            let staged = text.replace(&format!("\"{field}\""), &format!("\".stage-{field}\""));
+            let scene = Scene::parse(&staged, &dir.join(&toml))?;
+            render_to(&scene, &out.path(&png), Some("speed (m/yr)"))
         },
     )?;
     Ok(())
@@ -557,11 +598,25 @@ impl FieldShift {
     }
 }
 
-/// Renders `scene` on the oracle into `path` (PNG) and says what it drew.
-fn render_to(scene: &Scene, path: &Path) -> Result<serde_json::Value, WorkflowError> {
+/// Renders `scene` on the oracle into `path` (PNG) and says what it drew; with `bar`,
+/// the glyphs' colour bar titled `bar` goes beside the image.
+fn render_to(
+    scene: &Scene,
+    path: &Path,
+    bar: Option<&str>,
+) -> Result<serde_json::Value, WorkflowError> {
     let prepared = layers::prepare(scene)?;
     let frame = crate::render::render(scene, prepared.layers());
-    frame.framebuffer.write_png(path)?;
+    match (bar, prepared.glyphs.as_ref()) {
+        (Some(title), Some(g)) => crate::figures::glyphs::write_with_colorbar(
+            path,
+            &frame.framebuffer,
+            g.uniforms.color_map,
+            g.uniforms.range,
+            title,
+        )?,
+        _ => frame.framebuffer.write_png(path)?,
+    }
     Ok(json!({
         "glyphs": prepared.glyphs.as_ref().map_or(0, |g| g.instances.len()),
         "points": prepared.points.as_ref().map_or(0, |p| p.points.len()),

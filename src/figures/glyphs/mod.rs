@@ -185,6 +185,42 @@ fn panels_with_colorbars(panels: &[(&Scene, &str, &str)]) -> Result<Pixmap, Canv
     Ok(c.pixmap)
 }
 
+/// Writes `fb` into `path` (PNG) with the colour bar of `map` over `range` to its right,
+/// titled `title` (the quantity and its unit): the pipeline's glyph scenes, whose
+/// colour carries data a reader must be able to read off.
+pub fn write_with_colorbar(
+    path: &std::path::Path,
+    fb: &Framebuffer,
+    map: ColorMap,
+    range: Range,
+    title: &str,
+) -> Result<(), super::FigureError> {
+    let (w, h) = (fb.width() as f32, fb.height() as f32);
+    let top = MARGIN + TEXT_LINE;
+    let (cw, ch) = (MARGIN + w + MARGIN + COLORBAR_ROOM, top + h + MARGIN);
+    let mut c =
+        canvas(cw as u32, ch as u32).map_err(|(width, height)| super::FigureError::Canvas {
+            path: path.to_path_buf(),
+            width,
+            height,
+        })?;
+    framed(&mut c, fb, MARGIN, top);
+    colorbar(
+        &mut c,
+        MARGIN + w + 10.0,
+        top + TEXT_LINE,
+        h - TEXT_LINE,
+        map,
+        range,
+        title,
+    );
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    let name = path
+        .file_name()
+        .map_or("glyphs.png".into(), |n| n.to_string_lossy());
+    super::write_png(&c.pixmap, dir, &name).map(|_| ())
+}
+
 pub(super) fn label(v: f32) -> String {
     if v.abs() >= 100.0 {
         format!("{v:.0}")
