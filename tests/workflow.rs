@@ -436,7 +436,9 @@ fn dated_epochs_give_migration_rates() {
     opts.dates =
         Some(dunetess::terrain::dates::parse_list("2014-03-01,2014-09-12,2015-03-02").unwrap());
     let summary = run(&opts, &mut quiet()).unwrap();
-    assert_eq!(summary.ran(), ["rates"], "only the rates are new");
+    // The dates change only the rates, their map and the crests (whose migration is
+    // per year).
+    assert_eq!(summary.ran(), ["rates", "rate-map", "crests"]);
     let rec = summary.record("rates").unwrap();
     assert_eq!(rec.figures["dates"][1], "2014-09-12");
     let ch = dunetess::field::exr::read_all(&out.join("rate.exr")).unwrap();
