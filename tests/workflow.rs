@@ -458,6 +458,28 @@ fn dated_epochs_give_migration_rates() {
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Migration rates"), "{report}");
+    // Deterministic: a second run keeps everything, and a fresh run in another folder
+    // writes the same bytes of every rate and crest output.
+    let again = run(&opts, &mut quiet()).unwrap();
+    assert!(again.ran().is_empty(), "{:?}", again.ran());
+    let fresh = out_dir("rates-fresh");
+    let mut other = opts.clone();
+    other.out = fresh.clone();
+    run(&other, &mut quiet()).unwrap();
+    for f in [
+        "rate.exr",
+        "rate.json",
+        "rates.exr",
+        "rates.png",
+        "crests.geojson",
+        "crest-migration.png",
+        "crests.png",
+    ] {
+        assert!(
+            std::fs::read(out.join(f)).unwrap() == std::fs::read(fresh.join(f)).unwrap(),
+            "{f} differs between two runs"
+        );
+    }
 
     // The LAS headers' dates, read when no --dates is given: here out of order.
     let dated = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("workflow-dated");

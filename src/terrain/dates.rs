@@ -94,6 +94,19 @@ pub fn to_year_day(date: NaiveDate) -> (u16, u16) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any text is a list of dates or an error naming the item, never a panic; a
+        /// list that parses is strictly increasing.
+        #[test]
+        fn any_text_parses_or_names_what_is_wrong(text in "[0-9,+ -]{0,40}|\\PC{0,30}") {
+            match parse_list(&text) {
+                Ok(d) => prop_assert!(d.windows(2).all(|w| w[0] < w[1])),
+                Err(e) => prop_assert!(e.starts_with("date "), "{}", e),
+            }
+        }
+    }
 
     #[test]
     fn dates_parse_in_iso_form_only_and_in_order() {
