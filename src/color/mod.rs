@@ -18,9 +18,11 @@
 //! shader or a scene file may use instead of the name.
 
 mod colorbar;
+mod range_spec;
 mod tables;
 
 pub use colorbar::colorbar_rgba8;
+pub use range_spec::{RangeError, RangeSpec};
 
 use std::fmt;
 use std::str::FromStr;

@@ -22,8 +22,8 @@ use super::buffers::{BufferError, SurfaceBuffers};
 use super::grid::{MAX_PATCHES_PER_SIDE, PatchGrid};
 use super::overlay::{self, OVERLAY_NAMES, Overlays};
 use super::program::{SurfaceLayer, SurfaceUniforms};
+use crate::color::RangeSpec;
 use crate::color::{ColorMap, Range};
-use crate::glyph::RangeSpec;
 use crate::lr::LrSurface;
 use crate::scene::{Projection, Scene};
 

@@ -49,7 +49,7 @@ use super::draw::{GREY, INK};
 use super::glyphs::{MARGIN, TEXT, TEXT_LINE, canvas, paste};
 use super::{CanvasSize, FigureError, Render, create_dir};
 use crate::color::ColorMap;
-use crate::glyph::RangeSpec;
+use crate::color::RangeSpec;
 use crate::layers::Layers;
 use crate::lr::{Evaluator, LrSurface};
 use crate::raster::{Framebuffer, Line};
