@@ -177,15 +177,24 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                         let noise = (2.0 * (1.0 - peak)).max(0.1 * opts.ambiguity);
                         let rival = second_peak(&own.0, (2 * rr + 1) as usize, top)
                             .is_some_and(|c2| f64::from(c2) >= peak - noise);
-                        let told = Some(rival || ambiguous_on(&c.ncc, r, best));
-                        (&own.0[..], &own.1[..], rr, [0, 0], top, told)
+                        // Decided once the match's precision is known: a rival on
+                        // the match's own ridge is no rival (see `ambiguous` below).
+                        let plain = rival || ambiguous_on(&c.ncc, r, best);
+                        (
+                            &own.0[..],
+                            &own.1[..],
+                            rr,
+                            [0, 0],
+                            top,
+                            Told::Same { plain, noise },
+                        )
                     } else if clearly {
-                        (&own.0[..], &own.1[..], rr, [0, 0], top, None)
+                        (&own.0[..], &own.1[..], rr, [0, 0], top, Told::Open)
                     } else {
-                        (&c.ncc[..], &c.kind[..], r, pr, best, Some(true))
+                        (&c.ncc[..], &c.kind[..], r, pr, best, Told::Ambiguous)
                     }
                 } else {
-                    (&c.ncc[..], &c.kind[..], r, task.priors[n], best, None)
+                    (&c.ncc[..], &c.kind[..], r, task.priors[n], best, Told::Open)
                 };
             let side = (2 * r + 1) as usize;
             let (bx, by) = ((best % side) as isize - r, (best / side) as isize - r);
@@ -250,14 +259,28 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                 }
                 _ => None,
             };
-            let ambiguous = told.unwrap_or_else(|| match ridge {
-                None => ambiguous_on(ncc, r, best),
-                Some(_) => second_peak_off(ncc, side, best, ridge)
-                    .is_some_and(|c2| f64::from(c2) >= f64::from(ncc[best]) - opts.ambiguity),
-            });
+            // Off a ridge, the maxima anywhere; on one, only those off its line count
+            // (within the ambiguity, or the whole range's noise where the range was
+            // searched and agreed with the prior).
+            let off_ridge = |margin: f64| {
+                second_peak_off(ncc, side, best, ridge)
+                    .is_some_and(|c2| f64::from(c2) >= f64::from(ncc[best]) - margin)
+            };
+            let (ambiguous, plain) = match (told, ridge) {
+                (Told::Ambiguous, _) => (true, true),
+                (Told::Same { plain, .. }, None) => (plain, plain),
+                (Told::Same { plain, noise }, Some(_)) => {
+                    (off_ridge(noise.max(opts.ambiguity)), plain)
+                }
+                (Told::Open, None) => {
+                    let a = ambiguous_on(ncc, r, best);
+                    (a, a)
+                }
+                (Told::Open, Some(_)) => (off_ridge(opts.ambiguity), ambiguous_on(ncc, r, best)),
+            };
             // Ambiguous only through maxima on its own ridge: the match is pinned
             // across the ridge and free along it.
-            let only_along = ridge.is_some() && told.is_none() && ambiguous_on(ncc, r, best);
+            let only_along = ridge.is_some() && told != Told::Ambiguous && plain;
             let reason = if w.texture < opts.min_texture {
                 Reason::LowTexture
             } else if border {
@@ -294,6 +317,19 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
         reason: verdicts.iter().map(|v| v.2).collect(),
         cov: verdicts.iter().map(|v| v.3).collect(),
     }
+}
+
+/// What the check of an inherited ambiguity against the whole range decided.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Told {
+    /// Not checked, or the range's best replaced the prior's: the node's own NCCs
+    /// decide.
+    Open,
+    /// Two peaks of the range score alike and the prior's is not the best.
+    Ambiguous,
+    /// The prior's match is the range's best; `plain` is the verdict with every other
+    /// maximum a rival, `noise` the NCC's noise a rival must be within.
+    Same { plain: bool, noise: f64 },
 }
 
 /// The whole-pixel NCCs of node `(cx, cy)`'s window at the offsets `prior + (-r..=r)`
