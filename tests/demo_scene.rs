@@ -126,12 +126,16 @@ fn the_demo_dunes_are_measured_within_a_pixel_at_99_percent_of_the_valid_nodes()
             o.across_off * 100 < o.across,
             "more than 1% a pixel off: {o:?}"
         );
+        // At least the across-crest component: the 85 % on consecutive
+        // intervals; over two steps (1 to 3, shifts of 3 to 7 px) 82 % is measured and
+        // 80 % asserted. An inherited ambiguity judged without the match's own ridge
+        // left 1 to 3 at 41 %.
+        let least = if b == a + 1 { 85 } else { 80 };
+        assert!(
+            o.across * 100 >= o.truth_nodes * least,
+            "across under {least}%: {o:?}"
+        );
         if b == a + 1 {
-            // Over two steps (1 to 3) more of the crests' maxima stay ambiguous.
-            assert!(
-                o.across * 10 >= o.truth_nodes * 8,
-                "across under 80%: {o:?}"
-            );
             assert!(
                 o.valid * 10 >= o.truth_nodes * 3,
                 "full vectors under 30%: {o:?}"
