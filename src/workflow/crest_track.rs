@@ -470,26 +470,10 @@ pub fn summary(lines: &[CrestLine], epochs: usize) -> serde_json::Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::field::dem::GeoTransform;
 
     /// Straight crests every 100 m along x from x = 50 m, moved `shift` east.
     fn dem(shift: f64) -> Dem {
-        let (w, h, res) = (200usize, 100usize, 2.0);
-        let values: Vec<f32> = (0..w * h)
-            .map(|i| {
-                let x = (i % w) as f64 * res + 1.0 - shift;
-                let y = (h - i / w) as f64 * res;
-                let phase = (x / 100.0 + 0.5).rem_euclid(1.0);
-                (-40.0 + 0.01 * y + 3.0 * libm::cos(std::f64::consts::TAU * phase)) as f32
-            })
-            .collect();
-        let geo = GeoTransform {
-            left: 0.0,
-            top: h as f64 * res,
-            cell_width: res,
-            cell_height: res,
-        };
-        Dem::new(w, h, values, geo, None).unwrap()
+        crate::workflow::crests::tests::straight_crests(shift, 0.5)
     }
 
     /// Each straight crest is one line along y near its x; tracked over three epochs,

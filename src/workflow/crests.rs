@@ -162,22 +162,19 @@ fn median_nearest(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::field::dem::GeoTransform;
 
-    /// Straight crests every 100 m along x on a tilted floor: every crest cell found
-    /// lies within half the probe distance of a true crest (cells nearer the crest
-    /// than that are as high as the probes either side: the line is a few cells wide),
-    /// and every true crest line is found.
-    #[test]
-    fn straight_crests_are_found_where_they_are() {
+    /// A 400 x 200 m DEM of straight crests every 100 m along x on a tilted floor, the
+    /// first at x = 100 `offset` of a wavelength on, moved `shift` metres east.
+    pub(crate) fn straight_crests(shift: f64, offset: f64) -> Dem {
         let (w, h, res) = (200usize, 100usize, 2.0);
         let values: Vec<f32> = (0..w * h)
             .map(|i| {
-                let x = (i % w) as f64 * res + 1.0;
+                let x = (i % w) as f64 * res + 1.0 - shift;
                 let y = (h - i / w) as f64 * res;
-                let phase = (x / 100.0).fract();
+                let phase = (x / 100.0 + offset).rem_euclid(1.0);
                 (-40.0 + 0.01 * y + 3.0 * libm::cos(std::f64::consts::TAU * phase)) as f32
             })
             .collect();
@@ -187,7 +184,17 @@ mod tests {
             cell_width: res,
             cell_height: res,
         };
-        let dem = Dem::new(w, h, values, geo, None).unwrap();
+        Dem::new(w, h, values, geo, None).unwrap()
+    }
+
+    /// Straight crests every 100 m along x on a tilted floor: every crest cell found
+    /// lies within half the probe distance of a true crest (cells nearer the crest
+    /// than that are as high as the probes either side: the line is a few cells wide),
+    /// and every true crest line is found.
+    #[test]
+    fn straight_crests_are_found_where_they_are() {
+        let res = 2.0;
+        let dem = straight_crests(0.0, 0.0);
         let cells = extract(&dem);
         assert!(!cells.is_empty());
         for p in &cells {
