@@ -27,4 +27,5 @@ pub mod stage_math;
 pub mod surface;
 pub mod terrain;
 pub mod tess;
+pub mod tiles;
 pub mod workflow;

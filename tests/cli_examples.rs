@@ -69,6 +69,7 @@ const ORDER: &[&str] = &[
     "fit",
     "trim",
     "grid",
+    "tiles",
     "pipeline",
     "correlate",
     "render",

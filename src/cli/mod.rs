@@ -17,6 +17,7 @@ mod render;
 mod synth;
 mod terrain_models;
 mod tess;
+mod tiles;
 mod trim;
 
 use std::process::ExitCode;
@@ -101,6 +102,10 @@ enum Command {
     /// resolution, nodata outside the surface and the trim extent.
     #[command(after_help = grid::EXAMPLES)]
     Grid(grid::GridArgs),
+    /// A survey of any size as a grid of tiles: plan, fit (one Slurm task per tile),
+    /// status, stitch to C1, grid.
+    #[command(after_help = tiles::EXAMPLES)]
+    Tiles(tiles::TilesArgs),
 }
 
 /// What can go wrong in a subcommand, said so that a user can act on it.
@@ -190,6 +195,9 @@ pub enum CliError {
     /// The `correlate` subcommand failed.
     #[error("{0}")]
     Correlate(#[from] correlate::CorrelateCliError),
+    /// A `tiles` subcommand failed.
+    #[error("{0}")]
+    Tiles(#[from] crate::tiles::TilesError),
     /// `bench --terrain-models` failed.
     #[error("{0}")]
     TerrainModels(#[from] terrain_models::TerrainModelsError),
@@ -214,6 +222,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Grid(args) => Ok(grid::run(args)?),
         Command::Correlate(args) => correlate::run(args),
         Command::Pipeline(args) => pipeline::run_cli(args),
+        Command::Tiles(args) => Ok(tiles::run(args)?),
     }
 }
 

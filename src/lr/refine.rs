@@ -12,6 +12,7 @@
 //! sequence of calls gives the same mesh in both libraries.
 
 use super::basis::BasisFunction;
+use super::element::contains_rect;
 use super::knots::{Dir, MeshLine, canon, midpoint};
 use super::split::Piece;
 use super::surface::{Before, LrSurface};
@@ -96,6 +97,59 @@ impl LrSurface {
         self.insert_line_unchecked(line);
         self.refresh_supports();
         Ok(())
+    }
+
+    /// The surface on the rectangle `rect` (inside the domain) alone, as a surface of its
+    /// own: lines of full multiplicity along `rect`'s edges cut every function that
+    /// crosses them (knot insertion, so the surface is unchanged), and the functions,
+    /// lines and elements inside `rect` are kept. On `rect` the result is this surface.
+    /// This is how a tile fitted past its square is cut back to it.
+    pub fn restricted(&self, rect: [f64; 4]) -> Result<LrSurface, RefineError> {
+        let d = self.domain;
+        let inside = d[0] <= rect[0] && rect[0] < rect[1] && rect[1] <= d[1];
+        let inside = inside && d[2] <= rect[2] && rect[2] < rect[3] && rect[3] <= d[3];
+        if !inside {
+            return Err(RefineError::InvalidLine(MeshLine::const_u(
+                rect[0], rect[2], rect[3], 1,
+            )));
+        }
+        let mut cut = self.clone();
+        let [pu, pv] = [self.order[0] as u32, self.order[1] as u32];
+        for (x, lo, hi) in [(rect[0], d[0], d[1]), (rect[1], d[0], d[1])] {
+            if lo < x && x < hi {
+                cut.insert_line(MeshLine::const_u(x, d[2], d[3], pu))?;
+            }
+        }
+        for (y, lo, hi) in [(rect[2], d[2], d[3]), (rect[3], d[2], d[3])] {
+            if lo < y && y < hi {
+                cut.insert_line(MeshLine::const_v(y, d[0], d[1], pv))?;
+            }
+        }
+        let mut s = LrSurface::empty(self.order, self.dim, self.rational, rect);
+        for (_, f) in cut.basis() {
+            if contains_rect(&rect, &f.support()) {
+                s.add_function(f.clone());
+            }
+        }
+        for l in cut.lines() {
+            let (lo, hi, olo, ohi) = match l.const_dir {
+                Dir::U => (rect[0], rect[1], rect[2], rect[3]),
+                Dir::V => (rect[2], rect[3], rect[0], rect[1]),
+            };
+            let (start, stop) = (l.start.max(olo), l.stop.min(ohi));
+            if lo <= l.value && l.value <= hi && start < stop {
+                s.push_line(MeshLine { start, stop, ..l });
+            }
+        }
+        for e in cut.elements() {
+            if contains_rect(&rect, &e.rect) {
+                s.push_element(e.rect);
+            }
+        }
+        s.refresh_supports();
+        s.gap_points.clear();
+        s.gap_elements.clear();
+        Ok(s)
     }
 
     fn check_line(&self, l: &MeshLine) -> Result<(), RefineError> {

@@ -92,6 +92,12 @@ pub enum CoefError {
         /// The function's id.
         id: u32,
     },
+    /// No live function of that id.
+    #[error("basis function {id} does not exist")]
+    NoSuchFunction {
+        /// The id asked for.
+        id: u32,
+    },
 }
 
 /// What is wrong with a knot vector.
@@ -419,6 +425,29 @@ impl LrSurface {
         }
         self.dim = dim;
         Ok(())
+    }
+
+    /// Gives the basis function `id` the coefficient `coef` (the surface's dimension
+    /// long, finite): how the tile stitch moves the few functions along a border.
+    pub fn set_coefficient(&mut self, id: u32, coef: &[f64]) -> Result<(), CoefError> {
+        if coef.len() != self.dim {
+            return Err(CoefError::Count {
+                id,
+                expected: self.dim,
+                got: coef.len(),
+            });
+        }
+        if !coef.iter().all(|x| x.is_finite()) {
+            return Err(CoefError::NonFinite { id });
+        }
+        match self.basis.get_mut(id as usize).and_then(Option::as_mut) {
+            Some(b) => {
+                b.coef.clear();
+                b.coef.extend_from_slice(coef);
+                Ok(())
+            }
+            None => Err(CoefError::NoSuchFunction { id }),
+        }
     }
 
     /// The elements, in LRSplines' order (a split element keeps its lower half, the upper

@@ -124,6 +124,24 @@ impl PointCloud {
         })
     }
 
+    /// The same points in the local frame of `origin`: how the tiles of one survey are
+    /// put in one frame, so their surfaces' domains meet exactly. Each coordinate is
+    /// rebuilt as `(old origin + relative) - origin`, exact for the projected
+    /// coordinates of a survey (see the module docs).
+    #[must_use]
+    pub fn reframed(&self, origin: [f64; 3]) -> PointCloud {
+        let relative = self
+            .absolute_points()
+            .map(|p| [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]])
+            .collect();
+        PointCloud {
+            origin,
+            relative,
+            classes: self.classes.clone(),
+            crs: self.crs.clone(),
+        }
+    }
+
     /// The local origin, in the file's coordinates.
     #[must_use]
     pub fn origin(&self) -> [f64; 3] {

@@ -21,6 +21,7 @@
 //!   foresee and that makes the decoder panic is caught and reported as `Corrupt` too.
 
 use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
+use std::ops::ControlFlow;
 use std::path::Path;
 
 use las::{PointDataBuilder, Reader};
@@ -130,17 +131,7 @@ fn read_from<R: Read + Seek + Send + Sync + 'static>(
     // The last line of defence against a decoder panic that the preflight does not
     // foresee: the file is reported as undecodable instead of taking the caller down.
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode(read, path, classes)))
-        .unwrap_or_else(|panic| {
-            let message = panic
-                .downcast_ref::<&str>()
-                .map(|s| (*s).to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "the decoder panicked".into());
-            Err(CloudError::Corrupt {
-                path: path.to_path_buf(),
-                what: LasDamage::Decoder(message),
-            })
-        })
+        .unwrap_or_else(|panic| Err(decoder_panic(path, &panic)))
 }
 
 fn decode<R: Read + Seek + Send + Sync + 'static>(
@@ -148,6 +139,72 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
     path: &Path,
     classes: Option<&[u8]>,
 ) -> Result<PointCloud, CloudError> {
+    let mut points = Vec::new();
+    let mut kinds = Vec::new();
+    let stream = decode_chunks(read, path, |xyz, class| {
+        points.extend_from_slice(xyz);
+        kinds.extend_from_slice(class);
+        ControlFlow::Continue(())
+    })?;
+    let all = PointCloud::from_absolute(&points, Some(kinds), stream.crs);
+    let points_err = |source| CloudError::Points {
+        path: path.to_path_buf(),
+        source,
+    };
+    let all = all.map_err(points_err)?;
+    match classes {
+        None => Ok(all),
+        Some(c) => all.select_classes(c).map_err(points_err),
+    }
+}
+
+/// What a streamed LAS or LAZ file's header says.
+#[derive(Clone, Debug)]
+pub struct LasStream {
+    /// The header as the `las` crate reads it (transforms, bounds, VLRs, point format).
+    pub header: las::Header,
+    /// The CRS as the module docs say.
+    pub crs: Option<String>,
+    /// Points handed to the callback.
+    pub points: u64,
+}
+
+/// Reads the LAS or LAZ file at `path` chunk by chunk, handing `f` each chunk's absolute
+/// coordinates and classes; memory stays at one chunk whatever the file's size. `f`
+/// returning `Break` stops the read (what it has seen is then reported). The same
+/// checks and errors as [`read_las`].
+pub fn stream_las(
+    path: &Path,
+    mut f: impl FnMut(&[[f64; 3]], &[u8]) -> ControlFlow<()>,
+) -> Result<LasStream, CloudError> {
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let read = BufReader::new(file);
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        decode_chunks(read, path, &mut f)
+    }))
+    .unwrap_or_else(|panic| Err(decoder_panic(path, &panic)))
+}
+
+fn decoder_panic(path: &Path, panic: &Box<dyn std::any::Any + Send>) -> CloudError {
+    let message = panic
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "the decoder panicked".into());
+    CloudError::Corrupt {
+        path: path.to_path_buf(),
+        what: LasDamage::Decoder(message),
+    }
+}
+
+fn decode_chunks<R: Read + Seek + Send + Sync + 'static>(
+    read: R,
+    path: &Path,
+    mut f: impl FnMut(&[[f64; 3]], &[u8]) -> ControlFlow<()>,
+) -> Result<LasStream, CloudError> {
     let las_err = |source| CloudError::Las {
         path: path.to_path_buf(),
         source,
@@ -174,8 +231,6 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
         _ => las_err(source),
     })?;
     let crs = crs(reader.header()).map_err(las_err)?;
-    let mut points = Vec::new();
-    let mut kinds = Vec::new();
     let declared = reader.header().number_of_points();
     // An uncompressed file holds its records at a fixed size: one cut short is known
     // before decoding, to the record.
@@ -189,6 +244,9 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
         });
     }
     let mut data = PointDataBuilder::new().for_header(reader.header()).build();
+    let mut seen = 0u64;
+    let mut xyz = Vec::new();
+    let mut class = Vec::new();
     loop {
         let n = reader.fill_points(CHUNK, &mut data).map_err(|source| {
             // A file cut short fails inside a chunk; say how far it got.
@@ -199,7 +257,7 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
                 {
                     CloudError::Truncated {
                         path: path.to_path_buf(),
-                        read: Some(points.len() as u64),
+                        read: Some(seen),
                         declared,
                     }
                 }
@@ -209,24 +267,25 @@ fn decode<R: Read + Seek + Send + Sync + 'static>(
         if n == 0 {
             break;
         }
-        points.extend(
+        xyz.clear();
+        class.clear();
+        xyz.extend(
             data.x()
                 .zip(data.y())
                 .zip(data.z())
                 .map(|((x, y), z)| [x, y, z]),
         );
-        kinds.extend(data.classification());
+        class.extend(data.classification());
+        seen += n;
+        if f(&xyz, &class).is_break() {
+            break;
+        }
     }
-    let all = PointCloud::from_absolute(&points, Some(kinds), crs);
-    let points_err = |source| CloudError::Points {
-        path: path.to_path_buf(),
-        source,
-    };
-    let all = all.map_err(points_err)?;
-    match classes {
-        None => Ok(all),
-        Some(c) => all.select_classes(c).map_err(points_err),
-    }
+    Ok(LasStream {
+        header: reader.header().clone(),
+        crs,
+        points: seen,
+    })
 }
 
 /// The header's CRS as the module docs say.
