@@ -22,7 +22,7 @@ pub const EXAMPLES: &str = "Examples:
   dunetess tiles stitch out/tiles --continuity c1
   dunetess tiles grid out/tiles --resolution 1 -o out/tiles-dem.tif
   dunetess tiles slurm out/tiles --partition debug
-  dunetess tiles plan tests/data/norway-32-1-472-150-76.laz --class 2,9 --tile-size 100 --tolerance 0.5 -o out/norway-tiles";
+  dunetess tiles plan tests/data/norway-32-1-472-150-76.laz --tile-size 30 --tolerance 0.5 -o out/norway-tiles";
 
 #[derive(Debug, Args)]
 pub struct TilesArgs {

@@ -125,7 +125,10 @@ pub fn done(dir: &Path, plan: &Plan, tile: &Tile) -> Result<(), String> {
     let record: FitRecord =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", f.record.display()))?;
     if record.method != METHOD {
-        return Err(format!("fitted by tile method {} (now {METHOD})", record.method));
+        return Err(format!(
+            "fitted by tile method {} (now {METHOD})",
+            record.method
+        ));
     }
     if record.plan != plan.id() {
         return Err("fitted for another plan".into());
@@ -216,9 +219,22 @@ fn fit_now(dir: &Path, plan: &Plan, tile: &Tile, f: &TileFiles) -> Result<(), Ti
         tile: tile.id,
         points_sha256: sha,
         surface_sha256: digest(text.as_bytes()),
-        report: serde_json::to_value(&fitted.report).expect("plain data serialises"),
+        report: timeless(serde_json::to_value(&fitted.report).expect("plain data serialises")),
     };
     write_json(&f.record, &record)
+}
+
+/// The report without its clock readings, so that a record is the same bytes however
+/// and wherever the tile ran.
+fn timeless(mut report: serde_json::Value) -> serde_json::Value {
+    if let Some(its) = report.get_mut("iterations").and_then(|i| i.as_array_mut()) {
+        for it in its {
+            if let Some(o) = it.as_object_mut() {
+                o.remove("time_s");
+            }
+        }
+    }
+    report
 }
 
 /// Fits every tile in turn (the local loop); a failed tile does not stop the others.
