@@ -19,8 +19,8 @@ use dunetess::terrain::read_points;
 use dunetess::terrain::synth::{Format, SynthSpec, generate, write_survey};
 use dunetess::tiles::fit::{Outcome, TileState, fit_all, fit_tile, status};
 use dunetess::tiles::grid::{Source, tiled_dem};
-use dunetess::tiles::stitch::{Continuity, StitchReport, stitch};
-use dunetess::tiles::{FitSettings, Plan, PlanOptions, TilesError, plan};
+use dunetess::tiles::stitch::{Continuity, StitchReport, stitch, stitch_surfaces};
+use dunetess::tiles::{FitSettings, Plan, PlanOptions, TileId, TilesError, plan};
 
 const TILE: f64 = 200.0;
 const TOLERANCE: f64 = 0.15;
@@ -90,13 +90,17 @@ fn surfaces(dir: &Path, sub: &str) -> BTreeMap<String, LrSurface> {
 /// The largest jumps in height and gradient at 1,000 points along every shared border,
 /// measured here from the files (not taken from the report).
 fn jumps(dir: &Path, sub: &str, p: &Plan) -> Vec<(String, f64, f64)> {
-    let s = surfaces(dir, sub);
+    jumps_of(&surfaces(dir, sub), p)
+}
+
+fn jumps_of(s: &BTreeMap<String, LrSurface>, p: &Plan) -> Vec<(String, f64, f64)> {
     let mut out = Vec::new();
     for t in &p.tiles {
         for (d, n) in [(0, (1, 0)), (1, (0, 1))] {
             let other = format!("{}_{}", t.id.i + n.0, t.id.j + n.1);
-            let Some(b) = s.get(&other) else { continue };
-            let a = &s[&t.id.name()];
+            let (Some(a), Some(b)) = (s.get(&t.id.name()), s.get(&other)) else {
+                continue;
+            };
             let (ea, eb) = (Evaluator::new(a).unwrap(), Evaluator::new(b).unwrap());
             let sq = p.grid.local_square(t.id);
             let at = if d == 0 { sq[1] } else { sq[3] };
@@ -148,6 +152,41 @@ fn stitched_tiles_agree_along_every_border_in_height_and_gradient() {
             t.tile,
             t.within_before
         );
+    }
+}
+
+#[test]
+fn a_corner_of_three_tiles_is_joined_too() {
+    // Without the north-east tile, the grid point it would share with three others is
+    // a corner of three: the borders alone leave it inconsistent.
+    let (_, dir, p, _) = fitted();
+    let mut tiles: BTreeMap<TileId, LrSurface> = surfaces(dir, "fit")
+        .into_iter()
+        .map(|(name, s)| {
+            let (i, j) = name.split_once('_').unwrap();
+            (
+                TileId {
+                    i: i.parse().unwrap(),
+                    j: j.parse().unwrap(),
+                },
+                s,
+            )
+        })
+        .collect();
+    let last = *tiles.keys().max_by_key(|t| (t.i + t.j, t.i)).unwrap();
+    tiles.remove(&last);
+    let corners = stitch_surfaces(&p.grid, &mut tiles, Continuity::C1).unwrap();
+    assert!(corners > 0);
+    let named = tiles.into_iter().map(|(t, s)| (t.name(), s)).collect();
+    let after = jumps_of(&named, p);
+    assert_eq!(
+        after.len(),
+        10,
+        "twelve borders less the missing tile's two"
+    );
+    for (b, h, g) in &after {
+        assert!(*h <= 1e-9 * 10.0, "{b}: height jump {h:e}");
+        assert!(*g <= 1e-9, "{b}: gradient jump {g:e}");
     }
 }
 
