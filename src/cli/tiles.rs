@@ -20,7 +20,7 @@ pub const EXAMPLES: &str = "Examples:
   dunetess tiles fit out/tiles --all
   dunetess tiles status out/tiles
   dunetess tiles stitch out/tiles --continuity c1
-  dunetess tiles grid out/tiles --resolution 1 -o out/tiles-dem.tif
+  dunetess tiles grid out/tiles --resolution 1 -o out/tiles-dem.tif --figure out/tiles-dem.png
   dunetess tiles slurm out/tiles --partition debug
   dunetess tiles plan tests/data/norway-32-1-472-150-76.laz --tile-size 30 --tolerance 0.5 -o out/norway-tiles";
 
@@ -117,6 +117,10 @@ struct GridArgs {
     /// Sample the fits as they are, not the stitched tiles (to compare).
     #[arg(long)]
     unstitched: bool,
+    /// Also draw the DEM hill-shaded with the tile borders, and a close-up across a
+    /// four-tile corner before and after stitching (PNG).
+    #[arg(long, conflicts_with = "unstitched")]
+    figure: Option<PathBuf>,
     /// The DEM to write: .tif/.tiff (GeoTIFF) or .exr.
     #[arg(short = 'o', long)]
     output: PathBuf,
@@ -318,6 +322,20 @@ fn run_grid(a: GridArgs) -> Result<ExitCode, TilesError> {
         field: "--output",
         why: e.to_string(),
     })?;
+    if let Some(fig) = &a.figure {
+        let fitted = tiled_dem(&a.dir, &p, a.resolution, extent.as_ref(), Source::Fitted)?;
+        let corner = inner_corner(&p);
+        crate::figures::tiles::write_tile_map(fig, &dem, &fitted, p.grid.size, corner).map_err(
+            |e| TilesError::Setting {
+                field: "--figure",
+                why: e.to_string(),
+            },
+        )?;
+        eprintln!(
+            "{}: the tiled DEM, and the corner at {corner:?}",
+            fig.display()
+        );
+    }
     eprintln!(
         "{}: {} x {} cells of {} from {} tiles, {} nodata",
         a.output.display(),
@@ -328,6 +346,34 @@ fn run_grid(a: GridArgs) -> Result<ExitCode, TilesError> {
         dem.nodata_count()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The grid point nearest the tile set's middle where four tiles meet (CRS), else the
+/// north-east corner of the first tile.
+fn inner_corner(p: &Plan) -> [f64; 2] {
+    let ids: std::collections::BTreeSet<_> = p.tiles.iter().map(|t| (t.id.i, t.id.j)).collect();
+    let n = ids.len() as f64;
+    let mid = ids.iter().fold([0.0, 0.0], |m, &(i, j)| {
+        [m[0] + i as f64 / n, m[1] + j as f64 / n]
+    });
+    let size = p.grid.size;
+    ids.iter()
+        .map(|&(i, j)| (i + 1, j + 1))
+        .filter(|&(i, j)| {
+            [(i - 1, j - 1), (i, j - 1), (i - 1, j), (i, j)]
+                .iter()
+                .all(|t| ids.contains(t))
+        })
+        .min_by(|a, b| {
+            let d = |(i, j): (i64, i64)| {
+                (i as f64 - mid[0] - 0.5).powi(2) + (j as f64 - mid[1] - 0.5).powi(2)
+            };
+            d(*a).total_cmp(&d(*b)).then(a.cmp(b))
+        })
+        .map_or_else(
+            || [p.tiles[0].extent[1], p.tiles[0].extent[3]],
+            |(i, j)| [i as f64 * size, j as f64 * size],
+        )
 }
 
 fn run_slurm(a: SlurmArgs) -> Result<ExitCode, TilesError> {

@@ -47,6 +47,7 @@ pub mod scaling;
 pub mod surface;
 pub mod terrain_models;
 mod tess;
+pub mod tiles;
 
 use std::fs;
 use std::io;
