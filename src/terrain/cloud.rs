@@ -91,6 +91,16 @@ impl PointCloud {
         classes: Option<Vec<u8>>,
         crs: Option<String>,
     ) -> Result<PointCloud, PointCloudError> {
+        Self::from_absolute_vec(points.to_vec(), classes, crs)
+    }
+
+    /// As [`Self::from_absolute`], taking the points by value: their buffer becomes the
+    /// relative coordinates, so a large cloud is never held twice.
+    pub fn from_absolute_vec(
+        mut points: Vec<[f64; 3]>,
+        classes: Option<Vec<u8>>,
+        crs: Option<String>,
+    ) -> Result<PointCloud, PointCloudError> {
         if points.is_empty() {
             return Err(PointCloudError::Empty);
         }
@@ -106,19 +116,18 @@ impl PointCloud {
             });
         }
         let mut origin = points[0];
-        for p in points {
+        for p in &points {
             for k in 0..3 {
                 origin[k] = origin[k].min(p[k]);
             }
         }
         let origin = origin.map(f64::floor);
-        let relative = points
-            .iter()
-            .map(|p| [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]])
-            .collect();
+        for p in &mut points {
+            *p = [p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]];
+        }
         Ok(PointCloud {
             origin,
-            relative,
+            relative: points,
             classes,
             crs,
         })

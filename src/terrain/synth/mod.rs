@@ -167,16 +167,18 @@ pub fn generate(spec: &SynthSpec) -> Result<Survey, SynthError> {
     let mut epochs = Vec::with_capacity(spec.epochs);
     for e in 0..spec.epochs {
         let plan = survey::plan(spec, &truth, e);
-        let s = survey::sample(spec, &truth, &plan, e);
+        let mut s = survey::sample(spec, &truth, &plan, e);
         let [ox, oy] = spec.origin;
-        let absolute: Vec<[f64; 3]> = s
-            .points
-            .iter()
-            .map(|p| [ox + p[0], oy + p[1], p[2]])
-            .collect();
-        let cloud = PointCloud::from_absolute(
-            &absolute,
-            Some(vec![SEABED_CLASS; absolute.len()]),
+        // In place: an epoch's points are the bulk of the generator's memory, and are
+        // held once.
+        let mut absolute = std::mem::take(&mut s.points);
+        for p in &mut absolute {
+            *p = [ox + p[0], oy + p[1], p[2]];
+        }
+        let n = absolute.len();
+        let cloud = PointCloud::from_absolute_vec(
+            absolute,
+            Some(vec![SEABED_CLASS; n]),
             Some(spec_crs(spec)),
         )
         .map_err(|source| SynthError::Points {

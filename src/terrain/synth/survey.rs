@@ -216,11 +216,13 @@ pub fn sample(spec: &SynthSpec, truth: &Truth, plan: &Plan, epoch: usize) -> Sam
         .enumerate()
         .map(|(i, line)| sample_line(spec, truth, plan, epoch, i, line))
         .collect();
+    // Sized once: growing by doubling would hold up to twice the points at the end.
+    let n: usize = parts.iter().map(|p| p.points.len()).sum();
     let mut all = Sampled {
-        points: Vec::new(),
-        spike: Vec::new(),
-        sigma: Vec::new(),
-        line: Vec::new(),
+        points: Vec::with_capacity(n),
+        spike: Vec::with_capacity(n),
+        sigma: Vec::with_capacity(n),
+        line: Vec::with_capacity(n),
     };
     for p in parts {
         all.points.extend(p.points);
