@@ -152,6 +152,88 @@ impl LrSurface {
         Ok(s)
     }
 
+    /// One surface from `parts` that tile a rectangle (a stitched tile set, in one
+    /// frame): their functions, elements and mesh lines together, collinear lines of one
+    /// multiplicity that meet joined into one. Each part's edges keep their full
+    /// multiplicity, so the union is, on each part's domain, that part exactly; where the
+    /// parts were stitched it is as smooth as the stitch made it. `None` when the parts
+    /// differ in order, dimension or rationality, or do not tile their bounding
+    /// rectangle (a gap or an overlap).
+    #[must_use]
+    pub fn union(parts: &[LrSurface]) -> Option<LrSurface> {
+        let first = parts.first()?;
+        if parts
+            .iter()
+            .any(|p| p.order != first.order || p.dim != first.dim || p.rational != first.rational)
+        {
+            return None;
+        }
+        let mut domain = first.domain;
+        for p in parts {
+            let d = p.domain;
+            domain = [
+                domain[0].min(d[0]),
+                domain[1].max(d[1]),
+                domain[2].min(d[2]),
+                domain[3].max(d[3]),
+            ];
+        }
+        // Tiling: no two parts overlap, and their areas add up to the rectangle's.
+        for (i, a) in parts.iter().enumerate() {
+            if parts[i + 1..]
+                .iter()
+                .any(|b| super::element::interiors_meet(&a.domain, &b.domain))
+            {
+                return None;
+            }
+        }
+        let area = |d: [f64; 4]| (d[1] - d[0]) * (d[3] - d[2]);
+        let total: f64 = parts.iter().map(|p| area(p.domain)).sum();
+        if (total - area(domain)).abs() > 1e-9 * area(domain) {
+            return None;
+        }
+        let mut s = LrSurface::empty(first.order, first.dim, first.rational, domain);
+        for p in parts {
+            for (_, f) in p.basis() {
+                s.add_function(f.clone());
+            }
+        }
+        // Lines by direction, value and multiplicity, joined where they meet.
+        let mut lines: Vec<MeshLine> = parts.iter().flat_map(LrSurface::lines).collect();
+        lines.sort_by(|a, b| {
+            (a.const_dir.index(), a.multiplicity)
+                .cmp(&(b.const_dir.index(), b.multiplicity))
+                .then(a.value.total_cmp(&b.value))
+                .then(a.start.total_cmp(&b.start))
+        });
+        let mut joined: Vec<MeshLine> = Vec::new();
+        for l in lines {
+            match joined.last_mut() {
+                Some(j)
+                    if j.const_dir == l.const_dir
+                        && j.multiplicity == l.multiplicity
+                        && j.value == l.value
+                        && l.start <= j.stop =>
+                {
+                    j.stop = j.stop.max(l.stop);
+                }
+                _ => joined.push(l),
+            }
+        }
+        for l in joined {
+            s.push_line(l);
+        }
+        for p in parts {
+            for e in p.elements() {
+                s.push_element(e.rect);
+            }
+        }
+        s.refresh_supports();
+        s.gap_points.clear();
+        s.gap_elements.clear();
+        Some(s)
+    }
+
     fn check_line(&self, l: &MeshLine) -> Result<(), RefineError> {
         let d = self.domain;
         let (lo, hi, olo, ohi) = match l.const_dir {
@@ -657,6 +739,78 @@ impl LrSurface {
 mod tests {
     use super::super::io;
     use super::*;
+
+    /// A biquadratic over [0, 90] x [0, 60], refined in one corner so that it is not a
+    /// tensor product, with smooth non-polynomial heights.
+    fn locally_refined() -> LrSurface {
+        let ku: Vec<f64> = [
+            0.0, 0.0, 0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0, 90.0, 90.0,
+        ]
+        .into();
+        let kv: Vec<f64> = [0.0, 0.0, 0.0, 15.0, 30.0, 45.0, 60.0, 60.0, 60.0].into();
+        let (nu, nv) = (ku.len() - 3, kv.len() - 3);
+        let h: Vec<f64> = (0..nu * nv)
+            .map(|k| ((k % nu) as f64 * 0.7).sin() * 3.0 + ((k / nu) as f64 * 0.4).cos())
+            .collect();
+        let mut s = LrSurface::from_tensor([3, 3], &ku, &kv, &h, 1).unwrap();
+        s.insert_line(MeshLine::const_u(37.5, 15.0, 60.0, 1))
+            .unwrap();
+        s.insert_line(MeshLine::const_v(22.5, 0.0, 60.0, 1))
+            .unwrap();
+        s
+    }
+
+    #[test]
+    fn cut_into_tiles_and_joined_again_the_surface_is_unchanged() {
+        let s = locally_refined();
+        let cuts_u = [0.0, 30.0, 50.0, 90.0];
+        let cuts_v = [0.0, 20.0, 60.0];
+        let mut parts = Vec::new();
+        for j in 0..2 {
+            for i in 0..3 {
+                let r = [cuts_u[i], cuts_u[i + 1], cuts_v[j], cuts_v[j + 1]];
+                let part = s.restricted(r).unwrap();
+                assert_eq!(part.domain(), r);
+                parts.push(part);
+            }
+        }
+        let joined = LrSurface::union(&parts).unwrap();
+        assert_eq!(joined.domain(), s.domain());
+        for k in 0..500 {
+            let (u, v) = (
+                90.0 * ((k * 37) % 500) as f64 / 500.0,
+                60.0 * k as f64 / 500.0,
+            );
+            let want = s.point(u, v).unwrap()[0];
+            for (part, name) in parts
+                .iter()
+                .map(|p| (p, "tile"))
+                .chain([(&joined, "union")])
+            {
+                let d = part.domain();
+                if d[0] <= u && u <= d[1] && d[2] <= v && v <= d[3] {
+                    let got = part.point(u, v).unwrap()[0];
+                    assert!(
+                        (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                        "{name} at ({u}, {v}): {got} vs {want}"
+                    );
+                }
+            }
+        }
+        // The cuts are lines of full multiplicity in the union.
+        let at_cut = joined
+            .lines()
+            .into_iter()
+            .filter(|l| l.const_dir == Dir::U && l.value == 30.0)
+            .map(|l| l.multiplicity)
+            .max();
+        assert_eq!(at_cut, Some(3));
+        // A gap or an overlap is no tiling.
+        assert!(LrSurface::union(&parts[1..]).is_none());
+        let mut twice = parts.clone();
+        twice.push(parts[0].clone());
+        assert!(LrSurface::union(&twice).is_none());
+    }
 
     /// Order 2, three elements per direction; the middle one is one ulp wide in both, so
     /// it has no room for a knot in either.
