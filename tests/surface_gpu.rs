@@ -98,16 +98,31 @@ fn creased_surface() -> LrSurface {
 
 /// The surfaces, written once per test run as `.lr` files into a directory of this
 /// test's (once: the tests run in parallel and read them).
-fn surface_files() -> (PathBuf, [String; 3]) {
-    static WRITTEN: OnceLock<(PathBuf, [String; 3])> = OnceLock::new();
+/// A name ending in `/` is a tile set: the biquadratic surface cut into 3 x 2 tiles off
+/// its knots (as a tile's fit is cut back to its square), drawn as one surface.
+fn surface_files() -> (PathBuf, [String; 4]) {
+    static WRITTEN: OnceLock<(PathBuf, [String; 4])> = OnceLock::new();
     WRITTEN
         .get_or_init(|| {
             let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("surface_gpu");
             std::fs::create_dir_all(&dir).unwrap();
-            let names = ["dune_o3.lr", "dune_o4.lr", "dune_c0.lr"].map(String::from);
+            let names = ["dune_o3.lr", "dune_o4.lr", "dune_c0.lr", "dune_tiles/"].map(String::from);
             let surfaces = [refined_surface(3), refined_surface(4), creased_surface()];
             for (s, name) in surfaces.iter().zip(&names) {
                 std::fs::write(dir.join(name), dunetess::lr::io::write(s)).unwrap();
+            }
+            let tiles = dir.join(&names[3]);
+            std::fs::create_dir_all(&tiles).unwrap();
+            let whole = refined_surface(3);
+            let (us, vs) = ([0.0, 13.7, 27.1, 40.0], [0.0, 16.3, 30.0]);
+            for j in 0..2 {
+                for i in 0..3 {
+                    let t = whole
+                        .restricted([us[i], us[i + 1], vs[j], vs[j + 1]])
+                        .unwrap();
+                    let file = tiles.join(format!("{i}_{j}.lr"));
+                    std::fs::write(file, dunetess::lr::io::write(&t)).unwrap();
+                }
             }
             (dir, names)
         })
@@ -167,10 +182,11 @@ fn random_scene(rng: &mut ChaCha8Rng, k: usize, dir: &Path, lr: &str) -> Scene {
     } else {
         String::new()
     };
+    let key = if lr.ends_with('/') { "tiles" } else { "lr" };
     let text = format!(
         "[image]\nwidth = 200\nheight = 150\n\n\
          [camera]\neye = {}\ntarget = {}\n{projection}\n\n\
-         [surface]\nlr = \"{lr}\"\ntolerance_px = {}\ncolor_by = \"{color_by}\"\n\
+         [surface]\n{key} = \"{lr}\"\ntolerance_px = {}\ncolor_by = \"{color_by}\"\n\
          color_map = \"{map}\"\n{patches}",
         fmt(eye),
         fmt(target),

@@ -97,25 +97,62 @@ fn creased_dunes() -> Case {
     case("dunes-creased.lr", s)
 }
 
+/// The dune surface cut into 3 x 3 tiles off its knots (`LrSurface::restricted`, as a
+/// tile's fit is cut back to its square) and drawn as a tile set: the union has lines
+/// of full multiplicity inside what were elements, where every function ends, as a
+/// stitched tile set has along its borders.
+fn tiled_dunes() -> (Case, Vec<LrSurface>) {
+    let s = golden("dunes.lr").surface;
+    let d = s.domain();
+    let cut = |a: f64, b: f64, k: usize| a + (b - a) * [0.0, 0.347, 0.671, 1.0][k];
+    let mut tiles = Vec::new();
+    for j in 0..3 {
+        for i in 0..3 {
+            let r = [
+                cut(d[0], d[1], i),
+                cut(d[0], d[1], i + 1),
+                cut(d[2], d[3], j),
+                cut(d[2], d[3], j + 1),
+            ];
+            tiles.push(s.restricted(r).expect("a tile"));
+        }
+    }
+    let union = LrSurface::union(&tiles).expect("the tiles cover the domain");
+    (case("dunes-tiles/", union), tiles)
+}
+
 /// The test surfaces.
-const CASES: usize = 4;
+const CASES: usize = 5;
 
 /// The test surfaces written into `dir`, with their evaluators.
 fn written_cases(dir: &Path) -> ([Case; CASES], Vec<Evaluator>) {
+    let (tiled, tiles) = tiled_dunes();
+    write_tiles(dir, tiled.name, &tiles);
     let cases = [
         golden("dunes.lr"),
         golden("lidar.lr"),
         bicubic_dunes(),
         creased_dunes(),
+        tiled,
     ];
     let evals = cases
         .iter()
         .map(|c| {
-            write_surface(dir, c.name, &c.surface);
+            if !c.name.ends_with('/') {
+                write_surface(dir, c.name, &c.surface);
+            }
             Evaluator::new(&c.surface).expect("evaluator")
         })
         .collect();
     (cases, evals)
+}
+
+/// A tile set as the folder `dir/name`, one `.lr` file per tile.
+fn write_tiles(dir: &Path, name: &str, tiles: &[LrSurface]) {
+    std::fs::create_dir_all(dir.join(name)).expect("tile folder");
+    for (k, t) in tiles.iter().enumerate() {
+        write_surface(&dir.join(name), &format!("{k}.lr"), t);
+    }
 }
 
 fn write_surface(dir: &Path, name: &str, s: &LrSurface) -> PathBuf {
@@ -182,8 +219,10 @@ fn random_camera(rng: &mut ChaCha8Rng, b: [f32; 6]) -> String {
 }
 
 fn scene(dir: &Path, lr: &str, camera: &str, size: [u32; 2], tolerance: f32) -> Scene {
+    // A name ending in `/` is a folder of tiles.
+    let key = if lr.ends_with('/') { "tiles" } else { "lr" };
     let text = format!(
-        "[image]\nwidth = {}\nheight = {}\nbackground = [0, 0, 0, 0]\n\n{camera}\n[surface]\nlr = \"{lr}\"\ntolerance_px = {tolerance}\n",
+        "[image]\nwidth = {}\nheight = {}\nbackground = [0, 0, 0, 0]\n\n{camera}\n[surface]\n{key} = \"{lr}\"\ntolerance_px = {tolerance}\n",
         size[0], size[1]
     );
     Scene::parse(&text, &dir.join("scene.toml")).expect("scene")
@@ -205,16 +244,21 @@ type SideVertex = (u32, u32, [u32; 4]);
 #[test]
 fn shared_edges_carry_the_same_bits_from_both_patches() {
     let dir = tempdir();
+    let (tiled, tiles) = tiled_dunes();
+    write_tiles(dir.path(), tiled.name, &tiles);
     for (k, c) in [
         golden("dunes.lr"),
         golden("lidar.lr"),
         bicubic_dunes(),
         creased_dunes(),
+        tiled,
     ]
     .into_iter()
     .enumerate()
     {
-        write_surface(dir.path(), c.name, &c.surface);
+        if !c.name.ends_with('/') {
+            write_surface(dir.path(), c.name, &c.surface);
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(9 + k as u64);
         let mut checked = 0usize;
         for _ in 0..24 {

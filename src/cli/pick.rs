@@ -114,6 +114,13 @@ pub fn pick(scene: &Scene, prepared: &Prepared, x: u32, y: u32) -> serde_json::V
             let (pu, pv) = (world[0].clamp(d[0], d[1]), world[1].clamp(d[2], d[3]));
             out["uv"] = json!([pu, pv]);
             out["element"] = json!(s.element_at(pu, pv));
+            if let Some((name, _)) = settings
+                .tiles
+                .iter()
+                .find(|(_, d)| d[0] <= pu && pu <= d[1] && d[2] <= pv && pv <= d[3])
+            {
+                out["tile"] = json!(name);
+            }
             out["height"] = json!(s.evaluate(pu, pv).ok().map(|v| v[0]));
         }
         return out;
@@ -146,8 +153,12 @@ fn text(v: &serde_json::Value) -> String {
         ),
         Some("surface") => match v.get("uv") {
             Some(uv) => format!(
-                "{px}: surface at (u, v) = {uv}, element {}, height {} (patch {})\n",
-                v["element"], v["height"], v["patch"]
+                "{px}: surface at (u, v) = {uv}, element {}, height {} (patch {}){}\n",
+                v["element"],
+                v["height"],
+                v["patch"],
+                v.get("tile")
+                    .map_or(String::new(), |t| format!(", tile {t}"))
             ),
             None => format!(
                 "{px}: surface at {} (patch {})\n",

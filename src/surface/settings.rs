@@ -5,6 +5,8 @@
 //! ```toml
 //! [surface]
 //! lr = "dunes.lr"          # the LR B-spline surface, relative to the scene file
+//! # or: tiles = "tiles/stitched"   (a folder of .lr tiles in one frame, or a list of
+//! # files), drawn as one surface: the union of the tiles (`LrSurface::union`)
 //! tolerance_px = 0.5       # every triangle within this many pixels of the surface
 //! color_by = "height"      # or "slope" (the height gradient's length)
 //! color_map = "viridis"
@@ -77,10 +79,13 @@ impl Default for SurfaceParams {
 /// A scene's surface: the file, the surface and its buffers, and the settings.
 #[derive(Clone, Debug)]
 pub struct SurfaceSettings {
-    /// The `.lr` file, resolved against the scene's directory.
+    /// The `.lr` file, resolved against the scene's directory (the folder or the first
+    /// file of a tile set).
     pub file: PathBuf,
-    /// The surface as read.
+    /// The surface as read (a tile set's union).
     pub surface: Arc<LrSurface>,
+    /// A tile set's tiles: each file's stem and domain, in the order read.
+    pub tiles: Vec<(String, [f64; 4])>,
     /// Its buffers.
     pub buffers: Arc<SurfaceBuffers>,
     /// The other keys.
@@ -90,8 +95,11 @@ pub struct SurfaceSettings {
 /// What is wrong with a scene's `[surface]` table or its file.
 #[derive(Debug, thiserror::Error)]
 pub enum SurfaceLayerError {
-    /// No `lr` key.
-    #[error("{path}: surface: missing 'lr' (the LR B-spline file, e.g. lr = \"dunes.lr\")")]
+    /// No `lr` key (nor `tiles`).
+    #[error(
+        "{path}: surface: missing 'lr' (the LR B-spline file, e.g. lr = \"dunes.lr\", or \
+         tiles = \"tiles/stitched\")"
+    )]
     MissingFile {
         /// The scene file.
         path: PathBuf,
@@ -177,9 +185,27 @@ impl SurfaceSettings {
         path: &Path,
     ) -> Result<SurfaceSettings, SurfaceLayerError> {
         let path_buf = || path.to_path_buf();
-        let lr = match table.remove("lr") {
-            Some(toml::Value::String(s)) => s,
-            Some(other) => {
+        let source = match (table.remove("lr"), table.remove("tiles")) {
+            (Some(toml::Value::String(s)), None) => Source::One(s),
+            (None, Some(toml::Value::String(s))) => Source::Folder(s),
+            (None, Some(toml::Value::Array(a)))
+                if !a.is_empty() && a.iter().all(toml::Value::is_str) =>
+            {
+                Source::List(
+                    a.iter()
+                        .filter_map(|v| v.as_str().map(str::to_string))
+                        .collect(),
+                )
+            }
+            (Some(_), Some(_)) => {
+                return Err(SurfaceLayerError::Domain {
+                    path: path_buf(),
+                    field: "tiles",
+                    value: "given with lr".into(),
+                    expected: "either lr or tiles, not both",
+                });
+            }
+            (Some(other), None) => {
                 return Err(SurfaceLayerError::Domain {
                     path: path_buf(),
                     field: "lr",
@@ -187,7 +213,15 @@ impl SurfaceSettings {
                     expected: "a file name",
                 });
             }
-            None => return Err(SurfaceLayerError::MissingFile { path: path_buf() }),
+            (None, Some(other)) => {
+                return Err(SurfaceLayerError::Domain {
+                    path: path_buf(),
+                    field: "tiles",
+                    value: other.to_string(),
+                    expected: "a folder of .lr files or a list of .lr files",
+                });
+            }
+            (None, None) => return Err(SurfaceLayerError::MissingFile { path: path_buf() }),
         };
         let overlay = match table.remove("overlay") {
             Some(v) => Overlays::parse(&v).map_err(|_| SurfaceLayerError::Domain {
@@ -224,17 +258,8 @@ impl SurfaceSettings {
                 expected: "two counts from 1 to 4096",
             });
         }
-        let file = path.parent().unwrap_or(Path::new(".")).join(&lr);
-        let text = std::fs::read_to_string(&file).map_err(|source| SurfaceLayerError::Io {
-            path: path_buf(),
-            file: file.clone(),
-            source,
-        })?;
-        let surface = crate::lr::io::read(&text).map_err(|source| SurfaceLayerError::Read {
-            path: path_buf(),
-            file: file.clone(),
-            source,
-        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let (file, surface, tiles) = read_source(&source, base, path)?;
         let buffers =
             SurfaceBuffers::new(&surface).map_err(|source| SurfaceLayerError::Buffers {
                 path: path_buf(),
@@ -244,6 +269,7 @@ impl SurfaceSettings {
         Ok(SurfaceSettings {
             file,
             surface: Arc::new(surface),
+            tiles,
             buffers: Arc::new(buffers),
             params,
         })
@@ -254,6 +280,80 @@ impl SurfaceSettings {
     pub fn prepare(&self, scene: &Scene) -> SurfaceLayer {
         prepare_layer(&self.buffers, &self.params, scene)
     }
+}
+
+/// Where a scene's surface comes from.
+enum Source {
+    /// `lr = "file.lr"`.
+    One(String),
+    /// `tiles = "folder"`: every `.lr` file in it.
+    Folder(String),
+    /// `tiles = ["a.lr", "b.lr"]`.
+    List(Vec<String>),
+}
+
+type Read = (PathBuf, LrSurface, Vec<(String, [f64; 4])>);
+
+/// Reads the surface of `source` (relative to `base`); `scene` names the scene file in
+/// errors.
+fn read_source(source: &Source, base: &Path, scene: &Path) -> Result<Read, SurfaceLayerError> {
+    let read_one = |file: &Path| -> Result<LrSurface, SurfaceLayerError> {
+        let text = std::fs::read_to_string(file).map_err(|source| SurfaceLayerError::Io {
+            path: scene.to_path_buf(),
+            file: file.to_path_buf(),
+            source,
+        })?;
+        crate::lr::io::read(&text).map_err(|source| SurfaceLayerError::Read {
+            path: scene.to_path_buf(),
+            file: file.to_path_buf(),
+            source,
+        })
+    };
+    let files: Vec<PathBuf> = match source {
+        Source::One(f) => {
+            let file = base.join(f);
+            let s = read_one(&file)?;
+            return Ok((file, s, Vec::new()));
+        }
+        Source::List(list) => list.iter().map(|f| base.join(f)).collect(),
+        Source::Folder(d) => {
+            let dir = base.join(d);
+            let entries = std::fs::read_dir(&dir).map_err(|source| SurfaceLayerError::Io {
+                path: scene.to_path_buf(),
+                file: dir.clone(),
+                source,
+            })?;
+            let mut files: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "lr"))
+                .collect();
+            // Sorted, so the union is the same whatever order the folder lists.
+            files.sort();
+            files
+        }
+    };
+    let mut parts = Vec::with_capacity(files.len());
+    let mut tiles = Vec::with_capacity(files.len());
+    for f in &files {
+        let s = read_one(f)?;
+        let name = f
+            .file_stem()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        tiles.push((name, s.domain()));
+        parts.push(s);
+    }
+    let union = LrSurface::union(&parts).ok_or_else(|| SurfaceLayerError::Domain {
+        path: scene.to_path_buf(),
+        field: "tiles",
+        value: format!("{} tile(s)", parts.len()),
+        expected: "tiles of one order and dimension in one frame that cover a rectangle \
+                   without gap or overlap (a stitched tile set)",
+    })?;
+    let file = match source {
+        Source::Folder(d) => base.join(d),
+        _ => files[0].clone(),
+    };
+    Ok((file, union, tiles))
 }
 
 /// The default base grid: about two knot cells per patch each way.
