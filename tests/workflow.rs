@@ -513,3 +513,47 @@ fn dated_epochs_give_migration_rates() {
     .unwrap();
     assert!(summary.record("rates").is_some());
 }
+
+/// The DEM of a run, as its cells.
+fn dem_cells(path: &Path) -> (usize, usize, Vec<f32>) {
+    let d = dunetess::field::Dem::read(path).unwrap();
+    (d.width(), d.height(), d.values().to_vec())
+}
+
+#[test]
+fn a_tiled_run_gives_the_one_piece_run_s_dems_within_half_the_tolerance() {
+    let (s, _) = surveys();
+    let (one, tiled) = (out_dir("one-piece"), out_dir("tiled"));
+    run(&options(s[..2].to_vec(), one.clone()), &mut quiet()).unwrap();
+    let mut opts = options(s[..2].to_vec(), tiled.clone());
+    // 300 x 200 m from a grid corner: 3 x 2 tiles of 100 m.
+    opts.tiles = Some(dunetess::workflow::TiledFit {
+        tile_size: 100.0,
+        slurm: false,
+    });
+    let first = run(&opts, &mut quiet()).unwrap();
+    assert!(first.ran().contains(&"fit-1".to_string()));
+    let plan = dunetess::tiles::Plan::read(&tiled.join("tiles-1")).unwrap();
+    assert_eq!(plan.tiles.len(), 6);
+    for k in 1..=2 {
+        let (w, h, a) = dem_cells(&tiled.join(format!("dem-{k}.tif")));
+        let (w1, h1, b) = dem_cells(&one.join(format!("dem-{k}.tif")));
+        assert_eq!((w, h), (w1, h1), "epoch {k}: the same grid");
+        let d: Vec<f64> = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| f64::from(x - y))
+            .collect();
+        assert!(d.len() > w * h / 2, "epoch {k}: {} cells in both", d.len());
+        let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+        assert!(
+            rms <= 0.05,
+            "epoch {k}: RMS {rms} m against the one-piece DEM"
+        );
+    }
+    assert!(tiled.join("disp-1-2.exr").is_file());
+    // A second run keeps every stage, the tiled fits included.
+    let again = run(&opts, &mut quiet()).unwrap();
+    assert!(again.ran().is_empty(), "{:?}", again.ran());
+}

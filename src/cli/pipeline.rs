@@ -51,6 +51,12 @@ pub struct PipelineArgs {
     /// epochs the run fits migration rates (rate.exr).
     #[arg(long, value_parser = parse_dates)]
     pub dates: Option<Dates>,
+    /// Fit each survey as tiles of this side (metres), stitched C1 (see `dunetess tiles`).
+    #[arg(long)]
+    pub tile_size: Option<f64>,
+    /// With --tile-size: the tiles as a Slurm array job (submitted and waited for).
+    #[arg(long, requires = "tile_size")]
+    pub slurm: bool,
 }
 
 /// The dates of `--dates`, one value on the command line.
@@ -70,6 +76,10 @@ pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
     opts.correlate.step = args.step;
     opts.correlate.min_valid = args.min_valid;
     opts.dates = args.dates.map(|d| d.0);
+    opts.tiles = args.tile_size.map(|tile_size| crate::workflow::TiledFit {
+        tile_size,
+        slurm: args.slurm,
+    });
     let summary = run(&opts, &mut |line| eprintln!("{line}"))?;
     let ran = summary.ran().len();
     println!(

@@ -19,10 +19,12 @@ use std::time::{Duration, Instant};
 use super::plan::Plan;
 use super::{TilesError, io_err};
 
-/// Peak resident bytes of a fit per point of its tile (measured, docs/scale.md).
-pub const BYTES_PER_POINT: f64 = 1600.0;
-/// Points a fit gets through per second on one core (measured, docs/scale.md).
-pub const POINTS_PER_SECOND: f64 = 20_000.0;
+/// Peak resident bytes of a tile's fit per point of its file (measured 0.34 to 0.56 GB
+/// for 0.49 to 0.62 million points, docs/scale.md).
+pub const BYTES_PER_POINT: f64 = 1000.0;
+/// Points of its file a tile's fit gets through per second on one core (measured about
+/// 20 s for 0.55 million, two tasks side by side, docs/scale.md).
+pub const POINTS_PER_SECOND: f64 = 25_000.0;
 /// The requests' margin over the measured figures.
 pub const MARGIN: f64 = 3.0;
 

@@ -137,6 +137,9 @@ pub struct StitchReport {
     pub tiles: Vec<TileReport>,
 }
 
+/// Each tile's evaluator.
+type Evaluators = BTreeMap<TileId, Evaluator>;
+
 /// Stitches the fitted tiles of the plan in `dir` into `DIR/stitched/`, with the report.
 /// Every tile must be fitted ([`super::fit::done`]).
 pub fn stitch(dir: &Path, plan: &Plan, continuity: Continuity) -> Result<StitchReport, TilesError> {
@@ -159,16 +162,30 @@ pub fn stitch(dir: &Path, plan: &Plan, continuity: Continuity) -> Result<StitchR
     let mut stitched = fitted.clone();
     let corners = stitch_surfaces(&plan.grid, &mut stitched, continuity)?;
 
+    // One evaluator per tile and state, built side by side (each is the tile's own
+    // Bezier extraction, so the order they are built in changes nothing).
+    let evaluators = |set: &BTreeMap<TileId, LrSurface>| -> Result<Evaluators, TilesError> {
+        use rayon::prelude::*;
+        set.par_iter()
+            .map(|(id, s)| {
+                Evaluator::new(s)
+                    .map(|e| (*id, e))
+                    .map_err(|e| stitch_err(id.name(), e.to_string()))
+            })
+            .collect()
+    };
+    let (before, after) = (evaluators(&fitted)?, evaluators(&stitched)?);
     let mut borders = Vec::new();
     for b in find_borders(&stitched) {
         let at = plan.grid.edge(b.dir, b.k);
+        let (o0, o1) = along(&stitched[&b.low].domain(), 1 - b.dir);
         borders.push(BorderReport {
             between: [b.low.name(), b.high.name()],
             constant: if b.dir == 0 { "x" } else { "y" },
             at: plan.grid.origin[b.dir] + at,
             samples: BORDER_SAMPLES,
-            before: jump(&fitted[&b.low], &fitted[&b.high], b.dir, at)?,
-            after: jump(&stitched[&b.low], &stitched[&b.high], b.dir, at)?,
+            before: jump(&before[&b.low], &before[&b.high], b.dir, at, (o0, o1)),
+            after: jump(&after[&b.low], &after[&b.high], b.dir, at, (o0, o1)),
         });
     }
     let mut tiles = Vec::new();
@@ -185,23 +202,23 @@ pub fn stitch(dir: &Path, plan: &Plan, continuity: Continuity) -> Result<StitchR
         for p in &inside {
             range = [range[0].min(p[2]), range[1].max(p[2])];
         }
-        let share = |s: &LrSurface| -> Result<f64, TilesError> {
-            let eval = Evaluator::new(s).map_err(|e| stitch_err(t.id.name(), e.to_string()))?;
-            let mut h = [0.0];
+        let share = |eval: &Evaluator| -> f64 {
+            use rayon::prelude::*;
             let within = inside
-                .iter()
+                .par_iter()
                 .filter(|p| {
+                    let mut h = [0.0];
                     eval.evaluate_into(p[0], p[1], 0, &mut h)
                         && (h[0] - p[2]).abs() <= plan.fit.tolerance
                 })
                 .count();
-            Ok(within as f64 / inside.len().max(1) as f64)
+            within as f64 / inside.len().max(1) as f64
         };
         tiles.push(TileReport {
             tile: t.id.name(),
             points: inside.len(),
-            within_before: share(&fitted[&t.id])?,
-            within_after: share(&stitched[&t.id])?,
+            within_before: share(&before[&t.id]),
+            within_after: share(&after[&t.id]),
             functions: [fitted[&t.id].num_basis(), stitched[&t.id].num_basis()],
         });
     }
@@ -662,11 +679,9 @@ fn average_corners(
 }
 
 /// The largest jump in height and gradient between `low` and `high` at
-/// [`BORDER_SAMPLES`] points along their border at `at` (direction `d`).
-fn jump(low: &LrSurface, high: &LrSurface, d: usize, at: f64) -> Result<Jump, TilesError> {
-    let el = Evaluator::new(low).map_err(|e| stitch_err("border".into(), e.to_string()))?;
-    let eh = Evaluator::new(high).map_err(|e| stitch_err("border".into(), e.to_string()))?;
-    let (o0, o1) = along(&low.domain(), 1 - d);
+/// [`BORDER_SAMPLES`] points along their border at `at` (direction `d`), which runs from
+/// `o0` to `o1`.
+fn jump(el: &Evaluator, eh: &Evaluator, d: usize, at: f64, (o0, o1): (f64, f64)) -> Jump {
     let mut out = Jump::default();
     let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
     for n in 0..BORDER_SAMPLES {
@@ -680,5 +695,5 @@ fn jump(low: &LrSurface, high: &LrSurface, d: usize, at: f64) -> Result<Jump, Ti
                 .max((a[2] - b[2]).abs());
         }
     }
-    Ok(out)
+    out
 }

@@ -59,6 +59,17 @@ pub struct WorkflowOptions {
     /// The survey dates, epoch 1 first (`--dates`); `None`: from the LAS headers where
     /// every survey has one.
     pub dates: Option<Vec<chrono::NaiveDate>>,
+    /// Fit each survey as tiles (`--tile-size`, `--slurm`) instead of in one piece.
+    pub tiles: Option<TiledFit>,
+}
+
+/// How the tiled fit runs (see [`crate::tiles`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TiledFit {
+    /// The tile side, metres.
+    pub tile_size: f64,
+    /// The tiles as a Slurm array job (submitted and waited for), else a local loop.
+    pub slurm: bool,
 }
 
 impl WorkflowOptions {
@@ -73,6 +84,7 @@ impl WorkflowOptions {
             against_first: false,
             correlate: stages::default_correlate(),
             dates: None,
+            tiles: None,
         }
     }
 
@@ -152,6 +164,24 @@ pub enum WorkflowError {
         path: PathBuf,
         /// Why.
         source: crate::terrain::fit::FitError,
+    },
+    /// A survey's tiled fit failed.
+    #[error("{}: {source}", path.display())]
+    Tiles {
+        /// The survey.
+        path: PathBuf,
+        /// Why.
+        source: crate::tiles::TilesError,
+    },
+    /// A survey's stitched tiles do not make one surface (a tile missing inside).
+    #[error(
+        "{}: the stitched tiles leave a gap (an empty or sparse tile inside the survey), \
+         so they do not make one surface; fit it in one piece or with larger tiles",
+        path.display()
+    )]
+    TileGap {
+        /// The survey.
+        path: PathBuf,
     },
     /// A survey's outline could not be made.
     #[error("{}: {source}", path.display())]

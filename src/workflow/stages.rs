@@ -105,6 +105,9 @@ fn fit_stage(
     k: usize,
     survey: &Path,
 ) -> Result<(), WorkflowError> {
+    if let Some(tiled) = &opts.tiles {
+        return tiled_fit_stage(opts, tiled, runner, k, survey);
+    }
     let fit_opts = FitOptions {
         tolerance: opts.tolerance,
         ..FitOptions::default()
@@ -147,6 +150,145 @@ fn fit_stage(
                 "within_tolerance": last.within_tolerance,
                 "beyond_2x_tolerance": beyond,
                 "stopped_by": fitted.report.stopped_by,
+            }))
+        },
+    )?;
+    Ok(())
+}
+
+/// The fit stage of a tiled run: the survey planned into `tiles-K/` (kept between runs,
+/// so a rerun fits only the tiles whose points changed), the tiles fitted in a local
+/// loop or as a Slurm array job, stitched C1, and joined into one surface
+/// (`LrSurface::union`), which is `fit-K.lr` for the stages after it as a one-piece fit
+/// is. The error points are every point at least the threshold from that surface
+/// (spikes included: the tiles' spike flags are their own).
+fn tiled_fit_stage(
+    opts: &WorkflowOptions,
+    tiled: &super::TiledFit,
+    runner: &mut Runner,
+    k: usize,
+    survey: &Path,
+) -> Result<(), WorkflowError> {
+    use crate::tiles::stitch::{Continuity, stitch};
+    let params = json!({
+        "tolerance": opts.tolerance,
+        "tile_size": tiled.tile_size,
+        "slurm": tiled.slurm,
+    });
+    let [lr, report, errors] = [
+        format!("fit-{k}.lr"),
+        format!("fit-{k}.json"),
+        format!("errors-{k}.xyz"),
+    ];
+    let outputs = [lr.clone(), report.clone(), errors.clone()];
+    let dir = runner.path(&format!("tiles-{k}"));
+    let tiles_err = |source| WorkflowError::Tiles {
+        path: survey.to_path_buf(),
+        source,
+    };
+    runner.stage(
+        &format!("fit-{k}"),
+        &[survey.to_path_buf()],
+        params,
+        &outputs,
+        |out| {
+            let options = crate::tiles::PlanOptions {
+                tile_size: tiled.tile_size,
+                overlap: None,
+                classes: None,
+                fit: crate::tiles::FitSettings {
+                    tolerance: opts.tolerance,
+                    ..crate::tiles::FitSettings::default()
+                },
+            };
+            let plan =
+                crate::tiles::plan(&[survey.to_path_buf()], &options, &dir).map_err(tiles_err)?;
+            let stitched = if tiled.slurm {
+                let slurm = crate::tiles::slurm::SlurmOptions {
+                    cpus: 1,
+                    continuity: "c1".into(),
+                    ..Default::default()
+                };
+                let files =
+                    crate::tiles::slurm::write_jobs(&dir, &plan, &slurm).map_err(tiles_err)?;
+                let jobs = crate::tiles::slurm::submit(&files).map_err(tiles_err)?;
+                crate::tiles::slurm::wait(&jobs, std::time::Duration::from_secs(24 * 3600))
+                    .map_err(tiles_err)?;
+                let unfinished: Vec<_> = crate::tiles::fit::status(&dir, &plan)
+                    .into_iter()
+                    .filter(|(_, _, s)| *s != crate::tiles::fit::TileState::Done)
+                    .map(|(_, t, s)| (t, s.word().to_string()))
+                    .collect();
+                if !unfinished.is_empty() {
+                    return Err(tiles_err(crate::tiles::TilesError::Unfinished(unfinished)));
+                }
+                let text = std::fs::read_to_string(dir.join("stitched/report.json")).map_err(
+                    |source| WorkflowError::Io {
+                        path: dir.join("stitched/report.json"),
+                        source,
+                    },
+                )?;
+                serde_json::from_str::<serde_json::Value>(&text).unwrap_or_default()
+            } else {
+                crate::tiles::fit::fit_all(&dir, &plan, |_, _, _| {}).map_err(tiles_err)?;
+                let r = stitch(&dir, &plan, Continuity::C1).map_err(tiles_err)?;
+                serde_json::to_value(&r).expect("plain data")
+            };
+            let mut parts = Vec::with_capacity(plan.tiles.len());
+            for t in &plan.tiles {
+                let path = dir.join("stitched").join(format!("{}.lr", t.id.name()));
+                parts.push(lr_of(&path)?.0);
+            }
+            let surface = crate::lr::LrSurface::union(&parts).ok_or(WorkflowError::TileGap {
+                path: survey.to_path_buf(),
+            })?;
+            let georef = crate::terrain::Georef {
+                origin: plan.grid.origin,
+                crs: plan.crs.clone(),
+            };
+            // The error points, against the joined surface.
+            let cloud = read_points(survey, None)?.reframed(plan.grid.origin);
+            let eval = crate::lr::Evaluator::new(&surface).map_err(|e| WorkflowError::Tiles {
+                path: survey.to_path_buf(),
+                source: crate::tiles::TilesError::Stitch {
+                    between: "the joined tiles".into(),
+                    why: e.to_string(),
+                },
+            })?;
+            let threshold = ERROR_POINTS_TOLERANCES * opts.tolerance;
+            let mut errors_text = String::from(
+                "# x y z error: the points in the CRS's coordinates, error = surface - z\n",
+            );
+            let (mut h, mut beyond, mut within, mut n) = ([0.0], 0usize, 0usize, 0usize);
+            for (p, a) in cloud.relative().iter().zip(cloud.absolute_points()) {
+                if eval.evaluate_into(p[0], p[1], 0, &mut h) {
+                    let e = h[0] - p[2];
+                    n += 1;
+                    within += usize::from(e.abs() <= opts.tolerance);
+                    if e.abs() >= threshold {
+                        beyond += 1;
+                        errors_text.push_str(&format!("{} {} {} {e}\n", a[0], a[1], a[2]));
+                    }
+                }
+            }
+            out.write(&lr, write_lr(&surface, &georef).as_bytes())?;
+            let report_text = serde_json::to_string_pretty(&json!({
+                "tiles": plan.tiles.len(),
+                "sparse": plan.sparse.len(),
+                "tile_size": tiled.tile_size,
+                "stitch": stitched,
+            }))
+            .expect("plain data")
+                + "\n";
+            out.write(&report, report_text.as_bytes())?;
+            out.write(&errors, errors_text.as_bytes())?;
+            Ok(json!({
+                "points": cloud.len(),
+                "tiles": plan.tiles.len(),
+                "functions": surface.num_basis(),
+                "elements": surface.num_elements(),
+                "within_tolerance": within as f64 / n.max(1) as f64,
+                "beyond_2x_tolerance": beyond,
             }))
         },
     )?;
