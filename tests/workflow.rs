@@ -532,7 +532,7 @@ fn a_tiled_run_gives_the_one_piece_run_s_dems_within_half_the_tolerance() {
         slurm: false,
     });
     let first = run(&opts, &mut quiet()).unwrap();
-    assert!(first.ran().contains(&"fit-1".to_string()));
+    assert!(first.ran().contains(&"fit-1"));
     let plan = dunetess::tiles::Plan::read(&tiled.join("tiles-1")).unwrap();
     assert_eq!(plan.tiles.len(), 6);
     for k in 1..=2 {
