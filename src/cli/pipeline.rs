@@ -11,6 +11,7 @@ pub const EXAMPLES: &str = "Examples:
   dunetess pipeline out/survey/epoch-1.laz out/survey/epoch-2.laz --resolution 2 -o out/run
   dunetess pipeline out/series/epoch-1.laz out/series/epoch-2.laz out/series/epoch-3.laz --resolution 2 --against-first --dates 2014-03-01,2015-03-01,2016-03-01 -o out/series-run
   dunetess pipeline out/dated/epoch-1.laz out/dated/epoch-2.laz out/dated/epoch-3.laz out/dated/epoch-4.laz --resolution 2 -o out/dated-run
+  dunetess pipeline out/survey/epoch-1.laz out/survey/epoch-2.laz --resolution 2 --tile-size 200 -o out/tiled-run
 
 (out/survey, out/series and out/dated as `dunetess synth --help` makes them; out/dated's
 surveys carry their dates in their LAS headers.)";
