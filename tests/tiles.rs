@@ -465,6 +465,19 @@ fn dunetess(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// `dunetess tiles slurm DIR --submit --wait`, waiting at most ten minutes.
+fn submit_and_wait(dir: &str) -> std::process::Output {
+    dunetess(&[
+        "tiles",
+        "slurm",
+        dir,
+        "--submit",
+        "--wait",
+        "--wait-limit",
+        "600",
+    ])
+}
+
 #[test]
 fn slurm_runs_the_tiles_to_the_local_loop_bytes_and_recovers_from_a_failed_task() {
     if !slurm_or_skip("slurm_runs_the_tiles_to_the_local_loop_bytes") {
@@ -491,15 +504,7 @@ fn slurm_runs_the_tiles_to_the_local_loop_bytes_and_recovers_from_a_failed_task(
     let victim = s.join(&p.tiles[5].file);
     let good = std::fs::read(&victim).unwrap();
     std::fs::write(&victim, &good[..good.len() / 2]).unwrap();
-    let o = dunetess(&[
-        "tiles",
-        "slurm",
-        s_str,
-        "--submit",
-        "--wait",
-        "--wait-limit",
-        "600",
-    ]);
+    let o = submit_and_wait(s_str);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
         !o.status.success(),
@@ -531,15 +536,7 @@ fn slurm_runs_the_tiles_to_the_local_loop_bytes_and_recovers_from_a_failed_task(
     // A clean run through Slurm from the start, stitch included.
     std::fs::remove_dir_all(s.join("fit")).unwrap();
     std::fs::remove_dir_all(s.join("stitched")).unwrap();
-    let o = dunetess(&[
-        "tiles",
-        "slurm",
-        s_str,
-        "--submit",
-        "--wait",
-        "--wait-limit",
-        "600",
-    ]);
+    let o = submit_and_wait(s_str);
     assert!(
         o.status.success(),
         "{}\n{}",
