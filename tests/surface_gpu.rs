@@ -98,7 +98,7 @@ fn creased_surface() -> LrSurface {
 
 /// The surfaces, written once per test run as `.lr` files into a directory of this
 /// test's (once: the tests run in parallel and read them).
-/// A name ending in `/` is a tile set: the biquadratic surface cut into 3 x 2 tiles off
+/// A name ending in `/` is a tile set: the biquadratic surface cut into 3 x 3 tiles off
 /// its knots (as a tile's fit is cut back to its square), drawn as one surface.
 fn surface_files() -> (PathBuf, [String; 4]) {
     static WRITTEN: OnceLock<(PathBuf, [String; 4])> = OnceLock::new();
@@ -114,8 +114,8 @@ fn surface_files() -> (PathBuf, [String; 4]) {
             let tiles = dir.join(&names[3]);
             std::fs::create_dir_all(&tiles).unwrap();
             let whole = refined_surface(3);
-            let (us, vs) = ([0.0, 13.7, 27.1, 40.0], [0.0, 16.3, 30.0]);
-            for j in 0..2 {
+            let (us, vs) = ([0.0, 13.7, 27.1, 40.0], [0.0, 11.3, 19.9, 30.0]);
+            for j in 0..3 {
                 for i in 0..3 {
                     let t = whole
                         .restricted([us[i], us[i + 1], vs[j], vs[j + 1]])
