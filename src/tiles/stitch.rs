@@ -137,12 +137,13 @@ pub struct StitchReport {
     pub tiles: Vec<TileReport>,
 }
 
-/// Each tile's evaluator.
-type Evaluators = BTreeMap<TileId, Evaluator>;
-
 /// Stitches the fitted tiles of the plan in `dir` into `DIR/stitched/`, with the report.
-/// Every tile must be fitted ([`super::fit::done`]).
+/// Every tile must be fitted ([`super::fit::done`]). A few tiles are in memory at a
+/// time (one per thread), whatever the number of tiles: each pass reads the tiles it
+/// needs again, and only small things (strip positions, lines along the borders, the
+/// functions along the tiles' edges, the border traces) are kept between passes.
 pub fn stitch(dir: &Path, plan: &Plan, continuity: Continuity) -> Result<StitchReport, TilesError> {
+    use rayon::prelude::*;
     let mut unfinished = Vec::new();
     for t in &plan.tiles {
         if let Err(why) = super::fit::done(dir, plan, t) {
@@ -152,118 +153,113 @@ pub fn stitch(dir: &Path, plan: &Plan, continuity: Continuity) -> Result<StitchR
     if !unfinished.is_empty() {
         return Err(TilesError::Unfinished(unfinished));
     }
-    let mut fitted = BTreeMap::new();
-    for t in &plan.tiles {
-        let path = super::fit::files(dir, t.id).lr;
+    let load = |id: TileId| -> Result<LrSurface, TilesError> {
+        let path = super::fit::files(dir, id).lr;
         let text = std::fs::read_to_string(&path).map_err(io_err(&path))?;
         let (s, _) = read_lr(&text).map_err(|source| TilesError::Surface { path, source })?;
-        fitted.insert(t.id, s);
-    }
-    let mut stitched = fitted.clone();
-    let corners = stitch_surfaces(&plan.grid, &mut stitched, continuity)?;
-
-    // One evaluator per tile and state, built side by side (each is the tile's own
-    // Bezier extraction, so the order they are built in changes nothing).
-    let evaluators = |set: &BTreeMap<TileId, LrSurface>| -> Result<Evaluators, TilesError> {
-        use rayon::prelude::*;
-        set.par_iter()
-            .map(|(id, s)| {
-                Evaluator::new(s)
-                    .map(|e| (*id, e))
-                    .map_err(|e| stitch_err(id.name(), e.to_string()))
-            })
-            .collect()
+        Ok(s)
     };
-    let (before, after) = (evaluators(&fitted)?, evaluators(&stitched)?);
-    let mut borders = Vec::new();
-    for b in find_borders(&stitched) {
-        let at = plan.grid.edge(b.dir, b.k);
-        let (o0, o1) = along(&stitched[&b.low].domain(), 1 - b.dir);
-        borders.push(BorderReport {
-            between: [b.low.name(), b.high.name()],
-            constant: if b.dir == 0 { "x" } else { "y" },
-            at: plan.grid.origin[b.dir] + at,
-            samples: BORDER_SAMPLES,
-            before: jump(&before[&b.low], &before[&b.high], b.dir, at, (o0, o1)),
-            after: jump(&after[&b.low], &after[&b.high], b.dir, at, (o0, o1)),
-        });
-    }
-    let mut tiles = Vec::new();
-    let mut range = [f64::INFINITY, f64::NEG_INFINITY];
-    for t in &plan.tiles {
-        let cloud = read_points(&dir.join(&t.file), None)?.reframed(plan.grid.origin);
-        let sq = plan.grid.local_square(t.id);
-        let inside: Vec<[f64; 3]> = cloud
-            .relative()
-            .iter()
-            .copied()
-            .filter(|p| sq[0] <= p[0] && p[0] <= sq[1] && sq[2] <= p[1] && p[1] <= sq[3])
-            .collect();
-        for p in &inside {
-            range = [range[0].min(p[2]), range[1].max(p[2])];
-        }
-        let share = |eval: &Evaluator| -> f64 {
-            use rayon::prelude::*;
-            let within = inside
-                .par_iter()
-                .filter(|p| {
-                    let mut h = [0.0];
-                    eval.evaluate_into(p[0], p[1], 0, &mut h)
-                        && (h[0] - p[2]).abs() <= plan.fit.tolerance
-                })
-                .count();
-            within as f64 / inside.len().max(1) as f64
-        };
-        tiles.push(TileReport {
-            tile: t.id.name(),
-            points: inside.len(),
-            within_before: share(&before[&t.id]),
-            within_after: share(&after[&t.id]),
-            functions: [fitted[&t.id].num_basis(), stitched[&t.id].num_basis()],
-        });
-    }
-    let report = StitchReport {
-        plan: plan.id(),
-        continuity,
-        tolerance: plan.fit.tolerance,
-        height_range: [
-            range[0] + plan.grid.origin[2],
-            range[1] + plan.grid.origin[2],
-        ],
-        corners,
-        borders,
-        tiles,
-    };
-    write_stitched(dir, plan, &stitched, &report)?;
-    Ok(report)
-}
-
-/// Writes the stitched tiles and the report into a fresh folder, then puts it in place
-/// of `stitched/`: a reader sees the old set or the new one, never a mixture.
-fn write_stitched(
-    dir: &Path,
-    plan: &Plan,
-    tiles: &BTreeMap<TileId, LrSurface>,
-    report: &StitchReport,
-) -> Result<(), TilesError> {
+    let ids: BTreeSet<TileId> = plan.tiles.iter().map(|t| t.id).collect();
+    let stitcher = Stitcher::new(&plan.grid, &ids, continuity, &load)?;
     let out = dir.join("stitched");
     let tmp = dir.join(format!(".stitched.{}.tmp", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
-    let written = (|| {
-        std::fs::create_dir_all(&tmp).map_err(io_err(&tmp))?;
-        let georef = Georef {
-            origin: plan.grid.origin,
-            crs: plan.crs.clone(),
-        };
-        for (id, s) in tiles {
-            let path = tmp.join(format!("{}.lr", id.name()));
-            std::fs::write(&path, write_lr(s, &georef)).map_err(io_err(&path))?;
+    std::fs::create_dir_all(&tmp).map_err(io_err(&tmp))?;
+    let georef = Georef {
+        origin: plan.grid.origin,
+        crs: plan.crs.clone(),
+    };
+    let written = (|| -> Result<StitchReport, TilesError> {
+        let per_tile: Vec<(TileReport, Traces, [f64; 2])> = plan
+            .tiles
+            .par_iter()
+            .map(|t| {
+                let fitted = load(t.id)?;
+                let stitched = stitcher.stitched(t.id, fitted.clone())?;
+                let path = tmp.join(format!("{}.lr", t.id.name()));
+                std::fs::write(&path, write_lr(&stitched, &georef)).map_err(io_err(&path))?;
+                let (before, after) = (evaluator(t.id, &fitted)?, evaluator(t.id, &stitched)?);
+                let traces = Traces {
+                    before: traces(&before, &fitted.domain()),
+                    after: traces(&after, &stitched.domain()),
+                };
+                let cloud = read_points(&dir.join(&t.file), None)?.reframed(plan.grid.origin);
+                let sq = plan.grid.local_square(t.id);
+                let inside: Vec<[f64; 3]> = cloud
+                    .relative()
+                    .iter()
+                    .copied()
+                    .filter(|p| sq[0] <= p[0] && p[0] <= sq[1] && sq[2] <= p[1] && p[1] <= sq[3])
+                    .collect();
+                let range = inside
+                    .iter()
+                    .fold([f64::INFINITY, f64::NEG_INFINITY], |r, p| {
+                        [r[0].min(p[2]), r[1].max(p[2])]
+                    });
+                let share = |eval: &Evaluator| -> f64 {
+                    let mut h = [0.0];
+                    let within = inside
+                        .iter()
+                        .filter(|p| {
+                            eval.evaluate_into(p[0], p[1], 0, &mut h)
+                                && (h[0] - p[2]).abs() <= plan.fit.tolerance
+                        })
+                        .count();
+                    within as f64 / inside.len().max(1) as f64
+                };
+                let report = TileReport {
+                    tile: t.id.name(),
+                    points: inside.len(),
+                    within_before: share(&before),
+                    within_after: share(&after),
+                    functions: [fitted.num_basis(), stitched.num_basis()],
+                };
+                Ok((report, traces, range))
+            })
+            .collect::<Result<_, TilesError>>()?;
+        let index: BTreeMap<TileId, usize> = plan
+            .tiles
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (t.id, k))
+            .collect();
+        let mut borders = Vec::new();
+        for b in &stitcher.borders {
+            let (lo, hi) = (&per_tile[index[&b.low]].1, &per_tile[index[&b.high]].1);
+            // The low tile's upper side against the high tile's lower side.
+            let (sl, sh) = (2 * b.dir + 1, 2 * b.dir);
+            borders.push(BorderReport {
+                between: [b.low.name(), b.high.name()],
+                constant: if b.dir == 0 { "x" } else { "y" },
+                at: plan.grid.origin[b.dir] + plan.grid.edge(b.dir, b.k),
+                samples: BORDER_SAMPLES,
+                before: jump(&lo.before[sl], &hi.before[sh]),
+                after: jump(&lo.after[sl], &hi.after[sh]),
+            });
         }
-        write_json(&tmp.join("report.json"), report)?;
+        let range = per_tile
+            .iter()
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |r, t| {
+                [r[0].min(t.2[0]), r[1].max(t.2[1])]
+            });
+        let report = StitchReport {
+            plan: plan.id(),
+            continuity,
+            tolerance: plan.fit.tolerance,
+            height_range: [
+                range[0] + plan.grid.origin[2],
+                range[1] + plan.grid.origin[2],
+            ],
+            corners: stitcher.corners,
+            borders,
+            tiles: per_tile.into_iter().map(|t| t.0).collect(),
+        };
+        write_json(&tmp.join("report.json"), &report)?;
         if out.exists() {
             std::fs::remove_dir_all(&out).map_err(io_err(&out))?;
         }
-        std::fs::rename(&tmp, &out).map_err(io_err(&out))
+        std::fs::rename(&tmp, &out).map_err(io_err(&out))?;
+        Ok(report)
     })();
     if written.is_err() {
         let _ = std::fs::remove_dir_all(&tmp);
@@ -271,15 +267,45 @@ fn write_stitched(
     written
 }
 
+fn evaluator(id: TileId, s: &LrSurface) -> Result<Evaluator, TilesError> {
+    Evaluator::new(s).map_err(|e| stitch_err(id.name(), e.to_string()))
+}
+
+/// Value and gradient at [`BORDER_SAMPLES`] points along each side of a tile, for the
+/// report's jumps: sides in the order x min, x max, y min, y max.
+struct Traces {
+    before: [Vec<[f64; 3]>; 4],
+    after: [Vec<[f64; 3]>; 4],
+}
+
+fn traces(eval: &Evaluator, dom: &[f64; 4]) -> [Vec<[f64; 3]>; 4] {
+    std::array::from_fn(|side| {
+        let d = side / 2;
+        let at = dom[side];
+        let (o0, o1) = along(dom, 1 - d);
+        (0..BORDER_SAMPLES)
+            .map(|n| {
+                let t = o0 + (n as f64 + 0.5) / BORDER_SAMPLES as f64 * (o1 - o0);
+                let (u, v) = if d == 0 { (at, t) } else { (t, at) };
+                let mut out = [f64::NAN; 3];
+                if !eval.evaluate_into(u, v, 1, &mut out) {
+                    out = [f64::NAN; 3];
+                }
+                out
+            })
+            .collect()
+    })
+}
+
 fn stitch_err(between: String, why: String) -> TilesError {
     TilesError::Stitch { between, why }
 }
 
 /// The shared borders of a set of tiles, west-east borders first.
-fn find_borders(tiles: &BTreeMap<TileId, LrSurface>) -> Vec<Border> {
+fn find_borders(tiles: &BTreeSet<TileId>) -> Vec<Border> {
     let mut out = Vec::new();
     for dir in 0..2 {
-        for &low in tiles.keys() {
+        for &low in tiles {
             let high = if dir == 0 {
                 TileId {
                     i: low.i + 1,
@@ -291,7 +317,7 @@ fn find_borders(tiles: &BTreeMap<TileId, LrSurface>) -> Vec<Border> {
                     ..low
                 }
             };
-            if tiles.contains_key(&high) {
+            if tiles.contains(&high) {
                 let k = if dir == 0 { high.i } else { high.j };
                 out.push(Border { dir, k, low, high });
             }
@@ -343,124 +369,310 @@ fn insert(s: &mut LrSurface, l: MeshLine, tile: TileId) -> Result<(), TilesError
 }
 
 /// Stitches `tiles` in place (see the module docs); returns the number of corners
-/// joined.
+/// joined. The same passes as [`stitch`], on surfaces in memory.
 pub fn stitch_surfaces(
     grid: &Grid,
     tiles: &mut BTreeMap<TileId, LrSurface>,
     continuity: Continuity,
 ) -> Result<usize, TilesError> {
-    if let Some((id, s)) = tiles.iter().find(|(_, s)| s.dim() != 1) {
-        return Err(stitch_err(
-            id.name(),
-            format!("dimension {}: tiles are height fields", s.dim()),
-        ));
+    let ids: BTreeSet<TileId> = tiles.keys().copied().collect();
+    let load = |id: TileId| Ok(tiles[&id].clone());
+    let stitcher = Stitcher::new(grid, &ids, continuity, &load)?;
+    let mut out = BTreeMap::new();
+    for &id in &ids {
+        out.insert(id, stitcher.stitched(id, load(id)?)?);
     }
-    let borders = find_borders(tiles);
-    let lines: BTreeSet<(usize, i64)> = borders.iter().map(|b| (b.dir, b.k)).collect();
-    let side_tiles = |tiles: &BTreeMap<TileId, LrSurface>, d: usize, k: i64, side: Side| {
-        let want = if side == Side::Low { k - 1 } else { k };
-        tiles
-            .keys()
-            .copied()
-            .filter(|t| (if d == 0 { t.i } else { t.j }) == want)
-            .collect::<Vec<_>>()
-    };
-    // 1. Strips: one column (C0) or two (C1) on each side of every grid line.
-    let columns = match continuity {
-        Continuity::C0 => 1,
-        Continuity::C1 => 2,
-    };
-    let mut strips: BTreeMap<(usize, i64, Side), Vec<f64>> = BTreeMap::new();
-    for _ in 0..columns {
-        let mut inserts = Vec::new();
-        for &(d, k) in &lines {
-            let at = grid.edge(d, k);
+    *tiles = out;
+    Ok(stitcher.corners)
+}
+
+/// What the stitch of a tile set decided, kept between its passes: small next to the
+/// tiles (strip positions, lines along borders, the coefficients of the functions at
+/// the tiles' edges).
+struct Stitcher<'a> {
+    grid: &'a Grid,
+    ids: &'a BTreeSet<TileId>,
+    columns: usize,
+    borders: Vec<Border>,
+    lines: BTreeSet<(usize, i64)>,
+    strips: BTreeMap<StripKey, Vec<f64>>,
+    /// Per border, the lines along it that both sides get.
+    wanted: Vec<BTreeMap<u64, (f64, u32)>>,
+    /// Per tile, its edge functions with their stitched coefficients.
+    rims: BTreeMap<TileId, Rim>,
+    corners: usize,
+}
+
+type Load<'l> = dyn Fn(TileId) -> Result<LrSurface, TilesError> + Sync + 'l;
+
+/// A strip's key: the direction and index of a grid line, and the side.
+type StripKey = (usize, i64, Side);
+
+/// A tile's lines along one of its borders (the border's index): values and
+/// multiplicities.
+type Crossing = (usize, Vec<(f64, u32)>);
+
+impl<'a> Stitcher<'a> {
+    /// Runs the passes that decide the stitch: strips, spaces, coefficients, corners.
+    fn new(
+        grid: &'a Grid,
+        ids: &'a BTreeSet<TileId>,
+        continuity: Continuity,
+        load: &Load<'_>,
+    ) -> Result<Stitcher<'a>, TilesError> {
+        use rayon::prelude::*;
+        let list: Vec<TileId> = ids.iter().copied().collect();
+        let borders = find_borders(ids);
+        let lines: BTreeSet<(usize, i64)> = borders.iter().map(|b| (b.dir, b.k)).collect();
+        let columns = match continuity {
+            Continuity::C0 => 1,
+            Continuity::C1 => 2,
+        };
+        let mut st = Stitcher {
+            grid,
+            ids,
+            columns,
+            borders,
+            lines,
+            strips: BTreeMap::new(),
+            wanted: Vec::new(),
+            rims: BTreeMap::new(),
+            corners: 0,
+        };
+        // 1. Strips, one column at a time: each tile with the columns so far offers its
+        // nearest element edge to each grid line it lies on.
+        for col in 0..columns {
+            let offers: Vec<Vec<(StripKey, f64)>> = list
+                .par_iter()
+                .map(|&t| {
+                    let mut s = load(t)?;
+                    if s.dim() != 1 {
+                        return Err(stitch_err(
+                            t.name(),
+                            format!("dimension {}: tiles are height fields", s.dim()),
+                        ));
+                    }
+                    st.insert_strips(t, &mut s, col)?;
+                    Ok(st.offers(t, &s))
+                })
+                .collect::<Result<_, TilesError>>()?;
+            let mut best: BTreeMap<StripKey, f64> = BTreeMap::new();
+            for (key, pos) in offers.into_iter().flatten() {
+                let b = best.entry(key).or_insert(pos);
+                *b = if key.2 == Side::Low {
+                    b.max(pos)
+                } else {
+                    b.min(pos)
+                };
+            }
+            for (key, pos) in best {
+                st.strips.entry(key).or_default().push(pos);
+            }
+        }
+        // 2. Spaces: the lines along each border crossing either side's first column.
+        let crossing: Vec<Vec<Crossing>> = list
+            .par_iter()
+            .map(|&t| {
+                let mut s = load(t)?;
+                st.insert_strips(t, &mut s, columns)?;
+                Ok(st.crossing(t, &s))
+            })
+            .collect::<Result<_, TilesError>>()?;
+        st.wanted = vec![BTreeMap::new(); st.borders.len()];
+        for (b, found) in crossing.into_iter().flatten() {
+            for (v, m) in found {
+                let w = st.wanted[b].entry(v.to_bits()).or_insert((v, 0));
+                w.1 = w.1.max(m);
+            }
+        }
+        // 3 and 4. Coefficients and corners, on each tile's edge functions.
+        let rims: Vec<(TileId, Rim)> = list
+            .par_iter()
+            .map(|&t| {
+                let s = st.spaced(t, load(t)?)?;
+                Ok((t, Rim::of(&s)))
+            })
+            .collect::<Result<_, TilesError>>()?;
+        st.rims = rims.into_iter().collect();
+        for b in st.borders.clone() {
+            average_border(&mut st.rims, grid, &b, continuity)?;
+        }
+        st.corners = average_corners(&mut st.rims, &st.borders, grid, continuity)?;
+        Ok(st)
+    }
+
+    /// Whether `t` lies on `side` of grid line `k` of direction `d`.
+    fn member(t: TileId, d: usize, k: i64, side: Side) -> bool {
+        (if d == 0 { t.i } else { t.j }) == if side == Side::Low { k - 1 } else { k }
+    }
+
+    /// Inserts the strip lines of the first `upto` columns into tile `t`'s surface.
+    fn insert_strips(&self, t: TileId, s: &mut LrSurface, upto: usize) -> Result<(), TilesError> {
+        for col in 0..upto {
+            for &(d, k) in &self.lines {
+                for side in [Side::Low, Side::High] {
+                    if !Self::member(t, d, k, side) {
+                        continue;
+                    }
+                    let Some(&pos) = self.strips.get(&(d, k, side)).and_then(|v| v.get(col)) else {
+                        continue;
+                    };
+                    let dom = s.domain();
+                    let (lo, hi) = along(&dom, d);
+                    if lo < pos && pos < hi {
+                        let (o0, o1) = along(&dom, 1 - d);
+                        insert(s, line(d, pos, o0, o1, 1), t)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Tile `t`'s offers for the next strip column: its nearest element edge beyond the
+    /// columns so far, on each side of each grid line it lies on.
+    fn offers(&self, t: TileId, s: &LrSurface) -> Vec<(StripKey, f64)> {
+        let mut out = Vec::new();
+        for &(d, k) in &self.lines {
             for side in [Side::Low, Side::High] {
+                if !Self::member(t, d, k, side) {
+                    continue;
+                }
                 let key = (d, k, side);
-                let from = strips
+                let at = self.grid.edge(d, k);
+                let from = self
+                    .strips
                     .get(&key)
                     .and_then(|v| v.last())
                     .copied()
                     .unwrap_or(at);
-                let members = side_tiles(tiles, d, k, side);
-                let nearest = members
-                    .iter()
-                    .filter_map(|t| next_line(&tiles[t], d, from, side))
-                    .reduce(|a, b| {
-                        if side == Side::Low {
-                            a.max(b)
-                        } else {
-                            a.min(b)
-                        }
-                    });
-                if let Some(pos) = nearest {
-                    strips.entry(key).or_default().push(pos);
-                    inserts.extend(members.into_iter().map(|t| (t, d, pos)));
+                if let Some(pos) = next_line(s, d, from, side) {
+                    out.push((key, pos));
                 }
             }
         }
-        for (t, d, pos) in inserts {
-            let s = tiles.get_mut(&t).expect("a member");
-            let dom = s.domain();
-            let (lo, hi) = along(&dom, d);
-            if lo < pos && pos < hi {
-                let (o0, o1) = along(&dom, 1 - d);
-                insert(s, line(d, pos, o0, o1, 1), t)?;
-            }
-        }
+        out
     }
-    let strip = |d: usize, k: i64, side: Side, col: usize, s: &LrSurface| -> f64 {
-        strips
+
+    /// The strip's column `col` on `side` of grid line `k`, or the tile's domain edge.
+    fn strip(&self, d: usize, k: i64, side: Side, col: usize, s: &LrSurface) -> f64 {
+        self.strips
             .get(&(d, k, side))
             .and_then(|v| v.get(col.min(v.len().saturating_sub(1))).copied())
             .unwrap_or_else(|| {
                 let (lo, hi) = along(&s.domain(), d);
                 if side == Side::Low { lo } else { hi }
             })
-    };
-    // 2. Spaces: the lines along each border crossing either side's first column, in
-    // both sides across their whole strip.
-    for b in &borders {
-        let at = grid.edge(b.dir, b.k);
-        let e = 1 - b.dir;
-        let mut wanted: BTreeMap<u64, (f64, u32)> = BTreeMap::new();
-        for (t, side) in [(b.low, Side::Low), (b.high, Side::High)] {
-            let s = &tiles[&t];
-            let inner = strip(b.dir, b.k, side, 0, s);
+    }
+
+    /// For each border of `t`: the lines along it crossing `t`'s first strip column.
+    fn crossing(&self, t: TileId, s: &LrSurface) -> Vec<Crossing> {
+        let mut out = Vec::new();
+        for (n, b) in self.borders.iter().enumerate() {
+            let side = if b.low == t {
+                Side::Low
+            } else if b.high == t {
+                Side::High
+            } else {
+                continue;
+            };
+            let at = self.grid.edge(b.dir, b.k);
+            let inner = self.strip(b.dir, b.k, side, 0, s);
             let (lo, hi) = if side == Side::Low {
                 (inner, at)
             } else {
                 (at, inner)
             };
-            for l in s.lines() {
-                if l.const_dir == dir_of(e) && l.start <= lo && l.stop >= hi {
-                    let w = wanted.entry(l.value.to_bits()).or_insert((l.value, 0));
-                    w.1 = w.1.max(l.multiplicity);
-                }
-            }
+            let e = 1 - b.dir;
+            let found = s
+                .lines()
+                .into_iter()
+                .filter(|l| l.const_dir == dir_of(e) && l.start <= lo && l.stop >= hi)
+                .map(|l| (l.value, l.multiplicity))
+                .collect();
+            out.push((n, found));
         }
-        for (t, side) in [(b.low, Side::Low), (b.high, Side::High)] {
-            let outer = strip(b.dir, b.k, side, columns - 1, &tiles[&t]);
+        out
+    }
+
+    /// Tile `t`'s fitted surface with the strips and the lines of every border it has.
+    fn spaced(&self, t: TileId, mut s: LrSurface) -> Result<LrSurface, TilesError> {
+        self.insert_strips(t, &mut s, self.columns)?;
+        for (n, b) in self.borders.iter().enumerate() {
+            let side = if b.low == t {
+                Side::Low
+            } else if b.high == t {
+                Side::High
+            } else {
+                continue;
+            };
+            let at = self.grid.edge(b.dir, b.k);
+            let e = 1 - b.dir;
+            let outer = self.strip(b.dir, b.k, side, self.columns - 1, &s);
             let (lo, hi) = if side == Side::Low {
                 (outer, at)
             } else {
                 (at, outer)
             };
-            let s = tiles.get_mut(&t).expect("a border tile");
             let (e0, e1) = along(&s.domain(), e);
-            for &(v, m) in wanted.values() {
+            for &(v, m) in self.wanted[n].values() {
                 if e0 < v && v < e1 {
-                    insert(s, line(e, v, lo, hi, m), t)?;
+                    insert(&mut s, line(e, v, lo, hi, m), t)?;
                 }
             }
         }
+        Ok(s)
     }
-    // 3. Coefficients, border by border.
-    for b in &borders {
-        average_border(tiles, grid, b, continuity)?;
+
+    /// Tile `t` stitched, from its fitted surface `fitted`.
+    fn stitched(&self, t: TileId, fitted: LrSurface) -> Result<LrSurface, TilesError> {
+        debug_assert!(self.ids.contains(&t));
+        let mut s = self.spaced(t, fitted)?;
+        for (&id, f) in &self.rims[&t].funcs {
+            s.set_coefficient(id, &f.coef)
+                .map_err(|e| stitch_err(t.name(), e.to_string()))?;
+        }
+        Ok(s)
     }
-    // 4. Corners.
-    average_corners(tiles, grid, continuity)
+}
+
+/// A tile's functions along its edges (those with at least `order - 1` knots on one of
+/// its domain's edges: the rows a stitch reads and moves), by id.
+#[derive(Clone, Debug)]
+struct Rim {
+    order: [usize; 2],
+    funcs: BTreeMap<u32, BasisFunction>,
+}
+
+impl Rim {
+    fn of(s: &LrSurface) -> Rim {
+        let dom = s.domain();
+        let mut funcs = BTreeMap::new();
+        for (id, f) in s.basis() {
+            let near = |k: &[f64], lo: f64, hi: f64| {
+                let p = k.len() - 1;
+                let at = |x: f64| k.iter().filter(|&&v| v == x).count() + 1 >= p;
+                at(lo) || at(hi)
+            };
+            if near(&f.knots_u, dom[0], dom[1]) || near(&f.knots_v, dom[2], dom[3]) {
+                funcs.insert(id, f.clone());
+            }
+        }
+        Rim {
+            order: s.order(),
+            funcs,
+        }
+    }
+
+    fn basis(&self) -> impl Iterator<Item = (u32, &BasisFunction)> {
+        self.funcs.iter().map(|(&id, f)| (id, f))
+    }
+
+    fn set_e(&mut self, id: u32, e: f64) -> Result<(), String> {
+        let f = self.funcs.get_mut(&id).ok_or("a function vanished")?;
+        f.coef = vec![e / f.weight];
+        Ok(())
+    }
 }
 
 /// Where function `f` sits against the line `at` of direction `d` from `side`: its row
@@ -484,7 +696,7 @@ fn row_of(f: &BasisFunction, d: usize, at: f64, side: Side) -> Option<(usize, f6
 /// The functions of row 0 and 1 against a border, by their knots along it.
 type Rows = BTreeMap<Vec<u64>, [Option<(u32, f64, f64)>; 2]>;
 
-fn rows(s: &LrSurface, d: usize, at: f64, side: Side, count: usize) -> Result<Rows, String> {
+fn rows(s: &Rim, d: usize, at: f64, side: Side, count: usize) -> Result<Rows, String> {
     let mut out: Rows = BTreeMap::new();
     for (id, f) in s.basis() {
         if let Some((row, a)) = row_of(f, d, at, side).filter(|r| r.0 < count) {
@@ -500,13 +712,8 @@ fn rows(s: &LrSurface, d: usize, at: f64, side: Side, count: usize) -> Result<Ro
     Ok(out)
 }
 
-fn set_e(s: &mut LrSurface, id: u32, e: f64) -> Result<(), String> {
-    let w = s.basis_function(id).ok_or("a function vanished")?.weight;
-    s.set_coefficient(id, &[e / w]).map_err(|e| e.to_string())
-}
-
 fn average_border(
-    tiles: &mut BTreeMap<TileId, LrSurface>,
+    tiles: &mut BTreeMap<TileId, Rim>,
     grid: &Grid,
     b: &Border,
     continuity: Continuity,
@@ -529,8 +736,8 @@ fn average_border(
         )));
     }
     let deg = [
-        (tiles[&b.low].order()[b.dir] - 1) as f64,
-        (tiles[&b.high].order()[b.dir] - 1) as f64,
+        (tiles[&b.low].order[b.dir] - 1) as f64,
+        (tiles[&b.high].order[b.dir] - 1) as f64,
     ];
     let mut moves: Vec<(TileId, u32, f64)> = Vec::new();
     for (key, l) in &low {
@@ -561,20 +768,24 @@ fn average_border(
         }
     }
     for (t, id, e) in moves {
-        set_e(tiles.get_mut(&t).expect("a border tile"), id, e).map_err(&fail)?;
+        tiles
+            .get_mut(&t)
+            .expect("a border tile")
+            .set_e(id, e)
+            .map_err(&fail)?;
     }
     Ok(())
 }
 
 fn average_corners(
-    tiles: &mut BTreeMap<TileId, LrSurface>,
+    tiles: &mut BTreeMap<TileId, Rim>,
+    borders: &[Border],
     grid: &Grid,
     continuity: Continuity,
 ) -> Result<usize, TilesError> {
-    let borders = find_borders(tiles);
     // Grid points on a shared border's ends.
     let mut points: BTreeSet<(i64, i64)> = BTreeSet::new();
-    for b in &borders {
+    for b in borders {
         let (i, j) = (b.high.i, b.high.j);
         if b.dir == 0 {
             points.insert((i, j));
@@ -640,7 +851,7 @@ fn average_corners(
             }
             let e = |i: usize, j: usize| ids[i][j].map(|(_, e)| e);
             let sign = |s: Side| if s == Side::Low { -1.0 } else { 1.0 };
-            let deg = [(s.order()[0] - 1) as f64, (s.order()[1] - 1) as f64];
+            let deg = [(s.order[0] - 1) as f64, (s.order[1] - 1) as f64];
             let dx = sign(sx) * widths[0] / deg[0];
             let dy = sign(sy) * widths[1] / deg[1];
             let e00 = e(0, 0).ok_or_else(|| fail("no corner function"))?;
@@ -669,7 +880,7 @@ fn average_corners(
                     let (id, _) = slot.expect("checked above");
                     let (fx, fy) = (rx as f64 * dx, ry as f64 * dy);
                     let e = mean[0] + mean[1] * fx + mean[2] * fy + mean[3] * fx * fy;
-                    set_e(s, id, e).map_err(|w| fail(&w))?;
+                    s.set_e(id, e).map_err(|w| fail(&w))?;
                 }
             }
         }
@@ -678,16 +889,11 @@ fn average_corners(
     Ok(corners)
 }
 
-/// The largest jump in height and gradient between `low` and `high` at
-/// [`BORDER_SAMPLES`] points along their border at `at` (direction `d`), which runs from
-/// `o0` to `o1`.
-fn jump(el: &Evaluator, eh: &Evaluator, d: usize, at: f64, (o0, o1): (f64, f64)) -> Jump {
+/// The largest jump in height and gradient between two traces of one border.
+fn jump(a: &[[f64; 3]], b: &[[f64; 3]]) -> Jump {
     let mut out = Jump::default();
-    let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
-    for n in 0..BORDER_SAMPLES {
-        let t = o0 + (n as f64 + 0.5) / BORDER_SAMPLES as f64 * (o1 - o0);
-        let (u, v) = if d == 0 { (at, t) } else { (t, at) };
-        if el.evaluate_into(u, v, 1, &mut a) && eh.evaluate_into(u, v, 1, &mut b) {
+    for (a, b) in a.iter().zip(b) {
+        if a[0].is_finite() && b[0].is_finite() {
             out.height = out.height.max((a[0] - b[0]).abs());
             out.gradient = out
                 .gradient
