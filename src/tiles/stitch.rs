@@ -565,17 +565,23 @@ impl<'a> Stitcher<'a> {
             })
     }
 
+    /// The borders of tile `t`, with their index and the side `t` is on.
+    fn borders_of(&self, t: TileId) -> impl Iterator<Item = (usize, &Border, Side)> {
+        self.borders.iter().enumerate().filter_map(move |(n, b)| {
+            if b.low == t {
+                Some((n, b, Side::Low))
+            } else if b.high == t {
+                Some((n, b, Side::High))
+            } else {
+                None
+            }
+        })
+    }
+
     /// For each border of `t`: the lines along it crossing `t`'s first strip column.
     fn crossing(&self, t: TileId, s: &LrSurface) -> Vec<Crossing> {
         let mut out = Vec::new();
-        for (n, b) in self.borders.iter().enumerate() {
-            let side = if b.low == t {
-                Side::Low
-            } else if b.high == t {
-                Side::High
-            } else {
-                continue;
-            };
+        for (n, b, side) in self.borders_of(t) {
             let at = self.grid.edge(b.dir, b.k);
             let inner = self.strip(b.dir, b.k, side, 0, s);
             let (lo, hi) = if side == Side::Low {
@@ -598,14 +604,7 @@ impl<'a> Stitcher<'a> {
     /// Tile `t`'s fitted surface with the strips and the lines of every border it has.
     fn spaced(&self, t: TileId, mut s: LrSurface) -> Result<LrSurface, TilesError> {
         self.insert_strips(t, &mut s, self.columns)?;
-        for (n, b) in self.borders.iter().enumerate() {
-            let side = if b.low == t {
-                Side::Low
-            } else if b.high == t {
-                Side::High
-            } else {
-                continue;
-            };
+        for (n, b, side) in self.borders_of(t) {
             let at = self.grid.edge(b.dir, b.k);
             let e = 1 - b.dir;
             let outer = self.strip(b.dir, b.k, side, self.columns - 1, &s);
