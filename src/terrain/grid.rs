@@ -54,8 +54,9 @@ pub enum SampleError {
 }
 
 /// The aligned grid over `[x0, x1] x [y0, y1]` (absolute): the first column's index,
-/// the top row's index (of cells counted northwards from y = 0) and the size.
-fn aligned(x0: f64, x1: f64, y0: f64, y1: f64, res: f64) -> (f64, f64, f64, f64) {
+/// the top row's index (of cells counted northwards from y = 0) and the size. The tiled
+/// DEM (`tiles::grid`) lays its grid by the same rule.
+pub(crate) fn aligned(x0: f64, x1: f64, y0: f64, y1: f64, res: f64) -> (f64, f64, f64, f64) {
     let k0 = (x0 / res).floor();
     let k1 = ((x1 / res).ceil()).max(k0 + 1.0);
     let j0 = (y0 / res).floor();

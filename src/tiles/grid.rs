@@ -101,11 +101,8 @@ pub fn tiled_dem(
             why: "the plan has no tile to grid".into(),
         });
     }
-    let k0 = (bounds[0] / resolution).floor();
-    let k1 = (bounds[1] / resolution).ceil().max(k0 + 1.0);
-    let j0 = (bounds[2] / resolution).floor();
-    let j_top = (bounds[3] / resolution).ceil().max(j0 + 1.0);
-    let (cols, rows) = (k1 - k0, j_top - j0);
+    let (k0, j_top, cols, rows) =
+        crate::terrain::grid::aligned(bounds[0], bounds[1], bounds[2], bounds[3], resolution);
     if cols * rows > MAX_CELLS as f64 {
         return Err(SampleError::TooManyCells {
             resolution,

@@ -532,14 +532,15 @@ fn glyphs_stage(runner: &mut Runner, k: usize, l: usize) -> Result<(), WorkflowE
             let channels = crate::field::exr::read(&disp)?;
             let standing =
                 scenes::standing_field(&channels, &dem, &georef, rect, scenes::glyph_lift(&dem));
-            crate::field::exr::write(&out.path(&field), &standing)?;
             let text = scenes::glyph_scene(k, l, &dem, &channels, &georef, rect)?;
-            out.write(&toml, text.as_bytes())?;
-            // The scene reads its field from where it ends up: render from the staged
-            // copy's text, naming the staged file.
-            let staged = text.replace(&format!("\"{field}\""), &format!("\".stage-{field}\""));
-            let scene = Scene::parse(&staged, &dir.join(&toml))?;
-            render_to(&scene, &out.path(&png), Some("correlation"))
+            write_scene(
+                out,
+                &dir,
+                [&field, &toml, &png],
+                &standing,
+                &text,
+                "correlation",
+            )
         },
     )?;
     Ok(())
@@ -571,12 +572,15 @@ fn rate_map_stage(runner: &mut Runner) -> Result<(), WorkflowError> {
             let channels = crate::field::exr::read_all(&rate)?;
             let standing =
                 scenes::rate_field(&channels, &dem, &georef, rect, scenes::glyph_lift(&dem));
-            crate::field::exr::write(&out.path(&field), &standing)?;
             let text = scenes::rate_scene(&dem, &standing, &georef, rect);
-            out.write(&toml, text.as_bytes())?;
-            let staged = text.replace(&format!("\"{field}\""), &format!("\".stage-{field}\""));
-            let scene = Scene::parse(&staged, &dir.join(&toml))?;
-            render_to(&scene, &out.path(&png), Some("speed (m/yr)"))
+            write_scene(
+                out,
+                &dir,
+                [&field, &toml, &png],
+                &standing,
+                &text,
+                "speed (m/yr)",
+            )
         },
     )?;
     Ok(())
@@ -738,6 +742,25 @@ impl FieldShift {
         }
         self.median
     }
+}
+
+/// Writes a result scene's field and text into the stage, then renders the scene with
+/// its colour bar titled `bar`. `names` are the field's, the scene's and the image's
+/// file names; the scene names its field where it ends up, so it is rendered from a copy
+/// of its text naming the staged file.
+fn write_scene(
+    out: &super::Staging,
+    dir: &Path,
+    [field, toml, png]: [&str; 3],
+    standing: &crate::field::exr::FieldChannels,
+    text: &str,
+    bar: &str,
+) -> Result<serde_json::Value, WorkflowError> {
+    crate::field::exr::write(&out.path(field), standing)?;
+    out.write(toml, text.as_bytes())?;
+    let staged = text.replace(&format!("\"{field}\""), &format!("\".stage-{field}\""));
+    let scene = Scene::parse(&staged, &dir.join(toml))?;
+    render_to(&scene, &out.path(png), Some(bar))
 }
 
 /// Renders `scene` on the oracle into `path` (PNG) and says what it drew; with `bar`,
