@@ -3,10 +3,12 @@
 //! placement, the surface's buffers and patch grid), so the paths differ only in who
 //! runs the stages.
 
-use crate::glyph::{self, GlyphLayer, GlyphLayerError};
+use crate::field::Field;
+use crate::glyph::{GlyphLayer, GlyphLayerError, GlyphSettings};
+use crate::memo::Memo;
 use crate::scene::Scene;
-use crate::surface::points::{self, PointsError, PointsLayer};
-use crate::surface::{self, SurfaceLayer, SurfaceLayerError, SurfaceSettings};
+use crate::surface::points::{self, Measured, PointsError, PointsLayer};
+use crate::surface::{self, LoadedSurface, SurfaceLayer, SurfaceLayerError, SurfaceSettings};
 
 /// The prepared layers of one scene, borrowed: what [`crate::render::render`] and
 /// `gpu::scene::render` draw.
@@ -78,14 +80,34 @@ pub enum PrepareError {
     Glyphs(#[from] GlyphLayerError),
 }
 
+/// What [`prepare_memo`] keeps between views of the same data.
+#[derive(Debug, Default)]
+pub struct SourceMemo {
+    /// Surfaces and tile sets with their buffers.
+    pub surfaces: Memo<LoadedSurface>,
+    /// Glyph fields.
+    pub fields: Memo<Field>,
+    /// Survey points with their errors against a surface.
+    pub points: Memo<Measured>,
+}
+
 /// Every layer of `scene`, prepared for its view.
 pub fn prepare(scene: &Scene) -> Result<Prepared, PrepareError> {
-    let (surface_settings, surface) = match surface::prepare(scene)? {
+    prepare_memo(scene, &SourceMemo::default())
+}
+
+/// [`prepare`], reading no file that `memo` holds: the same layers, for the cost of the
+/// view alone where an earlier view read the data.
+pub fn prepare_memo(scene: &Scene, memo: &SourceMemo) -> Result<Prepared, PrepareError> {
+    let (surface_settings, surface) = match surface::prepare_memo(scene, &memo.surfaces)? {
         Some((s, l)) => (Some(s), Some(l)),
         None => (None, None),
     };
     let points = match (&surface_settings, &scene.points) {
-        (Some(s), Some(_)) => points::prepare_scene(scene, &s.surface)?,
+        (Some(s), Some(_)) => {
+            let key = crate::memo::key(&s.file, "");
+            points::prepare_scene_memo(scene, (&s.surface, &key), &memo.points)?
+        }
         (None, Some(_)) => {
             return Err(PrepareError::PointsWithoutSurface {
                 path: scene.path.clone(),
@@ -93,10 +115,15 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, PrepareError> {
         }
         (_, None) => None,
     };
+    let glyphs = scene
+        .glyphs
+        .as_ref()
+        .map(|t| GlyphSettings::from_table_memo(t.clone(), &scene.path, &memo.fields)?.place(scene))
+        .transpose()?;
     Ok(Prepared {
         surface_settings,
         surface,
         points,
-        glyphs: glyph::prepare(scene)?,
+        glyphs,
     })
 }

@@ -81,7 +81,62 @@ const ORDER: &[&str] = &[
     "bench",
     "figures",
     "demo",
+    "view",
 ];
+
+/// Runs a `view` example as a server: on a free port instead of the one it names, it
+/// must print its address, serve its scene list and a frame of the first scene, and
+/// stop cleanly on SIGINT.
+fn serves(dir: &Path, words: &[&str], example: &str) {
+    use std::io::{BufRead, BufReader, Read};
+    let mut args: Vec<&str> = Vec::new();
+    let mut it = words.iter();
+    while let Some(w) = it.next() {
+        if *w == "--port" {
+            it.next();
+        } else {
+            args.push(w);
+        }
+    }
+    args.extend(["--port", "0"]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dunetess"))
+        .current_dir(dir)
+        .args(&args)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("dunetess view starts");
+    let mut out = BufReader::new(child.stdout.take().expect("stdout"));
+    let mut line = String::new();
+    out.read_line(&mut line).expect("the address line");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("`{example}` printed no address: {line:?}"))
+        .to_string();
+    let scenes: serde_json::Value = serde_json::from_str(
+        &ureq::get(&format!("{url}api/scenes"))
+            .call()
+            .expect("the scene list")
+            .body_mut()
+            .read_to_string()
+            .expect("a body"),
+    )
+    .expect("JSON");
+    let first = scenes["scenes"][0]["name"].as_str().expect("a scene");
+    let frame = ureq::get(&format!("{url}frame?scene={first}"))
+        .call()
+        .unwrap_or_else(|e| panic!("`{example}`: a frame of {first}: {e}"));
+    assert_eq!(frame.headers()["content-type"], "image/png", "`{example}`");
+    // SAFETY: kill(2) on our child's pid has no memory effects.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().expect("the viewer ends");
+    let mut rest = String::new();
+    let _ = out.read_to_string(&mut rest);
+    assert!(
+        status.success() && rest.contains("stopped"),
+        "`{example}`: {status} {rest}"
+    );
+}
 
 /// Whether an example needs OpenGL to run at all.
 fn needs_gl(example: &str) -> bool {
@@ -189,6 +244,10 @@ fn every_subcommand_has_an_example_and_every_example_runs() {
                     continue;
                 }
                 let words: Vec<&str> = example.split_whitespace().skip(1).collect();
+                if words.first() == Some(&"view") {
+                    serves(&dir, &words, &example);
+                    continue;
+                }
                 let o = dunetess(&dir, &words);
                 assert!(
                     o.status.success(),

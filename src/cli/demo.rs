@@ -63,5 +63,6 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, CliError> {
         );
     }
     println!("wrote {}", outcome.report.display());
+    println!("explore it: {}", crate::view::command_for(&args.out));
     Ok(ExitCode::SUCCESS)
 }

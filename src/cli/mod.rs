@@ -19,8 +19,11 @@ mod terrain_models;
 mod tess;
 mod tiles;
 mod trim;
+mod view;
 
 use std::process::ExitCode;
+
+pub use pick::pick;
 
 use clap::{Parser, Subcommand};
 
@@ -106,6 +109,10 @@ enum Command {
     /// status, stitch to C1, grid.
     #[command(after_help = tiles::EXAMPLES)]
     Tiles(tiles::TilesArgs),
+    /// Explore scenes in a browser: a local server draws each frame for the camera and
+    /// settings the page asks for; any view saves as a scene file.
+    #[command(after_help = view::EXAMPLES)]
+    View(view::ViewArgs),
 }
 
 /// What can go wrong in a subcommand, said so that a user can act on it.
@@ -198,6 +205,9 @@ pub enum CliError {
     /// A `tiles` subcommand failed.
     #[error("{0}")]
     Tiles(#[from] crate::tiles::TilesError),
+    /// `view` could not start.
+    #[error("{0}")]
+    View(#[from] crate::view::ViewError),
     /// `bench --terrain-models` failed.
     #[error("{0}")]
     TerrainModels(#[from] terrain_models::TerrainModelsError),
@@ -223,6 +233,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
         Command::Correlate(args) => correlate::run(args),
         Command::Pipeline(args) => pipeline::run_cli(args),
         Command::Tiles(args) => Ok(tiles::run(args)?),
+        Command::View(args) => view::run(args),
     }
 }
 

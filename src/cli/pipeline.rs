@@ -89,5 +89,6 @@ pub fn run_cli(args: PipelineArgs) -> Result<ExitCode, CliError> {
         summary.stages.len(),
         summary.stages.len() - ran
     );
+    println!("explore it: {}", crate::view::command_for(&opts.out));
     Ok(ExitCode::SUCCESS)
 }

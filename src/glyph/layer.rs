@@ -6,12 +6,14 @@
 //! same settings and every error names the scene file.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::Deserialize;
 
 use super::{GlyphLayer, GlyphParams, PlacementError, place};
 use crate::field::exr::{ExrFieldFileError, read_field_vector};
 use crate::field::{Field, FieldError};
+use crate::memo::{self, Memo};
 use crate::scene::Scene;
 
 /// Where a glyph layer's displacement field comes from.
@@ -46,8 +48,8 @@ pub enum FieldSource {
 pub struct GlyphSettings {
     /// What the scene named as the field.
     pub source: FieldSource,
-    /// The field, loaded or generated.
-    pub field: Field,
+    /// The field, loaded or generated (shared with the memo that kept it).
+    pub field: Arc<Field>,
     /// Every other key of `[glyphs]`.
     pub params: GlyphParams,
 }
@@ -119,9 +121,16 @@ impl GlyphSettings {
 
     /// Interprets a `[glyphs]` table; `path` names the scene file in errors and anchors
     /// the relative path of an EXR field.
-    pub fn from_table(
+    pub fn from_table(table: toml::Table, path: &Path) -> Result<GlyphSettings, GlyphLayerError> {
+        GlyphSettings::from_table_memo(table, path, &Memo::default())
+    }
+
+    /// [`GlyphSettings::from_table`], taking the field from `memo` where an earlier view
+    /// read or made the same one.
+    pub fn from_table_memo(
         mut table: toml::Table,
         path: &Path,
+        memo: &Memo<Field>,
     ) -> Result<GlyphSettings, GlyphLayerError> {
         let path_buf = || path.to_path_buf();
         let source_value = table
@@ -141,7 +150,12 @@ impl GlyphSettings {
                     path: path_buf(),
                     source,
                 })?;
-        let field = match &source {
+        let base = path.parent().unwrap_or(Path::new("."));
+        let key = match &source {
+            FieldSource::Analytic { .. } => format!("analytic\u{0}{source:?}"),
+            FieldSource::Exr { exr, .. } => memo::key(&base.join(exr), &format!("{source:?}")),
+        };
+        let field = memo.get_or_try(key, || match &source {
             FieldSource::Analytic {
                 analytic,
                 size,
@@ -151,17 +165,16 @@ impl GlyphSettings {
                     path: path_buf(),
                     source,
                 }
-            })?,
+            }),
             FieldSource::Exr { exr, rect, vector } => {
-                let file = path.parent().unwrap_or(Path::new(".")).join(exr);
-                read_field_vector(&file, *rect, vector.as_ref()).map_err(|source| {
+                read_field_vector(&base.join(exr), *rect, vector.as_ref()).map_err(|source| {
                     GlyphLayerError::Exr {
                         path: path_buf(),
                         source,
                     }
-                })?
+                })
             }
-        };
+        })?;
         Ok(GlyphSettings {
             source,
             field,

@@ -261,19 +261,24 @@ impl Framebuffer {
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<(), FramebufferError> {
         let path = path.as_ref();
         write_atomically(path, |tmp| {
-            image::save_buffer_with_format(
-                tmp,
-                &self.to_rgba8_top_down(),
-                self.width,
-                self.height,
-                image::ExtendedColorType::Rgba8,
-                image::ImageFormat::Png,
-            )
-            .map_err(|source| FramebufferError::Png {
+            let png = self
+                .png_bytes(false)
+                .map_err(|source| FramebufferError::Png {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+            std::fs::write(tmp, png).map_err(|source| FramebufferError::Png {
                 path: path.to_path_buf(),
-                source,
+                source: image::ImageError::IoError(source),
             })
         })
+    }
+
+    /// The colour plane as the bytes of an RGBA8 PNG, top row first: the bytes
+    /// [`Framebuffer::write_png`] writes, or with `fast` the same pixels compressed less
+    /// ([`encode_png`]).
+    pub fn png_bytes(&self, fast: bool) -> Result<Vec<u8>, image::ImageError> {
+        encode_png(&self.to_rgba8_top_down(), self.width, self.height, fast)
     }
 
     /// Writes the depth plane as a single-channel f32 EXR (channel "Z"), top row first,
@@ -313,6 +318,27 @@ fn check_size(width: u32, height: u32) -> Result<(), FramebufferSizeError> {
 }
 
 /// Writes through [`crate::atomic_file`], a failed rename reported on `path`.
+/// RGBA8 pixels, top row first, as PNG bytes: with `fast`, compressed less (for
+/// previews, where encoding time counts more than size); otherwise the bytes every PNG
+/// of the project is written with.
+pub fn encode_png(
+    rgba: &[u8],
+    width: u32,
+    height: u32,
+    fast: bool,
+) -> Result<Vec<u8>, image::ImageError> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let mut out = Vec::new();
+    let encoder = if fast {
+        PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Sub)
+    } else {
+        PngEncoder::new(&mut out)
+    };
+    encoder.write_image(rgba, width, height, image::ExtendedColorType::Rgba8)?;
+    Ok(out)
+}
+
 fn write_atomically(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), FramebufferError>,

@@ -44,7 +44,9 @@ pub mod triangle;
 
 pub use blend::{blend_src_over, from_unorm8, to_unorm8};
 pub use fixed::{MAX_WINDOW_COORD, Rect, SUBPIXEL_BITS};
-pub use framebuffer::{Framebuffer, FramebufferError, FramebufferSizeError, MAX_IMAGE_SIDE};
+pub use framebuffer::{
+    Framebuffer, FramebufferError, FramebufferSizeError, MAX_IMAGE_SIDE, encode_png,
+};
 pub use line::{Line, LineTies};
 pub use point::Point;
 pub use triangle::{FillRule, Triangle};

@@ -50,4 +50,7 @@ pub mod shading;
 pub use buffers::{BufferError, SurfaceBuffers};
 pub use grid::PatchGrid;
 pub use program::{SURFACE_IDS, SurfaceLayer, SurfaceProgram, SurfaceUniforms};
-pub use settings::{ColorBy, SurfaceLayerError, SurfaceParams, SurfaceSettings, prepare};
+pub use settings::{
+    ColorBy, LoadedSurface, SurfaceLayerError, SurfaceParams, SurfaceSettings, prepare,
+    prepare_memo,
+};

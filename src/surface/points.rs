@@ -59,6 +59,7 @@ pub use stages::{PointVertex, PointsProgram};
 
 use crate::color::{ColorMap, Range};
 use crate::lr::{BezierError, Evaluator, LrSurface};
+use crate::memo::{self, Memo};
 use crate::pipeline::{Draw, State};
 use crate::terrain::{CloudError, PointCloud, read_points};
 
@@ -451,17 +452,50 @@ pub fn prepare(
     surface: &LrSurface,
     view: &PointsView,
 ) -> Result<PointsLayer, PointsError> {
+    prepare_memo(table, scene, (surface, ""), view, &Memo::default())
+}
+
+/// [`prepare`], taking the points and their errors from `memo` where an earlier view
+/// measured the same file against the same surface; `surface.1` names the surface in
+/// the memo's key (its file's [`memo::key`]).
+pub fn prepare_memo(
+    table: &toml::Table,
+    scene: &Path,
+    surface: (&LrSurface, &str),
+    view: &PointsView,
+    memo: &Memo<Measured>,
+) -> Result<PointsLayer, PointsError> {
     let settings = PointsSettings::from_table(table, scene)?;
-    let cloud = read_points(&settings.resolved_file(scene), settings.classes.as_deref()).map_err(
-        |source| PointsError::Cloud {
+    let file = settings.resolved_file(scene);
+    let extra = format!(
+        "{:?}\u{0}{:?}\u{0}{}",
+        settings.classes, settings.origin, surface.1
+    );
+    let measured = memo.get_or_try(memo::key(&file, &extra), || {
+        let cloud = read_points(&file, settings.classes.as_deref()).map_err(|source| {
+            PointsError::Cloud {
+                scene: scene.to_path_buf(),
+                source,
+            }
+        })?;
+        measure(&settings, &cloud, surface.0).map_err(|source| PointsError::Layer {
             scene: scene.to_path_buf(),
             source,
-        },
-    )?;
-    prepare_cloud(&settings, &cloud, surface, view).map_err(|source| PointsError::Layer {
-        scene: scene.to_path_buf(),
-        source,
-    })
+        })
+    })?;
+    Ok(styled(&settings, &measured, view))
+}
+
+/// The points of a cloud that lie over the surface, with their errors: the part of a
+/// layer that depends on the data only, not on the view or the colours.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    /// As [`PointsLayer::points`].
+    pub points: Vec<PointAttributes>,
+    /// As [`PointsLayer::source_index`].
+    pub source_index: Vec<u32>,
+    /// As [`PointsLayer::dropped`].
+    pub dropped: usize,
 }
 
 /// The layer of a cloud already read (`settings.file` and `settings.classes` are not
@@ -472,6 +506,15 @@ pub fn prepare_cloud(
     surface: &LrSurface,
     view: &PointsView,
 ) -> Result<PointsLayer, PointsLayerError> {
+    Ok(styled(settings, &measure(settings, cloud, surface)?, view))
+}
+
+/// Every point of `cloud` over `surface`, in `settings.origin`'s frame, with its error.
+fn measure(
+    settings: &PointsSettings,
+    cloud: &PointCloud,
+    surface: &LrSurface,
+) -> Result<Measured, PointsLayerError> {
     if surface.dim() != 1 {
         return Err(PointsLayerError::NotHeightField { dim: surface.dim() });
     }
@@ -507,9 +550,19 @@ pub fn prepare_cloud(
             points: points.len(),
         });
     }
+    Ok(Measured {
+        points,
+        source_index,
+        dropped,
+    })
+}
+
+/// The layer of measured points, coloured and sized by `settings`, for `view`.
+fn styled(settings: &PointsSettings, m: &Measured, view: &PointsView) -> PointsLayer {
     let range = match settings.range {
         PointsRange::Auto => {
-            let m = points
+            let m = m
+                .points
                 .iter()
                 .map(|p| p.error.abs())
                 .filter(|e| e.is_finite())
@@ -519,10 +572,10 @@ pub fn prepare_cloud(
         PointsRange::Symmetric(h) => Range { min: -h, max: h },
         PointsRange::Fixed { min, max } => Range { min, max },
     };
-    Ok(PointsLayer {
-        points,
-        source_index,
-        dropped,
+    PointsLayer {
+        points: m.points.clone(),
+        source_index: m.source_index.clone(),
+        dropped: m.dropped,
         uniforms: PointsUniforms {
             view: view.view,
             proj: view.proj,
@@ -533,7 +586,7 @@ pub fn prepare_cloud(
             opacity: settings.opacity,
             threshold: settings.threshold,
         },
-    })
+    }
 }
 
 /// The scene's points layer against `surface`, for the scene's camera and image size,
@@ -541,6 +594,15 @@ pub fn prepare_cloud(
 pub fn prepare_scene(
     scene: &crate::scene::Scene,
     surface: &LrSurface,
+) -> Result<Option<PointsLayer>, PointsError> {
+    prepare_scene_memo(scene, (surface, ""), &Memo::default())
+}
+
+/// [`prepare_scene`] through a memo, as [`prepare_memo`].
+pub fn prepare_scene_memo(
+    scene: &crate::scene::Scene,
+    surface: (&LrSurface, &str),
+    memo: &Memo<Measured>,
 ) -> Result<Option<PointsLayer>, PointsError> {
     let Some(table) = &scene.points else {
         return Ok(None);
@@ -550,7 +612,7 @@ pub fn prepare_scene(
         proj: scene.camera.projection(scene.aspect()),
         viewport: [scene.image.width, scene.image.height],
     };
-    prepare(table, &scene.path, surface, &view).map(Some)
+    prepare_memo(table, &scene.path, surface, &view, memo).map(Some)
 }
 
 #[cfg(test)]

@@ -27,6 +27,7 @@ use super::program::{SurfaceLayer, SurfaceUniforms};
 use crate::color::RangeSpec;
 use crate::color::{ColorMap, Range};
 use crate::lr::LrSurface;
+use crate::memo::{self, Memo};
 use crate::scene::{Projection, Scene};
 
 /// What the colour map shows.
@@ -181,8 +182,18 @@ impl SurfaceSettings {
     /// Interprets a `[surface]` table; `path` names the scene file in errors and anchors
     /// the relative path of the surface file.
     pub fn from_table(
+        table: toml::Table,
+        path: &Path,
+    ) -> Result<SurfaceSettings, SurfaceLayerError> {
+        SurfaceSettings::from_table_memo(table, path, &Memo::default())
+    }
+
+    /// [`SurfaceSettings::from_table`], taking the surface and its buffers from `memo`
+    /// where an earlier view read the same file.
+    pub fn from_table_memo(
         mut table: toml::Table,
         path: &Path,
+        memo: &Memo<LoadedSurface>,
     ) -> Result<SurfaceSettings, SurfaceLayerError> {
         let path_buf = || path.to_path_buf();
         let source = match (table.remove("lr"), table.remove("tiles")) {
@@ -259,18 +270,26 @@ impl SurfaceSettings {
             });
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        let (file, surface, tiles) = read_source(&source, base, path)?;
-        let buffers =
-            SurfaceBuffers::new(&surface).map_err(|source| SurfaceLayerError::Buffers {
-                path: path_buf(),
-                file: file.clone(),
-                source,
-            })?;
+        let loaded = memo.get_or_try(source.memo_key(base), || {
+            let (file, surface, tiles) = read_source(&source, base, path)?;
+            let buffers =
+                SurfaceBuffers::new(&surface).map_err(|source| SurfaceLayerError::Buffers {
+                    path: path_buf(),
+                    file: file.clone(),
+                    source,
+                })?;
+            Ok(LoadedSurface {
+                file,
+                surface: Arc::new(surface),
+                tiles,
+                buffers: Arc::new(buffers),
+            })
+        })?;
         Ok(SurfaceSettings {
-            file,
-            surface: Arc::new(surface),
-            tiles,
-            buffers: Arc::new(buffers),
+            file: loaded.file.clone(),
+            surface: Arc::clone(&loaded.surface),
+            tiles: loaded.tiles.clone(),
+            buffers: Arc::clone(&loaded.buffers),
             params,
         })
     }
@@ -282,6 +301,20 @@ impl SurfaceSettings {
     }
 }
 
+/// A surface as read from its file or tile set, with its buffers: what
+/// [`SurfaceSettings::from_table_memo`] keeps between views.
+#[derive(Debug)]
+pub struct LoadedSurface {
+    /// As [`SurfaceSettings::file`].
+    pub file: PathBuf,
+    /// The surface (a tile set's union).
+    pub surface: Arc<LrSurface>,
+    /// As [`SurfaceSettings::tiles`].
+    pub tiles: Vec<(String, [f64; 4])>,
+    /// Its buffers.
+    pub buffers: Arc<SurfaceBuffers>,
+}
+
 /// Where a scene's surface comes from.
 enum Source {
     /// `lr = "file.lr"`.
@@ -290,6 +323,17 @@ enum Source {
     Folder(String),
     /// `tiles = ["a.lr", "b.lr"]`.
     List(Vec<String>),
+}
+
+impl Source {
+    /// The memo key of this source read against `base`.
+    fn memo_key(&self, base: &Path) -> String {
+        match self {
+            Source::One(f) => memo::key(&base.join(f), "lr"),
+            Source::Folder(d) => memo::key(&base.join(d), "tiles"),
+            Source::List(l) => memo::key(&base.join(&l[0]), &l.join("\u{0}")),
+        }
+    }
 }
 
 type Read = (PathBuf, LrSurface, Vec<(String, [f64; 4])>);
@@ -453,9 +497,18 @@ pub fn prepare_layer(
 pub fn prepare(
     scene: &Scene,
 ) -> Result<Option<(SurfaceSettings, SurfaceLayer)>, SurfaceLayerError> {
-    let Some(s) = SurfaceSettings::from_scene(scene)? else {
+    prepare_memo(scene, &Memo::default())
+}
+
+/// [`prepare`], taking the surface from `memo` where an earlier view read it.
+pub fn prepare_memo(
+    scene: &Scene,
+    memo: &Memo<LoadedSurface>,
+) -> Result<Option<(SurfaceSettings, SurfaceLayer)>, SurfaceLayerError> {
+    let Some(table) = &scene.surface else {
         return Ok(None);
     };
+    let s = SurfaceSettings::from_table_memo(table.clone(), &scene.path, memo)?;
     let layer = s.prepare(scene);
     let triangles = layer.triangle_bound();
     if triangles > MAX_TRIANGLES {

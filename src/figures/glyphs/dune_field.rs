@@ -60,7 +60,7 @@ pub(super) fn settings(scene: &Scene) -> crate::glyph::GlyphSettings {
 }
 
 /// The scene's glyph field.
-pub(super) fn field(scene: &Scene) -> crate::field::Field {
+pub(super) fn field(scene: &Scene) -> std::sync::Arc<crate::field::Field> {
     settings(scene).field
 }
 
