@@ -70,6 +70,15 @@ fn main() {
             .connect(&format!("http://127.0.0.1:{port}"))
             .await
             .expect("a browser");
+        // A hundred full frames at 1920 x 1080 take longer than WebDriver's default
+        // script timeout of 30 s.
+        c.update_timeouts(fantoccini::wd::TimeoutConfiguration::new(
+            Some(Duration::from_secs(600)),
+            None,
+            None,
+        ))
+        .await
+        .unwrap();
         c.goto(&format!("http://{addr}/")).await.unwrap();
         let wait = "const done = arguments[arguments.length - 1]; dunetess.settled().then(done);";
         c.execute_async(wait, vec![]).await.unwrap();

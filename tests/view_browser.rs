@@ -304,7 +304,7 @@ fn a_run_folder_explored_in_a_browser() {
         s.shot("loaded").await;
         let first = s.state().await;
         assert_eq!(first["scene"], "surface-1");
-        s.frame_is_saved_view("loaded").await;
+        let first_frame = s.frame_is_saved_view("loaded").await;
 
         // Orbit: the camera moves and a new frame arrives.
         s.drag(MOUSE_BUTTON_LEFT, (300.0, 350.0), (120.0, 40.0))
@@ -316,6 +316,10 @@ fn a_run_folder_explored_in_a_browser() {
         assert_eq!(orbited["cam"]["target"], first["cam"]["target"]);
         assert!(orbited["frames"].as_u64() > first["frames"].as_u64());
         let orbit_frame = s.frame_is_saved_view("orbit").await;
+        assert!(
+            orbit_frame != first_frame,
+            "the orbit did not change the frame"
+        );
 
         // Pan: the target moves with the eye.
         s.drag(MOUSE_BUTTON_RIGHT, (300.0, 350.0), (-60.0, 30.0))
@@ -340,6 +344,9 @@ fn a_run_folder_explored_in_a_browser() {
         // A click shows the pick of that pixel.
         let answer = s.pick_matches_the_cli(320.0, 330.0, "surface").await;
         assert_eq!(answer["what"], "surface", "{answer}");
+        // The frame fills the page at one device pixel per CSS pixel: the pixel picked
+        // is the one under the pointer.
+        assert_eq!(answer["pixel"], json!([320, 330]), "{answer}");
 
         // "save view" downloads the scene file of what is shown.
         s.c.find(Locator::Id("save"))
@@ -439,7 +446,12 @@ fn the_golden_scenes_explored_in_a_browser() {
     let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("view-browser-golden");
     let _ = std::fs::remove_dir_all(&shots);
     std::fs::create_dir_all(&shots).unwrap();
-    let viewer = Viewer::start(&repo().join("golden/scenes"), &[]);
+    // With OpenGL, the viewer also draws with the GLSL twins.
+    let gl = dunetess::gpu::context_or_skip("view_browser (the --gpu toggles)").is_some();
+    let viewer = Viewer::start(
+        &repo().join("golden/scenes"),
+        if gl { &["--gpu"] } else { &[] },
+    );
     let (_driver, url) = start_driver();
     runtime().block_on(async {
         let c = browser(&url, &dir, &dir.join("profile")).await;
@@ -475,6 +487,49 @@ fn the_golden_scenes_explored_in_a_browser() {
             answer["what"] == "surface" || answer["what"] == "point",
             "{answer}"
         );
+        if gl {
+            // Frames from the GPU path: the bytes `dunetess gpu` draws of the saved view.
+            s.c.find(Locator::Id("path-gpu")).await.unwrap().click().await.unwrap();
+            s.settled().await;
+            let query = s.js("return dunetess.S.lastFull.query;").await;
+            let query = query.as_str().unwrap().to_string();
+            assert!(query.contains("path=gpu"), "{query}");
+            let b64 = s
+                .js_async("const done = arguments[arguments.length - 1]; dunetess.lastFullBase64().then(done);")
+                .await;
+            let frame = base64::engine::general_purpose::STANDARD
+                .decode(b64.as_str().unwrap())
+                .unwrap();
+            let saved = dir.join("gpu-view.toml");
+            std::fs::write(&saved, viewer.get(&format!("view.toml?{query}")).body).unwrap();
+            let out = dir.join("gpu.png");
+            let o = Command::new(exe())
+                .arg("gpu")
+                .arg(&saved)
+                .arg("-o")
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            assert!(std::fs::read(&out).unwrap() == frame, "the GPU frame is not `dunetess gpu`'s");
+            // The difference against the oracle, with the check's figures.
+            s.c.find(Locator::Id("show-diff")).await.unwrap().click().await.unwrap();
+            let start = Instant::now();
+            let check = loop {
+                let c = s.js("return dunetess.S.lastCheck;").await;
+                if !c.is_null() {
+                    break c;
+                }
+                assert!(start.elapsed() < Duration::from_secs(120), "no check shown");
+                tokio::time::sleep(Duration::from_millis(100)).await;
+            };
+            assert!(check["report"]["exact"]["total"].as_u64() > Some(0), "{check}");
+            let shown = s.c.find(Locator::Id("check")).await.unwrap().text().await.unwrap();
+            assert!(shown.contains("bounds") && shown.contains("exact"), "{shown}");
+            let visible = s.js("return !document.getElementById('diff').hidden;").await;
+            assert_eq!(visible, json!(true));
+            s.shot("gpu-difference").await;
+        }
         s.c.close().await.unwrap();
     });
 }

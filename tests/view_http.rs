@@ -104,17 +104,36 @@ fn a_moved_view_with_settings_changed_renders_from_its_saved_file() {
         let plain = v.get(&format!("frame?{}", query(&[("scene", name)]))).body;
         assert!(moved != plain, "{name}: the change made no difference");
     }
-    // A preview is smaller, and the same view's full frame follows it.
-    let q = query(&[
-        ("scene", "vortex"),
-        ("w", "301"),
-        ("h", "200"),
-        ("preview", "1"),
-    ]);
-    let preview = v.get(&format!("frame?{q}"));
-    assert_eq!(preview.status, 200);
-    let img = image::load_from_memory(&preview.body).unwrap();
-    assert_eq!((img.width(), img.height()), (151, 100));
+    // A preview is half the size each way and places the glyphs of the full frame: its
+    // pixel-measured settings are halved with it.
+    for mode in ["default", "power_of_two"] {
+        let mode = format!("glyphs.spacing_mode=\"{mode}\"");
+        let full = [
+            ("scene", "vortex"),
+            ("w", "602"),
+            ("h", "400"),
+            ("set", &mode),
+        ];
+        let mut small = full.to_vec();
+        small.push(("preview", "1"));
+        let (full, small) = (
+            v.get(&format!("frame?{}", query(&full))),
+            v.get(&format!("frame?{}", query(&small))),
+        );
+        assert_eq!(small.status, 200);
+        let img = image::load_from_memory(&small.body).unwrap();
+        assert_eq!((img.width(), img.height()), (301, 200));
+        assert!(full.glyphs > Some(50), "{:?}", full.glyphs);
+        assert_eq!(small.glyphs, full.glyphs, "{mode}: the preview's glyphs");
+    }
+    let q = query(&[("scene", "vortex"), ("w", "1920"), ("h", "1080")]);
+    let (full, small) = (
+        v.get(&format!("frame?{q}")),
+        v.get(&format!("frame?{q}&preview=1")),
+    );
+    let img = image::load_from_memory(&small.body).unwrap();
+    assert_eq!((img.width(), img.height()), (640, 360));
+    assert_eq!(small.glyphs, full.glyphs, "a third of 1920 x 1080");
 }
 
 #[test]
@@ -411,6 +430,11 @@ fn with_gpu_frames_come_from_the_glsl_twins_and_the_check_compares_the_paths() {
         assert!(check["failures"].is_array());
         let png = check["diff_png"].as_str().unwrap();
         assert!(png.starts_with("data:image/png;base64,"));
+        // The scene's own view holds the scene's bounds, FLIP's included.
+        let own = v
+            .get(&format!("check?{}", query(&[("scene", name)])))
+            .json();
+        assert_eq!(own["passed"], true, "{name}: {}", own["failures"]);
     }
     // Without --gpu, the GPU path is refused with the reason.
     let plain = Viewer::start(&repo().join("golden/scenes"), &[]);

@@ -64,6 +64,8 @@ pub struct Frame {
     pub draw_ms: f64,
     /// Milliseconds spent encoding.
     pub encode_ms: f64,
+    /// Glyphs placed for the view.
+    pub glyphs: usize,
 }
 
 /// Work for the OpenGL thread.
@@ -256,6 +258,7 @@ impl Renderer {
         if self.superseded(q) {
             return Err(Refusal::Superseded);
         }
+        let glyphs = prepared.glyphs.as_ref().map_or(0, |g| g.instances.len());
         let fb = match q.path {
             RenderPath::Cpu => crate::render::render(&scene, prepared.layers()).framebuffer,
             RenderPath::Gpu => {
@@ -278,6 +281,7 @@ impl Renderer {
             size: [fb.width(), fb.height()],
             draw_ms: (t1 - t0).as_secs_f64() * 1e3,
             encode_ms: t1.elapsed().as_secs_f64() * 1e3,
+            glyphs,
         })
     }
 
@@ -312,8 +316,11 @@ impl Renderer {
             ..q.clone()
         })?;
         let threshold = scene.check.threshold;
+        // FLIP is the slowest metric: computed where the scene bounds it, as `dunetess
+        // check` would.
+        let flip = scene.check.tolerance.images.flip_mean_max.is_some();
         let outcome = gpu.run(move |ctx| {
-            crate::check::run(ctx, &scene, false).map_err(|e| Refusal::Internal(e.to_string()))
+            crate::check::run(ctx, &scene, flip).map_err(|e| Refusal::Internal(e.to_string()))
         })??;
         let diff = crate::compare::diff_image(
             &outcome.gpu,

@@ -15,8 +15,17 @@ use super::settings::{self, LAYERS};
 pub const MAX_SIDE: u32 = 4096;
 /// The most pixels of a frame (4096 x 2304): with the depth and id planes, about 110 MB.
 pub const MAX_PIXELS: u64 = 4096 * 2304;
-/// A preview is this many times smaller each way than the frame it stands for.
-pub const PREVIEW_FACTOR: u32 = 2;
+/// How many times smaller each way a preview is than the frame it stands for: 2 up to
+/// a megapixel, 3 up to 2.4 (1920 x 1080 previews at 640 x 360), 4 above. A preview's
+/// time follows its pixels, and a drag's frames must keep coming at any window size.
+#[must_use]
+pub fn preview_factor(width: u32, height: u32) -> u32 {
+    match u64::from(width) * u64::from(height) {
+        0..=1_000_000 => 2,
+        1_000_001..=2_400_000 => 3,
+        _ => 4,
+    }
+}
 
 /// Which path draws a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -215,10 +224,13 @@ impl ViewQuery {
         let [mut w, mut h] = self
             .size
             .unwrap_or([entry.scene.image.width, entry.scene.image.height]);
-        if self.preview {
-            w = w.div_ceil(PREVIEW_FACTOR);
-            h = h.div_ceil(PREVIEW_FACTOR);
-        }
+        let factor = if self.preview {
+            preview_factor(w, h)
+        } else {
+            1
+        };
+        w = w.div_ceil(factor);
+        h = h.div_ceil(factor);
         image.insert("width".into(), i64::from(w).into());
         image.insert("height".into(), i64::from(h).into());
         t.insert("image".into(), image.into());
@@ -238,7 +250,7 @@ impl ViewQuery {
                         .get(key)
                         .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
                         .unwrap_or(default);
-                    let scaled = (v / f64::from(PREVIEW_FACTOR)).max(min);
+                    let scaled = (v / f64::from(factor)).max(min);
                     table.insert(key.into(), scaled.into());
                 }
             }
@@ -367,6 +379,14 @@ mod tests {
             let e = ViewQuery::parse(&pairs(q)).unwrap_err();
             assert_eq!(e.param, param, "{q:?}: {e}");
         }
+    }
+
+    #[test]
+    fn previews_are_smaller_the_larger_the_frame() {
+        assert_eq!(preview_factor(960, 540), 2);
+        assert_eq!(preview_factor(1000, 1000), 2);
+        assert_eq!(preview_factor(1920, 1080), 3);
+        assert_eq!(preview_factor(3840, 2160), 4);
     }
 
     #[test]

@@ -131,6 +131,7 @@ async fn frame(State(r): State<Arc<Renderer>>, Query(pairs): Pairs) -> Result<Re
         ("x-draw-ms", format!("{:.1}", f.draw_ms)),
         ("x-encode-ms", format!("{:.1}", f.encode_ms)),
         ("x-seq", seq.to_string()),
+        ("x-glyphs", f.glyphs.to_string()),
     ] {
         if let Ok(v) = HeaderValue::from_str(&value) {
             h.insert(name, v);

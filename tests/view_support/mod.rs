@@ -106,6 +106,8 @@ fn wait_for(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
 pub struct Reply {
     pub status: u16,
     pub content_type: String,
+    /// The `x-glyphs` header: glyphs placed for a frame.
+    pub glyphs: Option<usize>,
     pub body: Vec<u8>,
 }
 
@@ -136,6 +138,11 @@ pub fn get(url: &str) -> Reply {
         .and_then(|v| v.to_str().ok())
         .unwrap_or("")
         .to_string();
+    let glyphs = r
+        .headers()
+        .get("x-glyphs")
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse().ok());
     let body = r
         .body_mut()
         .with_config()
@@ -145,6 +152,7 @@ pub fn get(url: &str) -> Reply {
     Reply {
         status,
         content_type,
+        glyphs,
         body,
     }
 }

@@ -9,6 +9,13 @@
 const errors = [];
 window.addEventListener("error", (e) => errors.push(String(e.message)));
 window.addEventListener("unhandledrejection", (e) => errors.push(String(e.reason)));
+for (const level of ["error", "warn"]) {
+  const original = console[level].bind(console);
+  console[level] = (...args) => {
+    errors.push(`console.${level}: ${args.join(" ")}`);
+    original(...args);
+  };
+}
 
 const $ = (id) => document.getElementById(id);
 const stage = $("stage");
@@ -512,6 +519,10 @@ async function start() {
     setScene(S.info.scenes.find((e) => e.name === sel.value), false),
   );
   $("save").addEventListener("click", saveView);
+  $("fold").addEventListener("click", () => {
+    const folded = $("panel").classList.toggle("folded");
+    $("fold").innerHTML = folded ? "&#x25BE;" : "&#x25B4;";
+  });
   $("reset").addEventListener("click", () => {
     S.cam = JSON.parse(JSON.stringify(S.scene.camera));
     requestFrame(false);
