@@ -153,6 +153,19 @@ impl Session<'_> {
             .expect("base64");
         let saved = self.viewer.get(&format!("view.toml?{query}"));
         assert_eq!(saved.status, 200, "{}", saved.text());
+        // The camera drawn is the page's camera.
+        let table: toml::Table = saved.text().parse().expect("a scene file");
+        let cam = self.js("return dunetess.S.cam;").await;
+        for key in ["eye", "target", "up"] {
+            let drawn: Vec<f64> = table["camera"][key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_float().unwrap())
+                .collect();
+            let page: Vec<f64> = serde_json::from_value(cam[key].clone()).unwrap();
+            assert_eq!(drawn, page, "{name}: camera.{key} drawn is not the page's");
+        }
         let file = self.dir.join(format!("{name}-view.toml"));
         std::fs::write(&file, &saved.body).unwrap();
         let drawn = render(&file, &self.dir, name);
