@@ -16,6 +16,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use fantoccini::ClientBuilder;
+use hyper_util::client::legacy::connect::HttpConnector;
 use serde_json::{Value, json};
 
 fn main() {
@@ -64,8 +65,7 @@ fn main() {
         let Value::Object(caps) = caps else {
             unreachable!()
         };
-        let c = ClientBuilder::rustls()
-            .unwrap()
+        let c = ClientBuilder::new(HttpConnector::new())
             .capabilities(caps)
             .connect(&format!("http://127.0.0.1:{port}"))
             .await

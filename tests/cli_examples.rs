@@ -12,6 +12,8 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod view_support;
+
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -88,7 +90,6 @@ const ORDER: &[&str] = &[
 /// must print its address, serve its scene list and a frame of the first scene, and
 /// stop cleanly on SIGINT.
 fn serves(dir: &Path, words: &[&str], example: &str) {
-    use std::io::{BufRead, BufReader, Read};
     let mut args: Vec<&str> = Vec::new();
     let mut it = words.iter();
     while let Some(w) = it.next() {
@@ -99,39 +100,17 @@ fn serves(dir: &Path, words: &[&str], example: &str) {
         }
     }
     args.extend(["--port", "0"]);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dunetess"))
-        .current_dir(dir)
-        .args(&args)
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("dunetess view starts");
-    let mut out = BufReader::new(child.stdout.take().expect("stdout"));
-    let mut line = String::new();
-    out.read_line(&mut line).expect("the address line");
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .unwrap_or_else(|| panic!("`{example}` printed no address: {line:?}"))
-        .to_string();
-    let scenes: serde_json::Value = serde_json::from_str(
-        &ureq::get(&format!("{url}api/scenes"))
-            .call()
-            .expect("the scene list")
-            .body_mut()
-            .read_to_string()
-            .expect("a body"),
-    )
-    .expect("JSON");
+    let viewer = view_support::Viewer::spawn(dir, &args);
+    let scenes = viewer.get("api/scenes").json();
     let first = scenes["scenes"][0]["name"].as_str().expect("a scene");
-    let frame = ureq::get(&format!("{url}frame?scene={first}"))
-        .call()
-        .unwrap_or_else(|e| panic!("`{example}`: a frame of {first}: {e}"));
-    assert_eq!(frame.headers()["content-type"], "image/png", "`{example}`");
-    // SAFETY: kill(2) on our child's pid has no memory effects.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
-    let status = child.wait().expect("the viewer ends");
-    let mut rest = String::new();
-    let _ = out.read_to_string(&mut rest);
+    let frame = viewer.get(&format!("frame?scene={first}"));
+    assert_eq!(
+        frame.content_type,
+        "image/png",
+        "`{example}`: {}",
+        frame.text()
+    );
+    let (status, rest) = viewer.stop();
     assert!(
         status.success() && rest.contains("stopped"),
         "`{example}`: {status} {rest}"

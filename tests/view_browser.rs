@@ -22,9 +22,10 @@ use fantoccini::actions::{
     WheelActions,
 };
 use fantoccini::{Client, ClientBuilder, Locator};
+use hyper_util::client::legacy::connect::HttpConnector;
 use serde_json::{Value, json};
 
-use view_support::{Viewer, browser_required, exe, render, repo, scratch, small_run};
+use view_support::{Viewer, browser_required, exe, render, render_gpu, repo, scratch, small_run};
 
 const CHROMIUM: &str = "/usr/bin/chromium";
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
@@ -86,8 +87,7 @@ async fn browser(driver: &str, downloads: &Path, profile: &Path) -> Client {
     let Value::Object(caps) = caps else {
         unreachable!()
     };
-    ClientBuilder::rustls()
-        .expect("a TLS connector")
+    ClientBuilder::new(HttpConnector::new())
         .capabilities(caps)
         .connect(driver)
         .await
@@ -282,6 +282,32 @@ fn available() -> bool {
     found
 }
 
+/// The folder of a test's screenshots, emptied.
+fn shots(name: &str) -> PathBuf {
+    let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&shots);
+    std::fs::create_dir_all(&shots).unwrap();
+    shots
+}
+
+/// A browser on `viewer`'s page, once its first frame is shown; downloads go to
+/// `dir/downloads`.
+async fn open<'a>(driver: &str, viewer: &'a Viewer, dir: &Path, shots: PathBuf) -> Session<'a> {
+    let downloads = dir.join("downloads");
+    std::fs::create_dir_all(&downloads).unwrap();
+    let c = browser(driver, &downloads, &dir.join("profile")).await;
+    let s = Session {
+        c,
+        viewer,
+        dir: dir.to_path_buf(),
+        shots,
+        step: 0,
+    };
+    s.c.goto(&viewer.url).await.unwrap();
+    s.settled().await;
+    s
+}
+
 fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -296,24 +322,11 @@ fn a_run_folder_explored_in_a_browser() {
     }
     let run = small_run();
     let dir = scratch("view-browser-run");
-    let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("view-browser");
-    let _ = std::fs::remove_dir_all(&shots);
-    std::fs::create_dir_all(&shots).unwrap();
     let downloads = dir.join("downloads");
-    std::fs::create_dir_all(&downloads).unwrap();
     let viewer = Viewer::start(run, &[]);
     let (_driver, url) = start_driver();
     runtime().block_on(async {
-        let c = browser(&url, &downloads, &dir.join("profile")).await;
-        let mut s = Session {
-            c,
-            viewer: &viewer,
-            dir: dir.clone(),
-            shots,
-            step: 0,
-        };
-        s.c.goto(&viewer.url).await.unwrap();
-        s.settled().await;
+        let mut s = open(&url, &viewer, &dir, shots("view-browser")).await;
         s.shot("loaded").await;
         let first = s.state().await;
         assert_eq!(first["scene"], "surface-1");
@@ -456,9 +469,6 @@ fn the_golden_scenes_explored_in_a_browser() {
         return;
     }
     let dir = scratch("view-browser-golden");
-    let shots = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("view-browser-golden");
-    let _ = std::fs::remove_dir_all(&shots);
-    std::fs::create_dir_all(&shots).unwrap();
     // With OpenGL, the viewer also draws with the GLSL twins.
     let gl = dunetess::gpu::context_or_skip("view_browser (the --gpu toggles)").is_some();
     let viewer = Viewer::start(
@@ -467,16 +477,7 @@ fn the_golden_scenes_explored_in_a_browser() {
     );
     let (_driver, url) = start_driver();
     runtime().block_on(async {
-        let c = browser(&url, &dir, &dir.join("profile")).await;
-        let mut s = Session {
-            c,
-            viewer: &viewer,
-            dir: dir.clone(),
-            shots,
-            step: 0,
-        };
-        s.c.goto(&viewer.url).await.unwrap();
-        s.settled().await;
+        let mut s = open(&url, &viewer, &dir, shots("view-browser-golden")).await;
         let scenes = s.c.find(Locator::Id("scene")).await.unwrap();
         for name in ["vortex", "surface-lidar", "surface-overlay"] {
             scenes.select_by_value(name).await.unwrap();
@@ -515,16 +516,10 @@ fn the_golden_scenes_explored_in_a_browser() {
                 .unwrap();
             let saved = dir.join("gpu-view.toml");
             std::fs::write(&saved, viewer.get(&format!("view.toml?{query}")).body).unwrap();
-            let out = dir.join("gpu.png");
-            let o = Command::new(exe())
-                .arg("gpu")
-                .arg(&saved)
-                .arg("-o")
-                .arg(&out)
-                .output()
-                .unwrap();
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-            assert!(std::fs::read(&out).unwrap() == frame, "the GPU frame is not `dunetess gpu`'s");
+            assert!(
+                render_gpu(&saved, &dir, "gpu") == frame,
+                "the GPU frame is not `dunetess gpu`'s"
+            );
             // The difference against the oracle, with the check's figures.
             s.c.find(Locator::Id("show-diff")).await.unwrap().click().await.unwrap();
             let start = Instant::now();

@@ -11,7 +11,7 @@ use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::Path;
 
-use view_support::{Viewer, get, query, render, repo, scratch, small_run};
+use view_support::{Viewer, get, query, render, render_gpu, repo, scratch, small_run};
 
 /// Renders the view `q` would save and compares it with the frame served for `q`.
 fn frame_is_its_saved_view(v: &Viewer, q: &str, dir: &Path, name: &str) -> Vec<u8> {
@@ -409,17 +409,8 @@ fn with_gpu_frames_come_from_the_glsl_twins_and_the_check_compares_the_paths() {
         assert_eq!(frame.status, 200, "{}", frame.text());
         let saved = dir.join(format!("{name}-view.toml"));
         std::fs::write(&saved, v.get(&format!("view.toml?{q}")).body).unwrap();
-        let out = dir.join(format!("{name}-gpu.png"));
-        let o = std::process::Command::new(view_support::exe())
-            .arg("gpu")
-            .arg(&saved)
-            .arg("-o")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(
-            std::fs::read(&out).unwrap() == frame.body,
+            render_gpu(&saved, &dir, &format!("{name}-gpu")) == frame.body,
             "{name}: the GPU frame is not `dunetess gpu` of the saved view"
         );
         let check = v.get(&format!("check?{q}")).json();

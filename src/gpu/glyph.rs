@@ -62,6 +62,7 @@ pub fn build_glyph_program(ctx: &GlContext, capture: bool) -> Result<glow::Progr
     } else {
         ""
     };
+    let vertex = spliced(VERTEX_SHADER, COLORMAP_GLSL);
     let fragment = spliced(FRAGMENT_SHADER, &format!("{COLORMAP_GLSL}{PHONG_GLSL}"));
     let control = spliced(
         CONTROL_SHADER,
@@ -72,7 +73,7 @@ pub fn build_glyph_program(ctx: &GlContext, capture: bool) -> Result<glow::Progr
         &format!("{define}{TRANSFORM_GLSL}{GLYPH_TRANSFORM_GLSL}"),
     );
     let stages: [(u32, &'static str, &str); 4] = [
-        (glow::VERTEX_SHADER, "glyph vertex", VERTEX_SHADER),
+        (glow::VERTEX_SHADER, "glyph vertex", &vertex),
         (
             glow::TESS_CONTROL_SHADER,
             "glyph tessellation control",

@@ -30,11 +30,22 @@ pub struct Viewer {
 impl Viewer {
     /// `dunetess view SOURCE --port 0 EXTRA...`, once it prints its address.
     pub fn start(source: &Path, extra: &[&str]) -> Viewer {
+        let mut args = vec![
+            "view",
+            source.to_str().expect("a UTF-8 path"),
+            "--port",
+            "0",
+        ];
+        args.extend(extra);
+        Viewer::spawn(Path::new("."), &args)
+    }
+
+    /// `dunetess ARGS...` (a `view` command line) run in `dir`, once it prints its
+    /// address.
+    pub fn spawn(dir: &Path, args: &[&str]) -> Viewer {
         let mut child = Command::new(exe())
-            .arg("view")
-            .arg(source)
-            .args(["--port", "0"])
-            .args(extra)
+            .current_dir(dir)
+            .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -179,9 +190,18 @@ fn encode(s: &str) -> String {
 
 /// `dunetess render SCENE -o OUT` in `dir`, returning the PNG's bytes.
 pub fn render(scene: &Path, dir: &Path, name: &str) -> Vec<u8> {
+    draw("render", scene, dir, name)
+}
+
+/// `dunetess gpu SCENE -o OUT` in `dir`, returning the PNG's bytes.
+pub fn render_gpu(scene: &Path, dir: &Path, name: &str) -> Vec<u8> {
+    draw("gpu", scene, dir, name)
+}
+
+fn draw(command: &str, scene: &Path, dir: &Path, name: &str) -> Vec<u8> {
     let out = dir.join(format!("{name}.png"));
     let o = Command::new(exe())
-        .arg("render")
+        .arg(command)
         .arg(scene)
         .arg("-o")
         .arg(&out)
@@ -189,7 +209,7 @@ pub fn render(scene: &Path, dir: &Path, name: &str) -> Vec<u8> {
         .expect("dunetess render runs");
     assert!(
         o.status.success(),
-        "render {}: {}",
+        "{command} {}: {}",
         scene.display(),
         String::from_utf8_lossy(&o.stderr)
     );

@@ -56,19 +56,12 @@ void main()
         tilt = vec2(h / n, ez / n);
         len = min(m * n, u_max_length);
     }
-    // Range::normalize: (v - min) / (max - min), 0.5 for a degenerate range.
-    precise float t = 0.5;
-    if (u_range.y != u_range.x) {
-        t = (a_color_value - u_range.x) / (u_range.y - u_range.x);
-    }
+    // Range::normalize (range_normalize, spliced in from colormap.glsl).
+    precise float t = range_normalize(a_color_value, u_range.x, u_range.y);
     // The certainty: its range's normalisation clamped to [0, 1]; 1 without a mapping.
     precise float c = 1.0;
     if (u_uncertainty_mode != 0) {
-        c = 0.5;
-        if (u_uncertainty_range.y != u_uncertainty_range.x) {
-            c = (a_certainty_value - u_uncertainty_range.x)
-                / (u_uncertainty_range.y - u_uncertainty_range.x);
-        }
+        c = range_normalize(a_certainty_value, u_uncertainty_range.x, u_uncertainty_range.y);
         c = min(max(c, 0.0), 1.0);
     }
     v_local = a_local;
