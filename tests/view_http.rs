@@ -332,9 +332,9 @@ fn many_requests_at_once_keep_memory_bounded_and_overtaken_frames_are_dropped() 
             .map(|seq| {
                 let url = v.url.clone();
                 s.spawn(move || {
-                    std::thread::sleep(std::time::Duration::from_millis(seq * 15));
+                    std::thread::sleep(std::time::Duration::from_millis(seq * 3));
                     get(&format!(
-                        "{url}frame?scene=surface-dunes&w=1600&h=1200&client=drag&seq={seq}&eye={},-160,90",
+                        "{url}frame?scene=surface-dunes&w=2048&h=1536&client=drag&seq={seq}&eye={},-160,90",
                         seq * 10
                     ))
                     .status
