@@ -427,6 +427,17 @@ fn with_gpu_frames_come_from_the_glsl_twins_and_the_check_compares_the_paths() {
             .json();
         assert_eq!(own["passed"], true, "{name}: {}", own["failures"]);
     }
+    // SIGINT ends the OpenGL thread before the process exits: with the context left
+    // alive there, llvmpipe's teardown crashed 2 exits in 8.
+    for _ in 0..10 {
+        let g = Viewer::start(&repo().join("golden/scenes/vortex.toml"), &["--gpu"]);
+        assert_eq!(g.get("frame?scene=vortex&path=gpu").status, 200);
+        let (status, said) = g.stop();
+        assert!(
+            status.success() && said.contains("stopped"),
+            "{status}: {said}"
+        );
+    }
     // Without --gpu, the GPU path is refused with the reason.
     let plain = Viewer::start(&repo().join("golden/scenes"), &[]);
     let r = plain.get("frame?scene=vortex&path=gpu");

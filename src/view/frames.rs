@@ -72,9 +72,13 @@ pub struct Frame {
 type GlJob = Box<dyn FnOnce(&GlContext) + Send>;
 
 /// The GLSL twins on a thread of their own: an OpenGL context belongs to the thread
-/// that made it current.
+/// that made it current. [`GpuWorker::stop`] ends the thread, which destroys the
+/// context, and waits for it: a process that exits with the context alive on another
+/// thread can crash in the driver's teardown (seen with llvmpipe: SIGSEGV after
+/// "stopped", 2 runs in 8).
 struct GpuWorker {
-    jobs: Mutex<mpsc::Sender<GlJob>>,
+    jobs: Mutex<Option<mpsc::Sender<GlJob>>>,
+    thread: Mutex<Option<std::thread::JoinHandle<()>>>,
     renderer: String,
 }
 
@@ -82,7 +86,7 @@ impl GpuWorker {
     fn start() -> Result<GpuWorker, String> {
         let (tx, rx) = mpsc::channel::<GlJob>();
         let (ready_tx, ready_rx) = mpsc::channel();
-        std::thread::Builder::new()
+        let thread = std::thread::Builder::new()
             .name("dunetess-gl".into())
             .spawn(move || match GlContext::new() {
                 Ok(ctx) => {
@@ -100,9 +104,18 @@ impl GpuWorker {
             .recv()
             .map_err(|_| "the OpenGL thread ended".to_string())??;
         Ok(GpuWorker {
-            jobs: Mutex::new(tx),
+            jobs: Mutex::new(Some(tx)),
+            thread: Mutex::new(Some(thread)),
             renderer,
         })
+    }
+
+    /// Ends the OpenGL thread once its queued jobs are done, and waits for it.
+    fn stop(&self) {
+        drop(self.jobs.lock().unwrap_or_else(|e| e.into_inner()).take());
+        if let Some(t) = self.thread.lock().unwrap_or_else(|e| e.into_inner()).take() {
+            let _ = t.join();
+        }
     }
 
     /// Runs `f` on the OpenGL thread and waits for its answer.
@@ -117,6 +130,8 @@ impl GpuWorker {
         self.jobs
             .lock()
             .map_err(|_| Refusal::Internal("the OpenGL thread failed".into()))?
+            .as_ref()
+            .ok_or_else(|| Refusal::Internal("the server is stopping".into()))?
             .send(job)
             .map_err(|_| Refusal::Internal("the OpenGL thread ended".into()))?;
         rx.recv()
@@ -153,6 +168,13 @@ impl Renderer {
             latest: Mutex::new(HashMap::new()),
             gpu: if gpu { Some(GpuWorker::start()?) } else { None },
         })
+    }
+
+    /// Ends the OpenGL thread, where there is one: call it once the server has stopped.
+    pub fn stop(&self) {
+        if let Some(g) = &self.gpu {
+            g.stop();
+        }
     }
 
     /// The OpenGL renderer's name, where the GPU path is on.

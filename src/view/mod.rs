@@ -112,13 +112,16 @@ pub fn serve(
             .local_addr()
             .map_err(|source| ViewError::Listen { addr, source })?;
         on_ready(bound, &renderer);
-        axum::serve(listener, server::router(Arc::clone(&renderer)))
+        let served = axum::serve(listener, server::router(Arc::clone(&renderer)))
             .with_graceful_shutdown(stop_signal())
             .await
             .map_err(|source| ViewError::Listen {
                 addr: bound,
                 source,
-            })
+            });
+        // The OpenGL context is destroyed on its own thread before the process exits.
+        renderer.stop();
+        served
     })
 }
 
