@@ -242,10 +242,6 @@ impl Renderer {
     /// view" downloads, with its data files made absolute.
     pub fn saved_view(&self, q: &ViewQuery) -> Result<String, Refusal> {
         let entry = self.entry(&q.scene)?;
-        let q = ViewQuery {
-            preview: false,
-            ..q.clone()
-        };
         let dir = entry
             .path
             .parent()
@@ -258,14 +254,17 @@ impl Renderer {
                 .ok()
             })
             .ok_or_else(|| Refusal::Internal(format!("{}: no folder", entry.path.display())))?;
-        let table = absolute_files(q.table(entry)?, &dir);
-        Ok(scene_text(
+        let table = absolute_files(q.full().table(entry)?, &dir);
+        let text = scene_text(
             &table,
             &format!(
                 "A view of {}, saved by dunetess view.\n`dunetess render` of this file draws the frame that was shown.",
                 entry.path.display()
             ),
-        ))
+        );
+        // What is saved must be a scene `dunetess render` reads.
+        Scene::parse(&text, &entry.path).map_err(|e| Refusal::Bad(e.to_string()))?;
+        Ok(text)
     }
 
     fn prepared(&self, scene: &Scene) -> Result<Prepared, Refusal> {
@@ -273,9 +272,9 @@ impl Renderer {
     }
 
     /// Draws `q`'s frame (blocking: call it off the server's threads, holding a slot).
-    pub fn frame(&self, q: &ViewQuery) -> Result<Frame, Refusal> {
+    /// `scene` is [`Renderer::scene`] of `q`.
+    pub fn frame(&self, q: &ViewQuery, scene: Scene) -> Result<Frame, Refusal> {
         let t0 = Instant::now();
-        let scene = self.scene(q)?;
         let prepared = self.prepared(&scene)?;
         if self.superseded(q) {
             return Err(Refusal::Superseded);
@@ -308,14 +307,11 @@ impl Renderer {
     }
 
     /// What `dunetess pick` says of `q`'s pixel.
-    pub fn pick(&self, q: &ViewQuery) -> Result<Value, Refusal> {
+    /// `scene` is [`Renderer::scene`] of `q.full()`.
+    pub fn pick(&self, q: &ViewQuery, scene: Scene) -> Result<Value, Refusal> {
         let [x, y] = q
             .pixel
             .ok_or_else(|| Refusal::Bad("x: missing: the pixel to pick (x and y)".into()))?;
-        let scene = self.scene(&ViewQuery {
-            preview: false,
-            ..q.clone()
-        })?;
         let (w, h) = (scene.image.width, scene.image.height);
         if x >= w || y >= h {
             return Err(Refusal::Bad(format!(
@@ -328,15 +324,12 @@ impl Renderer {
 
     /// Both paths on `q`'s view, compared as `dunetess check` compares them: the
     /// verdict, the metrics and the difference image (as a PNG data URL).
-    pub fn check(&self, q: &ViewQuery) -> Result<Value, Refusal> {
+    /// `scene` is [`Renderer::scene`] of a view's full frame (`ViewQuery::full`).
+    pub fn check(&self, scene: Scene) -> Result<Value, Refusal> {
         let gpu = self
             .gpu
             .as_ref()
             .ok_or_else(|| Refusal::Bad("the viewer was started without --gpu".into()))?;
-        let scene = self.scene(&ViewQuery {
-            preview: false,
-            ..q.clone()
-        })?;
         let threshold = scene.check.threshold;
         // FLIP is the slowest metric: computed where the scene bounds it, as `dunetess
         // check` would.

@@ -205,6 +205,15 @@ impl ViewQuery {
         Ok(q)
     }
 
+    /// The same view's full frame: this request without `preview`.
+    #[must_use]
+    pub fn full(&self) -> ViewQuery {
+        ViewQuery {
+            preview: false,
+            ..self.clone()
+        }
+    }
+
     /// The scene-file table of this view of `entry`: the file's table with the camera,
     /// the size and the settings replaced and the hidden layers left out; a preview is
     /// smaller and its pixel-measured settings scaled with it.

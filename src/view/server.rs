@@ -116,13 +116,13 @@ async fn scenes(State(r): State<Arc<Renderer>>) -> Response {
 async fn frame(State(r): State<Arc<Renderer>>, Query(pairs): Pairs) -> Result<Response, Refusal> {
     let q = ViewQuery::parse(&pairs)?;
     r.announce(&q);
-    // Refuse a bad view before it queues for a slot.
-    r.scene(&q)?;
+    // The scene is parsed here, once, so that a bad view is refused before it queues.
+    let scene = r.scene(&q)?;
     if r.superseded(&q) {
         return Err(Refusal::Superseded);
     }
     let seq = q.seq;
-    let f = drawn(&r, move |r| r.frame(&q)).await?;
+    let f = drawn(&r, move |r| r.frame(&q, scene)).await?;
     let mut resp = ([(header::CONTENT_TYPE, "image/png")], f.png).into_response();
     let h = resp.headers_mut();
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
@@ -142,15 +142,15 @@ async fn frame(State(r): State<Arc<Renderer>>, Query(pairs): Pairs) -> Result<Re
 
 async fn pick(State(r): State<Arc<Renderer>>, Query(pairs): Pairs) -> Result<Response, Refusal> {
     let q = ViewQuery::parse(&pairs)?;
-    r.scene(&q)?;
-    let v = drawn(&r, move |r| r.pick(&q)).await?;
+    let scene = r.scene(&q.full())?;
+    let v = drawn(&r, move |r| r.pick(&q, scene)).await?;
     Ok(axum::Json(v).into_response())
 }
 
 async fn check(State(r): State<Arc<Renderer>>, Query(pairs): Pairs) -> Result<Response, Refusal> {
     let q = ViewQuery::parse(&pairs)?;
-    r.scene(&q)?;
-    let v = drawn(&r, move |r| r.check(&q)).await?;
+    let scene = r.scene(&q.full())?;
+    let v = drawn(&r, move |r| r.check(scene)).await?;
     Ok(axum::Json(v).into_response())
 }
 
@@ -160,8 +160,6 @@ async fn saved_view(
 ) -> Result<Response, Refusal> {
     let q = ViewQuery::parse(&pairs)?;
     let text = r.saved_view(&q)?;
-    // The saved text must be a scene `dunetess render` reads.
-    r.scene(&q)?;
     let disposition = format!("attachment; filename=\"{}-view.toml\"", q.scene);
     let mut resp = (
         [(header::CONTENT_TYPE, "application/toml; charset=utf-8")],
