@@ -286,25 +286,39 @@ fn unmodified_bytes_read_like_the_file() {
     assert_eq!(c, read_points(&data(NORWAY), None).unwrap());
 }
 
-/// A LAZ file cut short says so and what its header promised, not the decoder's "failed
-/// to fill whole buffer".
+/// A LAZ file cut short says so, how many points decode before the cut and what its
+/// header promised, not the decoder's "failed to fill whole buffer".
 #[test]
-fn a_laz_file_cut_short_says_so_and_what_its_header_declares() {
+fn a_laz_file_cut_short_says_how_many_of_its_points_decode() {
     let bytes = norway_bytes();
-    let cut = &bytes[..bytes.len() * 7 / 10];
-    let e = parse_las(cut, Path::new("cut.laz"), None).unwrap_err();
-    let CloudError::Truncated { read, declared, .. } = e else {
-        panic!("expected Truncated, got {e}");
-    };
-    assert_eq!(declared, 5_658);
-    // Cut short, a LAZ file has lost the chunk table at its end, without which the
-    // decoder cannot start: how many points precede the cut is not known.
-    assert_eq!(read, None);
-    let msg = e.to_string();
-    assert!(
-        msg.starts_with("cut.laz: the file ends before the 5658 points its header declares"),
-        "{msg}"
-    );
+    let mut last = 0;
+    for tenths in [3, 5, 7, 9] {
+        let cut = &bytes[..bytes.len() * tenths / 10];
+        let e = parse_las(cut, Path::new("cut.laz"), None).unwrap_err();
+        let CloudError::Truncated { read, declared, .. } = e else {
+            panic!("expected Truncated, got {e}");
+        };
+        assert_eq!(declared, 5_658);
+        // The chunk table at the end is gone, but the chunks are of a fixed size: the
+        // points are decoded up to the cut. The compressed points fill the file after
+        // its header and VLRs at a roughly even rate, so the count follows the cut.
+        let read = read.expect("a count of the points before the cut");
+        let share = read as f64 / declared as f64;
+        let cut_share = tenths as f64 / 10.0;
+        assert!(
+            (share - cut_share).abs() < 0.1,
+            "{read} points before a cut at {tenths}/10"
+        );
+        assert!(read > last, "{read} after a later cut, {last} before");
+        last = read;
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with(&format!(
+                "cut.laz: the file ends after {read} of the 5658 points its header declares"
+            )),
+            "{msg}"
+        );
+    }
 }
 
 /// The same for an uncompressed LAS file, cut inside its point records: the count read

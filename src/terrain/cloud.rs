@@ -333,8 +333,9 @@ pub enum CloudError {
         /// The file.
         path: PathBuf,
         /// Whole points before the end, where known: an uncompressed file's records have a
-        /// fixed size; a LAZ file cut short has lost the chunk table at its end, without
-        /// which the decoder cannot start.
+        /// fixed size; a LAZ file's are decoded up to the cut, which needs chunks of a fixed
+        /// size (variable-size chunks are delimited only by the chunk table at the end,
+        /// which the cut took).
         read: Option<u64>,
         /// Points the header declares.
         declared: u64,
@@ -355,7 +356,8 @@ fn truncated(read: Option<u64>, declared: u64) -> String {
         Some(n) => format!("the file ends after {n} of the {declared} points its header declares"),
         None => format!(
             "the file ends before the {declared} points its header declares \
-             (a LAZ file cut short: the chunk table at its end is gone)"
+             (a LAZ file of variable-size chunks cut short: the chunk table at its end, \
+             which says where each chunk ends, is gone)"
         ),
     }
 }

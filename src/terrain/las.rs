@@ -12,6 +12,9 @@
 //!   file that claims a CRS and garbles it should not pass as one without.
 //! - Points are read in chunks, never all at once by the header's count, so a header
 //!   that claims more points than the file holds is an error and not an allocation.
+//! - A file cut short says after how many of its declared points: an uncompressed one
+//!   by its record size; a LAZ one, which has lost the chunk table at its end and which
+//!   the `las` reader then refuses to open, by decoding with laz up to the cut.
 //! - Before the `las` reader sees the bytes, the sizes it would allocate or multiply
 //!   blindly are checked against the file's length ([`preflight`]): the point count
 //!   times the record length, the first EVLR's length, the LAZ chunk count and the
@@ -216,6 +219,17 @@ fn decode_chunks<R: Read + Seek + Send + Sync + 'static>(
     })?;
     let (declared_raw, records) = point_counts(&mut read).unzip();
     let records = records.flatten();
+    // A LAZ file cut short has lost the chunk table at its end, and the `las` reader will
+    // not start without it: the points before the cut are counted with laz directly.
+    if let Some(declared) = declared_raw
+        && let Some(read_before_cut) = count_before_lost_table(&mut read, declared)
+    {
+        return Err(CloudError::Truncated {
+            path: path.to_path_buf(),
+            read: read_before_cut,
+            declared,
+        });
+    }
     let mut reader = Reader::new(read).map_err(|source| match &source {
         // The LAZ reader looks for its chunk table at the end first: a file cut short
         // fails here, before a point is decoded.
@@ -421,14 +435,113 @@ fn check_sizes<R: Read + Seek>(read: &mut R) -> std::io::Result<Result<(), LasDa
 /// description (32).
 const VLR_HEADER: u64 = 54;
 
-/// The LASzip VLR's items: at least one (laz panics on none), their sizes adding up to
-/// the header's record length (laz slices records by them). `num_items` sits 32 bytes
-/// into the VLR's data, 6 bytes per item after it.
-fn check_laszip_vlr<R: Read + Seek>(
+/// `None` unless `read` is a LAZ file whose chunk table offset points past its end (the
+/// file was cut short after it was written); then `Some` of how many points decode
+/// before the cut, itself `None` where that cannot be known (variable-size chunks, whose
+/// sizes only the table holds, or a LASzip VLR that does not parse). Leaves `read` at its
+/// start.
+fn count_before_lost_table<R: Read + Seek + Send + Sync>(
+    read: &mut R,
+    declared: u64,
+) -> Option<Option<u64>> {
+    let counted = (|| {
+        let len = read.seek(SeekFrom::End(0)).ok()?;
+        read.seek(SeekFrom::Start(0)).ok()?;
+        let raw = las::raw::Header::read_from(&mut *read).ok()?;
+        let compressed =
+            las::point::Format::new(raw.point_data_record_format).is_ok_and(|f| f.is_compressed);
+        if !compressed {
+            return None;
+        }
+        let data = u64::from(raw.offset_to_point_data);
+        read.seek(SeekFrom::Start(data)).ok()?;
+        let table = read_u64(read).ok()? as i64;
+        // An offset not past the data start means the writer put it at the file's end;
+        // a file cut short then has lost it too, but its last bytes do not say so. Only
+        // an offset that points beyond the end is known to be a cut.
+        if table <= data as i64 || (table as u64).saturating_add(8) <= len {
+            return None;
+        }
+        let Some((at, size)) = laszip_vlr_at(read, &raw, len).ok().flatten() else {
+            return Some(None);
+        };
+        read.seek(SeekFrom::Start(at + VLR_HEADER)).ok()?;
+        let mut body = vec![0u8; size as usize];
+        read.read_exact(&mut body).ok()?;
+        let Ok(vlr) = laz::LazVlr::read_from(body.as_slice()) else {
+            return Some(None);
+        };
+        if vlr.uses_variable_size_chunks() {
+            return Some(None);
+        }
+        read.seek(SeekFrom::Start(data)).ok()?;
+        Some(decode_until_cut(&mut *read, data, vlr, declared))
+    })();
+    let _ = read.seek(SeekFrom::Start(0));
+    counted
+}
+
+/// Points laz decodes from `read`, positioned at the point data (`data`), before the
+/// bytes run out, at most `declared`.
+fn decode_until_cut<R: Read + Seek + Send + Sync>(
+    read: &mut R,
+    data: u64,
+    vlr: laz::LazVlr,
+    declared: u64,
+) -> Option<u64> {
+    let record = vlr.items_size() as usize;
+    let source = WithheldTableOffset {
+        inner: read,
+        at: data,
+        data,
+        withheld: false,
+    };
+    let mut decoder = laz::LasZipDecompressor::new(source, vlr).ok()?;
+    let mut point = vec![0u8; record];
+    let mut n = 0;
+    while n < declared && decoder.decompress_one(&mut point).is_ok() {
+        n += 1;
+    }
+    Some(n)
+}
+
+/// A reader whose first read at the point data's start fails. laz reads the chunk table
+/// offset there and, for fixed-size chunks, decodes without a table when that read fails
+/// and leaves the reader where it was; when the offset reads and the table it points at
+/// does not, it has already moved on and decodes from the wrong byte.
+struct WithheldTableOffset<R> {
+    inner: R,
+    at: u64,
+    data: u64,
+    withheld: bool,
+}
+
+impl<R: Read> Read for WithheldTableOffset<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if !self.withheld && self.at == self.data {
+            self.withheld = true;
+            return Err(std::io::Error::other("the chunk table is cut off"));
+        }
+        let n = self.inner.read(buf)?;
+        self.at += n as u64;
+        Ok(n)
+    }
+}
+
+impl<R: Seek> Seek for WithheldTableOffset<R> {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.at = self.inner.seek(pos)?;
+        Ok(self.at)
+    }
+}
+
+/// Where the LASzip VLR starts and how many bytes of data it holds, `None` where there is
+/// none.
+fn laszip_vlr_at<R: Read + Seek>(
     read: &mut R,
     raw: &las::raw::Header,
     len: u64,
-) -> std::io::Result<Option<LasDamage>> {
+) -> std::io::Result<Option<(u64, u64)>> {
     let mut at = u64::from(raw.header_size);
     for _ in 0..raw.number_of_variable_length_records {
         if at + VLR_HEADER > len {
@@ -441,35 +554,46 @@ fn check_laszip_vlr<R: Read + Seek>(
         let record = u16::from_le_bytes([head[18], head[19]]);
         let size = u64::from(u16::from_le_bytes([head[20], head[21]]));
         if user.starts_with(b"laszip encoded") && record == 22204 {
-            if size < 34 {
-                return Ok(Some(LasDamage::LaszipVlrSize { size }));
-            }
-            read.seek(SeekFrom::Start(at + VLR_HEADER + 32))?;
-            let mut n = [0u8; 2];
-            read.read_exact(&mut n)?;
-            let items = u64::from(u16::from_le_bytes(n));
-            if items == 0 || 34 + 6 * items > size {
-                return Ok(Some(LasDamage::LaszipItems { items, size }));
-            }
-            // Each item: type, size, version (u16 each); the sizes add up to the record.
-            let mut bytes = 0u64;
-            for _ in 0..items {
-                let mut item = [0u8; 6];
-                read.read_exact(&mut item)?;
-                bytes += u64::from(u16::from_le_bytes([item[2], item[3]]));
-            }
-            let record = u64::from(raw.point_data_record_length);
-            if bytes != record {
-                return Ok(Some(LasDamage::LaszipRecord {
-                    items: bytes,
-                    record,
-                }));
-            }
-            return Ok(None);
+            return Ok(Some((at, size)));
         }
         at += VLR_HEADER + size;
     }
     Ok(None)
+}
+
+/// The LASzip VLR's items: at least one (laz panics on none), their sizes adding up to
+/// the header's record length (laz slices records by them). `num_items` sits 32 bytes
+/// into the VLR's data, 6 bytes per item after it.
+fn check_laszip_vlr<R: Read + Seek>(
+    read: &mut R,
+    raw: &las::raw::Header,
+    len: u64,
+) -> std::io::Result<Option<LasDamage>> {
+    let Some((at, size)) = laszip_vlr_at(read, raw, len)? else {
+        return Ok(None);
+    };
+    if size < 34 {
+        return Ok(Some(LasDamage::LaszipVlrSize { size }));
+    }
+    read.seek(SeekFrom::Start(at + VLR_HEADER + 32))?;
+    let mut n = [0u8; 2];
+    read.read_exact(&mut n)?;
+    let items = u64::from(u16::from_le_bytes(n));
+    if items == 0 || 34 + 6 * items > size {
+        return Ok(Some(LasDamage::LaszipItems { items, size }));
+    }
+    // Each item: type, size, version (u16 each); the sizes add up to the record.
+    let mut bytes = 0u64;
+    for _ in 0..items {
+        let mut item = [0u8; 6];
+        read.read_exact(&mut item)?;
+        bytes += u64::from(u16::from_le_bytes([item[2], item[3]]));
+    }
+    let record = u64::from(raw.point_data_record_length);
+    Ok((bytes != record).then_some(LasDamage::LaszipRecord {
+        items: bytes,
+        record,
+    }))
 }
 
 fn read_u64<R: Read>(read: &mut R) -> std::io::Result<u64> {
