@@ -16,6 +16,7 @@ pub mod field;
 pub mod figures;
 pub mod glyph;
 pub mod gpu;
+pub mod lanes;
 pub mod layers;
 pub mod lr;
 pub mod memo;

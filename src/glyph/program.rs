@@ -231,6 +231,9 @@ impl Program for GlyphProgram {
     type Input = Vec<GlyphInstance>;
     type Vertex = GlyphVertex;
     type Patch = GlyphPatch;
+
+    // Its fragment stage returns a colour for every fragment.
+    const DISCARDS: bool = false;
     /// Eye position, normal, colour value, id and certainty ([`shading::fragment`]).
     const VARYINGS: usize = 9;
 

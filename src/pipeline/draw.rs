@@ -19,7 +19,9 @@ use rayon::prelude::*;
 use std::sync::Mutex;
 
 use super::geometry::{Fixed, Geometry, Scratch, Shape, WindowVertex, patch_geometry};
+use super::lanes::Queue;
 use super::{DepthFunc, Draw, Fragment, MAX_VARYINGS, Program, State, Varyings};
+use crate::lanes::{self, Isa, Width};
 use crate::raster::{Framebuffer, Rect, blend};
 
 /// The rows of a band: the unit of the fragment work. A band is a contiguous run of
@@ -108,11 +110,11 @@ impl Chunk {
 }
 
 /// A band's rows of the three planes, written in place.
-struct Band<'a> {
-    rect: Rect,
-    color: &'a mut [[u8; 4]],
-    depth: &'a mut [f32],
-    ids: &'a mut [u32],
+pub(super) struct Band<'a> {
+    pub(super) rect: Rect,
+    pub(super) color: &'a mut [[u8; 4]],
+    pub(super) depth: &'a mut [f32],
+    pub(super) ids: &'a mut [u32],
 }
 
 /// Runs one draw into the whole framebuffer (`glViewport(0, 0, fb.width, fb.height)`,
@@ -132,6 +134,9 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
     let per_instance = u64::from(draw.vertices / n);
     let total = u64::from(draw.instances) * per_instance;
     let fixed = Fixed::new(state, fb.width(), fb.height());
+    // Read on the calling thread, where a test's override is set; the bands may run on
+    // any worker.
+    let lane_width = lanes::width();
     let (width, height) = (fb.width(), fb.height());
     let pixels = (width * BAND) as usize;
     let (color, depth, ids) = fb.planes_mut();
@@ -213,12 +218,23 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
             .par_iter_mut()
             .enumerate()
             .map(|(b, band)| {
-                batch
-                    .iter()
-                    .map(|chunk| {
-                        shade_band(draw, state, &chunk.geometry, chunk.band(b as u32), band)
-                    })
-                    .sum::<u64>()
+                let b = b as u32;
+                match lane_width {
+                    Width::One => shade_batch(draw, state, batch, b, band, false),
+                    Width::Lanes(Isa::Baseline) => shade_batch(draw, state, batch, b, band, true),
+                    // SAFETY (both): `lanes::width` names only instruction sets the
+                    // processor reports.
+                    #[cfg(target_arch = "x86_64")]
+                    Width::Lanes(Isa::Avx2) => unsafe {
+                        shade_batch_avx2(draw, state, batch, b, band)
+                    },
+                    #[cfg(target_arch = "x86_64")]
+                    Width::Lanes(Isa::Avx512) => unsafe {
+                        shade_batch_avx512(draw, state, batch, b, band)
+                    },
+                    #[cfg(not(target_arch = "x86_64"))]
+                    Width::Lanes(_) => shade_batch(draw, state, batch, b, band, true),
+                }
             })
             .sum::<u64>();
     }
@@ -230,18 +246,68 @@ pub fn draw<P: Program>(fb: &mut Framebuffer, state: &State, draw: &Draw<'_, P>)
     stats
 }
 
+/// Band `b`'s share of a batch: its primitives of every job, in submission order.
+#[inline(always)]
+fn shade_batch<P: Program>(
+    draw: &Draw<'_, P>,
+    state: &State,
+    batch: &[Chunk],
+    b: u32,
+    band: &mut Band<'_>,
+    lanes: bool,
+) -> u64 {
+    let mut shaded = 0;
+    for chunk in batch {
+        shaded += shade_band(draw, state, &chunk.geometry, chunk.band(b), band, lanes);
+    }
+    shaded
+}
+
+/// [`shade_batch`] with the lanes, compiled for AVX2: everything it calls down to the
+/// fragment programs is `#[inline(always)]`, so the whole band loop is generated again
+/// with 256-bit instructions.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx,sse4.2,popcnt")]
+fn shade_batch_avx2<P: Program>(
+    draw: &Draw<'_, P>,
+    state: &State,
+    batch: &[Chunk],
+    b: u32,
+    band: &mut Band<'_>,
+) -> u64 {
+    shade_batch(draw, state, batch, b, band, true)
+}
+
+/// [`shade_batch_avx2`] for AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,avx,sse4.2,popcnt")]
+fn shade_batch_avx512<P: Program>(
+    draw: &Draw<'_, P>,
+    state: &State,
+    batch: &[Chunk],
+    b: u32,
+    band: &mut Band<'_>,
+) -> u64 {
+    shade_batch(draw, state, batch, b, band, true)
+}
+
 /// The geometry buffers between draws (at most [`BATCH`] jobs, holding about
 /// [`BUDGET`] vertices and primitives).
 static CHUNKS: Mutex<Vec<Chunk>> = Mutex::new(Vec::new());
 
 /// Rasterizes and shades a band's primitives of one geometry job in submission order
 /// (`bin` holds `(band, primitive)` pairs); returns the number of fragment-stage calls.
+/// With `lanes`, triangles go through [`super::lanes::shade_triangle`]; lines and points
+/// always go one pixel at a time. Inlined into [`lanes::run`]'s clone for the
+/// instruction set.
+#[inline(always)]
 fn shade_band<P: Program>(
     draw: &Draw<'_, P>,
     state: &State,
     geometry: &Geometry,
     bin: &[(u32, u32)],
     buf: &mut Band<'_>,
+    lanes: bool,
 ) -> u64 {
     let program = draw.program;
     let rect = buf.rect;
@@ -249,13 +315,15 @@ fn shade_band<P: Program>(
     let mut shaded = 0u64;
     // The per-fragment tail: depth test (GL 4.6 section 17.3.4, GL_LESS), the
     // fragment stage, blending (section 17.3.6) and the writes.
-    let mut emit = |x: u32,
-                    y: u32,
-                    z: f32,
-                    varyings: &Varyings,
-                    inv_w: f32,
-                    front_facing: bool,
-                    primitive_id: u32| {
+    let emit = |buf: &mut Band<'_>,
+                shaded: &mut u64,
+                x: u32,
+                y: u32,
+                z: f32,
+                varyings: &Varyings,
+                inv_w: f32,
+                front_facing: bool,
+                primitive_id: u32| {
         let i = (y - rect.y0) as usize * width + (x - rect.x0) as usize;
         // NaN depth fails both functions, as any comparison with NaN does.
         if state.depth_test {
@@ -267,7 +335,7 @@ fn shade_band<P: Program>(
                 return;
             }
         }
-        shaded += 1;
+        *shaded += 1;
         let fragment = Fragment {
             x,
             y,
@@ -285,9 +353,27 @@ fn shade_band<P: Program>(
             }
         }
     };
+    // Lanes only for a program that never discards (see `super::lanes`).
+    let lanes = lanes && !P::DISCARDS;
+    let mut queue = Queue::default();
     for &(_, k) in bin {
         let prim = &geometry.primitives[k as usize];
         let v = prim.vertices.map(|i| &geometry.vertices[i as usize]);
+        if lanes && let Shape::Triangle(tri) = &prim.shape {
+            shaded += super::lanes::shade_triangle(
+                program,
+                state,
+                tri,
+                v,
+                prim.front_facing,
+                prim.primitive_id,
+                buf,
+                &mut queue,
+            );
+            continue;
+        }
+        // What waits in the queue is written before anything else draws.
+        queue.flush(program, state, buf);
         match &prim.shape {
             Shape::Triangle(tri) => tri.rasterize(rect, |x, y, w| {
                 // Window depth: linear in screen space (GL 4.6 section 14.6.1, eq. 14.10).
@@ -299,7 +385,17 @@ fn shade_band<P: Program>(
                 let r = 1.0 / s;
                 let p = [q[0] * r, q[1] * r, q[2] * r];
                 let varyings = interpolate(&[v[0], v[1], v[2]], &p, P::VARYINGS);
-                emit(x, y, z, &varyings, s, prim.front_facing, prim.primitive_id);
+                emit(
+                    buf,
+                    &mut shaded,
+                    x,
+                    y,
+                    z,
+                    &varyings,
+                    s,
+                    prim.front_facing,
+                    prim.primitive_id,
+                );
             }),
             Shape::Line(line) => line.rasterize(rect, |x, y, t| {
                 // GL 4.6 section 14.5.1, eq. 14.5 (attributes) and 14.6 (depth).
@@ -310,11 +406,23 @@ fn shade_band<P: Program>(
                 let r = 1.0 / s;
                 let p = [q[0] * r, q[1] * r];
                 let varyings = interpolate(&[v[0], v[1]], &p, P::VARYINGS);
-                emit(x, y, z, &varyings, s, prim.front_facing, prim.primitive_id);
+                emit(
+                    buf,
+                    &mut shaded,
+                    x,
+                    y,
+                    z,
+                    &varyings,
+                    s,
+                    prim.front_facing,
+                    prim.primitive_id,
+                );
             }),
             Shape::Point(point) => point.rasterize(rect, |x, y| {
                 // GL 4.6 section 14.4: every fragment of a point takes the vertex's values.
                 emit(
+                    buf,
+                    &mut shaded,
                     x,
                     y,
                     v[0].z,
@@ -326,6 +434,7 @@ fn shade_band<P: Program>(
             }),
         }
     }
+    queue.flush(program, state, buf);
     shaded
 }
 

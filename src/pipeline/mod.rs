@@ -30,12 +30,14 @@ mod clip;
 mod draw;
 pub mod flat;
 mod geometry;
+mod lanes;
 
 use glam::Vec4;
 
 pub use clip::{ClipPlanes, ClipVertex, MAX_CLIPPED, point_inside};
 pub use draw::{BAND, BATCH_PATCHES, Stats, draw};
 
+use crate::lanes::{F32s, LANES, Mask};
 use crate::raster::FillRule;
 use crate::tess::{Domain, Order, Spacing};
 
@@ -89,6 +91,54 @@ pub struct Fragment {
     pub primitive_id: u32,
 }
 
+/// The varyings of [`LANES`] fragments, slot by slot: lane `k` of slot `j` is slot `j`
+/// of fragment `k`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct VaryingLanes(pub [F32s; MAX_VARYINGS]);
+
+impl VaryingLanes {
+    /// Lane `k`'s varyings.
+    #[inline(always)]
+    #[must_use]
+    pub fn lane(&self, k: usize) -> Varyings {
+        Varyings(self.0.map(|s| s.0[k]))
+    }
+}
+
+/// What the fragment stage sees of [`LANES`] fragments, lane by lane (they may come from
+/// different primitives: see [`crate::pipeline`]'s lane queue).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FragmentLanes {
+    /// Pixel columns.
+    pub x: [u32; LANES],
+    /// Pixel rows, row 0 at the bottom.
+    pub y: [u32; LANES],
+    /// `gl_FragCoord.z`.
+    pub z: F32s,
+    /// `gl_FragCoord.w`.
+    pub inv_w: F32s,
+    /// `gl_FrontFacing`.
+    pub front_facing: Mask,
+    /// `gl_PrimitiveID`.
+    pub primitive_id: [u32; LANES],
+}
+
+impl FragmentLanes {
+    /// Lane `k`'s fragment.
+    #[inline(always)]
+    #[must_use]
+    pub fn lane(&self, k: usize) -> Fragment {
+        let (x, y) = (self.x[k], self.y[k]);
+        Fragment {
+            x,
+            y,
+            frag_coord: Vec4::new(x as f32 + 0.5, y as f32 + 0.5, self.z.0[k], self.inv_w.0[k]),
+            front_facing: self.front_facing.0[k],
+            primitive_id: self.primitive_id[k],
+        }
+    }
+}
+
 /// The fragment stage's outputs: straight-alpha RGBA in [0, 1] and an object id written
 /// to the id buffer (0 is the background).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,6 +147,39 @@ pub struct FragmentOut {
     pub color: [f32; 4],
     /// The id written to the id buffer.
     pub id: u32,
+}
+
+/// The fragment stage's outputs for [`LANES`] fragments, channel by channel.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FragmentOutLanes {
+    /// Straight-alpha R, G, B and A of every lane.
+    pub color: [F32s; 4],
+    /// The id of every lane.
+    pub id: [u32; LANES],
+    /// The lanes that produced a fragment (not discarded, and asked for).
+    pub kept: Mask,
+}
+
+impl FragmentOutLanes {
+    /// Lane `k`'s output, `None` where it has none.
+    #[inline(always)]
+    #[must_use]
+    pub fn lane(&self, k: usize) -> Option<FragmentOut> {
+        self.kept.0[k].then(|| FragmentOut {
+            color: self.color.map(|c| c.0[k]),
+            id: self.id[k],
+        })
+    }
+
+    /// Sets lane `k` to `out`.
+    #[inline(always)]
+    pub fn set(&mut self, k: usize, out: FragmentOut) {
+        for (c, v) in self.color.iter_mut().zip(out.color) {
+            c.0[k] = v;
+        }
+        self.id[k] = out.id;
+        self.kept.0[k] = true;
+    }
 }
 
 /// The Rust twin of a GLSL program with tessellation stages.
@@ -111,6 +194,11 @@ pub trait Program: Sync {
     /// rest reach it as 0. A program with few saves interpolating the others at every
     /// fragment.
     const VARYINGS: usize = MAX_VARYINGS;
+    /// Whether the fragment stage may discard (return `None`). A program that never does
+    /// has its fragments' depth written at the depth test and its fragment stage run
+    /// [`LANES`] fragments at a time from a queue ([`Program::fragment_lanes`]); one that
+    /// may runs one fragment at a time.
+    const DISCARDS: bool = true;
 
     /// `glPatchParameteri(GL_PATCH_VERTICES, n)`.
     fn patch_vertices(&self) -> usize;
@@ -132,6 +220,29 @@ pub trait Program: Sync {
     ) -> (Vec4, Varyings);
     /// Fragment stage; `None` discards the fragment.
     fn fragment(&self, varyings: &Varyings, fragment: &Fragment) -> Option<FragmentOut>;
+
+    /// The fragment stage of the lanes set in `active` ([`crate::lanes`]): lane `k`'s
+    /// output must be, bit for bit, what [`Program::fragment`] returns for lane `k`
+    /// (`tests/lanes.rs` draws every golden both ways). The default calls
+    /// [`Program::fragment`] lane by lane; a program overrides it with its fragment stage
+    /// written over [`F32s`].
+    #[inline(always)]
+    fn fragment_lanes(
+        &self,
+        varyings: &VaryingLanes,
+        fragments: &FragmentLanes,
+        active: Mask,
+    ) -> FragmentOutLanes {
+        let mut out = FragmentOutLanes::default();
+        for k in 0..LANES {
+            if active.0[k]
+                && let Some(o) = self.fragment(&varyings.lane(k), &fragments.lane(k))
+            {
+                out.set(k, o);
+            }
+        }
+        out
+    }
 }
 
 /// One instanced draw of patches: `glDrawArraysInstanced(GL_PATCHES, 0, vertices,

@@ -29,6 +29,7 @@
 //! memory (llvmpipe drawing into a bottom-up framebuffer object) produces.
 
 use super::fixed::{ONE, Rect, centre, snap};
+use crate::lanes::{F32s, LANES, Mask};
 
 /// Which edges own the pixel centres that lie exactly on them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
@@ -179,6 +180,77 @@ impl Triangle {
                 for i in 0..3 {
                     e[i] += step_x[i];
                 }
+            }
+            for i in 0..3 {
+                row[i] += step_y[i];
+            }
+        }
+    }
+
+    /// [`Triangle::rasterize`] [`LANES`] pixels of a row at a time: calls
+    /// `f(x0, y, covered, weights)` for every run of `LANES` pixels of the clipped bounds
+    /// (starting at the clipped bounds' first column, then every `LANES` columns) in which
+    /// some pixel is covered. Lane `k` is pixel `x0 + k`; lanes past the clipped bounds are
+    /// not covered. A covered lane's weights are the bits [`Triangle::rasterize`] gives
+    /// its pixel (the edge values are the same integers, the conversion and the product
+    /// the same operations); an uncovered lane's are meaningless.
+    #[inline(always)]
+    pub fn rasterize_lanes(&self, clip: Rect, mut f: impl FnMut(u32, u32, Mask, [F32s; 3])) {
+        let r = self.bounds.intersect(&clip);
+        if r.is_empty() {
+            return;
+        }
+        let mut step_x = [0i64; 3];
+        let mut step_y = [0i64; 3];
+        for i in 0..3 {
+            let a = self.v[(i + 1) % 3];
+            let c = self.v[(i + 2) % 3];
+            step_x[i] = -(c[1] - a[1]) * ONE;
+            step_y[i] = (c[0] - a[0]) * ONE;
+        }
+        let p0 = [centre(r.x0 as i64), centre(r.y0 as i64)];
+        let mut row = [0i64; 3];
+        for (i, e) in row.iter_mut().enumerate() {
+            *e = self.edge(i, p0) - self.bias[i];
+        }
+        let inv_area = 1.0 / self.area2 as f32;
+        let narrow = self.area2 <= i64::from(i32::MAX);
+        for y in r.y0..r.y1 {
+            let mut e = row;
+            let mut x0 = r.x0;
+            while x0 < r.x1 {
+                let n = ((r.x1 - x0) as usize).min(LANES);
+                let mut covered = [false; LANES];
+                let mut unbiased = [[0i64; LANES]; 3];
+                for k in 0..LANES {
+                    let ek = [
+                        e[0] + k as i64 * step_x[0],
+                        e[1] + k as i64 * step_x[1],
+                        e[2] + k as i64 * step_x[2],
+                    ];
+                    // `&`, not `&&`: no branch per lane.
+                    covered[k] = (k < n) & ((ek[0] | ek[1] | ek[2]) >= 0);
+                    for i in 0..3 {
+                        unbiased[i][k] = ek[i] + self.bias[i];
+                    }
+                }
+                if covered.iter().any(|&c| c) {
+                    // A covered lane's unbiased edge values are at least 0 and add up to
+                    // the doubled area, so with the area within i32 each converts
+                    // through i32 to the same f32 (and eight i32 convert at once, which
+                    // eight i64 do not without AVX-512); other lanes are never read.
+                    let w = if narrow {
+                        unbiased.map(|u| F32s(u.map(|v| v as i32 as f32)) * inv_area)
+                    } else {
+                        unbiased.map(|u| F32s(u.map(|v| v as f32)) * inv_area)
+                    };
+                    let w = if self.swapped { [w[0], w[2], w[1]] } else { w };
+                    f(x0, y, Mask(covered), w);
+                }
+                for i in 0..3 {
+                    e[i] += step_x[i] * LANES as i64;
+                }
+                x0 += LANES as u32;
             }
             for i in 0..3 {
                 row[i] += step_y[i];

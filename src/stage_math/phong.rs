@@ -4,6 +4,8 @@
 //! transcendental on either path. The GLSL twin is `src/gpu/shaders/phong.glsl`, spliced
 //! into every fragment stage that shades.
 
+use crate::lanes::Real;
+
 /// Light reaching every surface.
 pub const AMBIENT: f32 = 0.3;
 /// Weight of the Lambert term.
@@ -15,26 +17,28 @@ pub const SHININESS: u32 = 16;
 
 /// The head-light Phong term shared by every program (`phong.glsl`'s `phong`): `eye` is
 /// the fragment's eye-space position, `normal` its interpolated eye-space normal (any
-/// length), `base` the diffuse colour. Returns RGB clamped to [0, 1].
+/// length), `base` the diffuse colour. Returns RGB clamped to [0, 1]. Written once for
+/// one fragment (`f32`) and for [`crate::lanes::LANES`] of them ([`F32s`](crate::lanes::F32s)):
+/// the unlit case (a zero normal or the eye at the fragment) is a select rather than a
+/// branch, so a lane computes the quotients it then discards.
 #[must_use]
-pub fn phong(eye: [f32; 3], normal: [f32; 3], base: [f32; 3]) -> [f32; 3] {
+#[inline(always)]
+pub fn phong<T: Real>(eye: [T; 3], normal: [T; 3], base: [T; 3]) -> [T; 3] {
     let [ex, ey, ez] = eye;
     let [nx, ny, nz] = normal;
-    let nn = libm::sqrtf((nx * nx + ny * ny) + nz * nz);
-    let ll = libm::sqrtf((ex * ex + ey * ey) + ez * ez);
-    let nl = if nn > 0.0 && ll > 0.0 {
-        let (nx, ny, nz) = (nx / nn, ny / nn, nz / nn);
-        let (lx, ly, lz) = (-ex / ll, -ey / ll, -ez / ll);
-        ((nx * lx + ny * ly) + nz * lz).max(0.0)
-    } else {
-        0.0
-    };
-    let rv = ((2.0 * nl) * nl - 1.0).max(0.0);
+    let zero = T::splat(0.0);
+    let nn = ((nx * nx + ny * ny) + nz * nz).sqrt();
+    let ll = ((ex * ex + ey * ey) + ez * ez).sqrt();
+    let lit = nn.gt(zero) & ll.gt(zero);
+    let (nx, ny, nz) = (nx / nn, ny / nn, nz / nn);
+    let (lx, ly, lz) = (-ex / ll, -ey / ll, -ez / ll);
+    let nl = T::select(lit, ((nx * lx + ny * ly) + nz * lz).max(zero), zero);
+    let rv = ((T::splat(2.0) * nl) * nl - 1.0).max(zero);
     let s2 = rv * rv;
     let s4 = s2 * s2;
     let s8 = s4 * s4;
     let s16 = s8 * s8;
-    let light = AMBIENT + DIFFUSE * nl;
-    let spec = SPECULAR * s16;
+    let light = T::splat(AMBIENT) + T::splat(DIFFUSE) * nl;
+    let spec = T::splat(SPECULAR) * s16;
     base.map(|b| (b * light + spec).clamp(0.0, 1.0))
 }

@@ -15,7 +15,11 @@ use super::buffers::SurfaceBuffers;
 use super::grid::PatchGrid;
 use super::{evaluate, shading};
 use crate::color::{ColorMap, Range};
-use crate::pipeline::{Draw, Fragment, FragmentOut, PatchControl, Program, TessLayout, Varyings};
+use crate::lanes::Mask;
+use crate::pipeline::{
+    Draw, Fragment, FragmentLanes, FragmentOut, FragmentOutLanes, PatchControl, Program,
+    TessLayout, VaryingLanes, Varyings,
+};
 use crate::tess::{Domain, Order, Spacing};
 
 /// The ids a surface writes start here: `SURFACE_IDS + patch`. Glyph ids (instance + 1)
@@ -235,6 +239,9 @@ impl Program for SurfaceProgram<'_> {
     type Input = ();
     type Vertex = SurfaceVertex;
     type Patch = ();
+
+    // Its fragment stage returns a colour for every fragment.
+    const DISCARDS: bool = false;
     /// Eye position, normal and colour value ([`super::shading::fragment`]).
     const VARYINGS: usize = 7;
 
@@ -269,7 +276,18 @@ impl Program for SurfaceProgram<'_> {
         evaluate::evaluate(vertices, tess_coord, &self.buffers, &self.uniforms)
     }
 
+    #[inline(always)]
     fn fragment(&self, varyings: &Varyings, fragment: &Fragment) -> Option<FragmentOut> {
         Some(shading::fragment(varyings, fragment, &self.uniforms))
+    }
+
+    #[inline(always)]
+    fn fragment_lanes(
+        &self,
+        varyings: &VaryingLanes,
+        fragments: &FragmentLanes,
+        active: Mask,
+    ) -> FragmentOutLanes {
+        shading::fragment_lanes(varyings, fragments, active, &self.uniforms)
     }
 }

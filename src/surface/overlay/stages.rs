@@ -117,6 +117,9 @@ impl Program for LinesProgram {
     type Vertex = LineStageVertex;
     type Patch = ();
 
+    // Its fragment stage returns a colour for every fragment.
+    const DISCARDS: bool = false;
+
     fn patch_vertices(&self) -> usize {
         PATCH_VERTICES
     }
@@ -170,6 +173,9 @@ impl Program for WireProgram<'_> {
     type Input = ();
     type Vertex = SurfaceVertex;
     type Patch = ();
+
+    // Its fragment stage returns a colour for every fragment.
+    const DISCARDS: bool = false;
 
     fn patch_vertices(&self) -> usize {
         self.surface.patch_vertices()

@@ -127,6 +127,9 @@ impl Program for PointsProgram {
     type Vertex = PointVertex;
     type Patch = ();
 
+    // Its fragment stage returns a colour for every fragment.
+    const DISCARDS: bool = false;
+
     fn patch_vertices(&self) -> usize {
         PATCH_VERTICES
     }
