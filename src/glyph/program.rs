@@ -9,8 +9,10 @@ use super::geometry::{CUBE, PATCH_VERTICES, VERTICES_PER_GLYPH};
 use super::params::UncertaintyMode;
 use super::{control, evaluate, shading, vertex};
 use crate::color::{ColorMap, Range};
+use crate::lanes::Mask;
 use crate::pipeline::{
-    DepthFunc, Draw, Fragment, FragmentOut, PatchControl, Program, State, TessLayout, Varyings,
+    DepthFunc, Draw, Fragment, FragmentLanes, FragmentOut, FragmentOutLanes, PatchControl, Program,
+    State, TessLayout, VaryingLanes, Varyings,
 };
 use crate::tess::{Domain, Order, Spacing};
 
@@ -268,7 +270,18 @@ impl Program for GlyphProgram {
         evaluate::evaluate(vertices, patch, tess_coord, &self.uniforms)
     }
 
+    #[inline(always)]
     fn fragment(&self, varyings: &Varyings, fragment: &Fragment) -> Option<FragmentOut> {
         Some(shading::fragment(varyings, fragment, &self.uniforms))
+    }
+
+    #[inline(always)]
+    fn fragment_lanes(
+        &self,
+        varyings: &VaryingLanes,
+        _fragments: &FragmentLanes,
+        active: Mask,
+    ) -> FragmentOutLanes {
+        shading::fragment_lanes(varyings, active, &self.uniforms)
     }
 }

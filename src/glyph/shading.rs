@@ -18,7 +18,8 @@
 
 use super::params::UncertaintyMode;
 use super::program::GlyphUniforms;
-use crate::pipeline::{Fragment, FragmentOut, Varyings};
+use crate::lanes::{F32s, LANES, Mask, Real};
+use crate::pipeline::{Fragment, FragmentOut, FragmentOutLanes, VaryingLanes, Varyings};
 use crate::stage_math::phong::phong;
 
 /// The opacity of a glyph of certainty 0.
@@ -28,17 +29,21 @@ pub const OPACITY_SPAN: f32 = 0.85;
 /// Rec. 709 luma weights (applied to the encoded values) of red, green and blue.
 pub const LUMA: [f32; 3] = [0.2126, 0.7152, 0.0722];
 
-/// `base` desaturated towards its own luma by certainty `c` in [0, 1].
+/// `base` desaturated towards its own luma by certainty `c` in [0, 1]; for one fragment
+/// or for [`LANES`] of them.
 #[must_use]
-pub fn desaturate(base: [f32; 3], c: f32) -> [f32; 3] {
-    let l = (LUMA[0] * base[0] + LUMA[1] * base[1]) + LUMA[2] * base[2];
+#[inline(always)]
+pub fn desaturate<T: Real>(base: [T; 3], c: T) -> [T; 3] {
+    let l =
+        (T::splat(LUMA[0]) * base[0] + T::splat(LUMA[1]) * base[1]) + T::splat(LUMA[2]) * base[2];
     // Weighted, not `l + (b - l)·c`, so that both ends are exact.
-    let g = 1.0 - c;
+    let g = T::splat(1.0) - c;
     base.map(|b| b * c + l * g)
 }
 
 /// `glyph.frag`'s `main`.
 #[must_use]
+#[inline(always)]
 pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOut {
     let [ex, ey, ez, nx, ny, nz, t, id, certainty, ..] = v.0;
     let mut base = u.color_map.sample(t);
@@ -56,6 +61,36 @@ pub fn fragment(v: &Varyings, _frag: &Fragment, u: &GlyphUniforms) -> FragmentOu
         // the floor for every value it does not send to 0 (negative and NaN go to 0
         // either way), without a call to libm's `floorf`.
         id: (id + 0.5) as u32,
+    }
+}
+
+/// [`fragment`] for the lanes of `active`: the colour map looked up lane by lane, the
+/// certainty and the shading over [`F32s`].
+#[must_use]
+#[inline(always)]
+pub fn fragment_lanes(v: &VaryingLanes, active: Mask, u: &GlyphUniforms) -> FragmentOutLanes {
+    let [ex, ey, ez, nx, ny, nz, t, id, certainty, ..] = v.0;
+    let mut base = [F32s::splat(0.0); 3];
+    for k in 0..LANES {
+        let b = u.color_map.sample(t.0[k]);
+        for (c, b) in base.iter_mut().zip(b) {
+            c.0[k] = b;
+        }
+    }
+    let mut alpha = F32s::splat(1.0);
+    match u.uncertainty.map(|c| c.mode) {
+        Some(UncertaintyMode::Saturation) => base = desaturate(base, certainty),
+        Some(UncertaintyMode::Opacity) => {
+            alpha = F32s::splat(OPACITY_FLOOR) + F32s::splat(OPACITY_SPAN) * certainty;
+        }
+        None => {}
+    }
+    let [r, g, b] = phong([ex, ey, ez], [nx, ny, nz], base);
+    FragmentOutLanes {
+        color: [r, g, b, alpha],
+        // As in `fragment`.
+        id: (id + 0.5).0.map(|i| i as u32),
+        kept: active,
     }
 }
 

@@ -56,7 +56,7 @@ impl Queue {
             }
         } else {
             // `blend::resolve` without blending, channel by channel over the lanes.
-            let rgba = out.color.map(|c| c.0.map(blend::to_unorm8));
+            let rgba = out.color.map(blend::to_unorm8_lanes);
             for k in 0..self.len {
                 if !out.kept.0[k] {
                     continue;
@@ -109,11 +109,18 @@ pub(super) fn shade_triangle<P: Program>(
                     Some(d) => held.copy_from_slice(d),
                     None => held[..n].copy_from_slice(&buf.depth[i0..i0 + n]),
                 }
-                for k in 0..LANES {
-                    pass.0[k] &= match state.depth_func {
-                        DepthFunc::Less => z.0[k] < held[k],
-                        DepthFunc::LessEqual => z.0[k] <= held[k],
-                    };
+                // One loop per function, so that each is a vector compare.
+                match state.depth_func {
+                    DepthFunc::Less => {
+                        for k in 0..LANES {
+                            pass.0[k] &= z.0[k] < held[k];
+                        }
+                    }
+                    DepthFunc::LessEqual => {
+                        for k in 0..LANES {
+                            pass.0[k] &= z.0[k] <= held[k];
+                        }
+                    }
                 }
             }
             if !pass.any() {

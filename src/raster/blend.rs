@@ -11,6 +11,8 @@
 //!   destination converted to f32, then `s * sa + d * (1 - sa)` in f32, in that order,
 //!   without fused multiply-add.
 
+use crate::lanes::{F32s, LANES};
+
 /// `c / 255` for every byte, computed once (the same bits as dividing each time).
 const UNORM8: [f32; 256] = {
     let mut t = [0.0f32; 256];
@@ -35,6 +37,17 @@ pub fn from_unorm8(c: u8) -> f32 {
 pub fn to_unorm8(c: f32) -> u8 {
     // The value is in [0.5, 255.5]: truncation is floor there, and the cast saturates.
     (clamp_unit(c) * 255.0 + 0.5) as u8
+}
+
+/// [`to_unorm8`] of every lane, in vector instructions: `max(c, 0)` is 0 for NaN as
+/// the NaN test is, `min(.., 1)` then clamps (a signed zero may come out as either
+/// zero, which converts to 0 all the same), and on [0.5, 255.5] the conversion through
+/// i32 truncates as the saturating one does.
+#[inline(always)]
+#[must_use]
+pub fn to_unorm8_lanes(c: F32s) -> [u8; LANES] {
+    let v = c.max(F32s::splat(0.0)).min(F32s::splat(1.0)) * 255.0 + 0.5;
+    v.0.map(|x| x as i32 as u8)
 }
 
 /// Clamps a fragment colour to [0, 1] per channel; NaN becomes 0.
