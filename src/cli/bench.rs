@@ -29,6 +29,7 @@ use crate::figures::surface::tradeoff::{
     SweepRow, TOLERANCES_PX, at_tolerance, table_markdown, to_csv,
 };
 use crate::glyph::GlyphSettings;
+use crate::lanes::{self, Width};
 use crate::layers::PrepareError;
 use crate::lr::BezierError;
 use crate::scene::Scene;
@@ -52,6 +53,10 @@ pub struct BenchArgs {
     /// Time only the glyph placement, no frames.
     #[arg(long)]
     pub placement_only: bool,
+    /// Also time the oracle with its one-lane code (`DUNETESS_LANES=1`), its frames
+    /// interleaved with the others, and print how many times faster the lanes are.
+    #[arg(long)]
+    pub one_lane_too: bool,
     /// Time the scene's surface at every tolerance from 0.25 to 16 px, measure each
     /// picture's screen error, and write the rows to this CSV file.
     #[arg(long, value_name = "CSV")]
@@ -166,12 +171,18 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     // Frames alternate between the paths, so that whatever else the machine is doing
     // weighs on both alike.
     let (mut cpu, mut gpu) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
+    let mut one_lane = Vec::with_capacity(frames);
     let mut stats = None;
     for _ in 0..frames {
         let t = Instant::now();
         let frame = render::render(&scene, prepared.layers());
         cpu.push(t.elapsed());
         stats = Some(frame.stats);
+        if args.one_lane_too {
+            let t = Instant::now();
+            lanes::with_width(Width::One, || render::render(&scene, prepared.layers()));
+            one_lane.push(t.elapsed());
+        }
         if let Some(ctx) = &gl {
             let t = Instant::now();
             gpu::scene::render(ctx, &scene, prepared.layers())?;
@@ -194,10 +205,22 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
         println!("placement            {:10.2} ms, median of {frames}", ms(p));
     }
     println!(
-        "oracle (CPU)         {:10.2} ms per frame, median of {frames} ({} threads)",
+        "oracle (CPU)         {:10.2} ms per frame, median of {frames} ({} threads, {})",
         ms(cpu),
-        rayon::current_num_threads()
+        rayon::current_num_threads(),
+        lanes::width().describe()
     );
+    if args.one_lane_too {
+        let one = median(one_lane);
+        println!(
+            "oracle, one lane     {:10.2} ms per frame, median of {frames}",
+            ms(one)
+        );
+        println!(
+            "one lane / lanes     {:10.2}",
+            one.as_secs_f64() / cpu.as_secs_f64()
+        );
+    }
     if let Some(ctx) = &gl {
         let gpu = median(gpu);
         println!(

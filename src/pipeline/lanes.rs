@@ -8,7 +8,8 @@
 //! its fragment stage (which, never discarding, always returns a colour), and joins a
 //! queue; a full queue runs the program's [`Program::fragment_lanes`] on [`LANES`]
 //! fragments, of one triangle or of several, and writes their colours and ids in the
-//! order they joined. That order is the one-lane order, so blending reads what it
+//! order they joined; a row whose [`LANES`] fragments all pass is shaded where it is,
+//! after the queue is emptied. That order is the one-lane order, so blending reads what it
 //! would have read, and every depth test sees the depths it would have seen; the
 //! queue is emptied before anything else draws into the band. Every lane goes through
 //! the operations of the one-lane tail in `draw.rs` in the same order, so the bytes
@@ -20,7 +21,9 @@
 
 use super::draw::Band;
 use super::geometry::WindowVertex;
-use super::{DepthFunc, FragmentLanes, MAX_VARYINGS, Program, State, VaryingLanes};
+use super::{
+    DepthFunc, FragmentLanes, FragmentOutLanes, MAX_VARYINGS, Program, State, VaryingLanes,
+};
 use crate::lanes::{F32s, LANES, Mask};
 use crate::raster::{Triangle, blend};
 
@@ -46,27 +49,39 @@ impl Queue {
             *a = true;
         }
         let out = program.fragment_lanes(&self.varyings, &self.fragments, active);
-        if state.blend {
-            for k in 0..self.len {
-                // A program that declares it never discards keeps every lane.
-                let Some(o) = out.lane(k) else { continue };
-                let i = self.index[k];
-                buf.color[i] = blend::blend_src_over(o.color, buf.color[i]);
-                buf.ids[i] = o.id;
-            }
-        } else {
-            // `blend::resolve` without blending, channel by channel over the lanes.
-            let rgba = out.color.map(blend::to_unorm8_lanes);
-            for k in 0..self.len {
-                if !out.kept.0[k] {
-                    continue;
-                }
-                let i = self.index[k];
-                buf.color[i] = [rgba[0][k], rgba[1][k], rgba[2][k], rgba[3][k]];
-                buf.ids[i] = out.id[k];
-            }
-        }
+        write(state, buf, &out, &self.index, self.len);
         self.len = 0;
+    }
+}
+
+/// Writes the first `len` lanes of `out` at `index` in the band, in lane order.
+#[inline(always)]
+fn write(
+    state: &State,
+    buf: &mut Band<'_>,
+    out: &FragmentOutLanes,
+    index: &[usize; LANES],
+    len: usize,
+) {
+    if state.blend {
+        for k in 0..len {
+            // A program that declares it never discards keeps every lane.
+            let Some(o) = out.lane(k) else { continue };
+            let i = index[k];
+            buf.color[i] = blend::blend_src_over(o.color, buf.color[i]);
+            buf.ids[i] = o.id;
+        }
+    } else {
+        // `blend::resolve` without blending, channel by channel over the lanes.
+        let rgba = out.color.map(blend::to_unorm8_lanes);
+        for k in 0..len {
+            if !out.kept.0[k] {
+                continue;
+            }
+            let i = index[k];
+            buf.color[i] = [rgba[0][k], rgba[1][k], rgba[2][k], rgba[3][k]];
+            buf.ids[i] = out.id[k];
+        }
     }
 }
 
@@ -87,6 +102,7 @@ pub(super) fn shade_triangle<P: Program>(
 ) -> u64 {
     let rect = buf.rect;
     let width = rect.width() as usize;
+    let color_write = state.color_write;
     let mut shaded = 0u64;
     // Inlined by force: a closure is a function of its own, and one left out of line
     // would be compiled without the caller's instruction set.
@@ -137,6 +153,24 @@ pub(super) fn shade_triangle<P: Program>(
                 acc = acc + p[1] * v[1].varyings.0[j];
                 acc = acc + p[2] * v[2].varyings.0[j];
                 *out = acc;
+            }
+            if color_write && pass.count() == LANES as u32 {
+                // A whole row of lanes passes: shaded where it is, after what waits.
+                queue.flush(program, state, buf);
+                if state.depth_test && state.depth_write {
+                    buf.depth[i0..i0 + LANES].copy_from_slice(&z.0);
+                }
+                let fragments = FragmentLanes {
+                    x: std::array::from_fn(|k| x0 + k as u32),
+                    y: [y; LANES],
+                    z,
+                    inv_w: s,
+                    front_facing: Mask([front_facing; LANES]),
+                    primitive_id: [primitive_id; LANES],
+                };
+                let out = program.fragment_lanes(&VaryingLanes(varyings), &fragments, pass);
+                write(state, buf, &out, &std::array::from_fn(|k| i0 + k), LANES);
+                return;
             }
             for k in 0..n {
                 if !pass.0[k] {
