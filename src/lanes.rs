@@ -17,10 +17,12 @@
 //! (the second operand on a NaN) rather than `f32::min`/`max`'s, which would break the
 //! identity with the scalar code on NaN lanes.
 //!
-//! [`width`] says whether the lane code runs at all: `DUNETESS_LANES=1` in the
-//! environment forces the one-lane code everywhere (`DUNETESS_LANES=8`, or nothing,
-//! gives the lanes on the best instruction set there is); [`with_width`] sets it for a
-//! thread's draws, which is how the tests draw every image both ways.
+//! [`width`] says whether the lane code runs at all. The default is the one-lane code:
+//! on every bench frame the lanes were measured slower (docs/performance.md, "Eight
+//! lanes"), so they are not yet worth their instructions. `DUNETESS_LANES=8` runs the
+//! lanes on the best instruction set there is and `DUNETESS_LANES=1` forces one lane;
+//! [`with_width`] sets the width for a thread's draws, which is how the tests draw every
+//! image both ways and how `dunetess bench --other-width` times both.
 
 // Lane loops index several fixed-size arrays by the lane number: that is the shape
 // the vectoriser turns into one instruction per operation.
@@ -54,7 +56,13 @@ impl F32s {
     #[inline(always)]
     #[must_use]
     pub fn map(self, f: impl Fn(f32) -> f32) -> F32s {
-        F32s(self.0.map(f))
+        // A loop, not `array::map`, which is not inlined and hides the lanes from the
+        // vectoriser.
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            r[i] = f(self.0[i]);
+        }
+        F32s(r)
     }
 
     /// `f` of every pair of lanes.
@@ -347,23 +355,30 @@ pub enum Width {
 }
 
 impl Width {
-    /// What `DUNETESS_LANES` asks for (read once): `1` the one-lane code; unset or `8`
-    /// the lanes on [`Isa::best`]. Another value is reported once on standard error and
-    /// read as unset.
+    /// What `DUNETESS_LANES` asks for (read once): `8` the lanes on [`Isa::best`];
+    /// unset or `1` the one-lane code. Another value is reported once on standard error
+    /// and read as unset.
     #[must_use]
     pub fn from_env() -> Width {
         static ENV: OnceLock<Width> = OnceLock::new();
         *ENV.get_or_init(|| match std::env::var("DUNETESS_LANES").as_deref() {
-            Ok("1") => Width::One,
-            Ok("8") | Err(_) => Width::Lanes(Isa::best()),
+            Ok("8") => Width::Lanes(Isa::best()),
+            Ok("1") | Err(_) => Width::One,
             Ok(other) => {
-                eprintln!(
-                    "warning: DUNETESS_LANES={other:?} is neither 1 nor 8; using {} lanes",
-                    LANES
-                );
-                Width::Lanes(Isa::best())
+                eprintln!("warning: DUNETESS_LANES={other:?} is neither 1 nor 8; using 1 lane");
+                Width::One
             }
         })
+    }
+
+    /// The width [`dunetess bench --other-width`](crate::cli) compares with this one: the
+    /// lanes on [`Isa::best`] for one lane, one lane for the lanes.
+    #[must_use]
+    pub fn other(self) -> Width {
+        match self {
+            Width::One => Width::Lanes(Isa::best()),
+            Width::Lanes(_) => Width::One,
+        }
     }
 
     /// The name `dunetess bench` prints.

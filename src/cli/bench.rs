@@ -29,7 +29,7 @@ use crate::figures::surface::tradeoff::{
     SweepRow, TOLERANCES_PX, at_tolerance, table_markdown, to_csv,
 };
 use crate::glyph::GlyphSettings;
-use crate::lanes::{self, Width};
+use crate::lanes;
 use crate::layers::PrepareError;
 use crate::lr::BezierError;
 use crate::scene::Scene;
@@ -53,10 +53,11 @@ pub struct BenchArgs {
     /// Time only the glyph placement, no frames.
     #[arg(long)]
     pub placement_only: bool,
-    /// Also time the oracle with its one-lane code (`DUNETESS_LANES=1`), its frames
-    /// interleaved with the others, and print how many times faster the lanes are.
+    /// Also time the oracle at the other width (the eight-lane code if the oracle runs
+    /// one lane, as by default, else one lane; see `DUNETESS_LANES`), its frames
+    /// interleaved with the others, and print the two widths' ratio.
     #[arg(long)]
-    pub one_lane_too: bool,
+    pub other_width: bool,
     /// Time the scene's surface at every tolerance from 0.25 to 16 px, measure each
     /// picture's screen error, and write the rows to this CSV file.
     #[arg(long, value_name = "CSV")]
@@ -171,17 +172,18 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
     // Frames alternate between the paths, so that whatever else the machine is doing
     // weighs on both alike.
     let (mut cpu, mut gpu) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
-    let mut one_lane = Vec::with_capacity(frames);
+    let mut other = Vec::with_capacity(frames);
+    let other_width = lanes::width().other();
     let mut stats = None;
     for _ in 0..frames {
         let t = Instant::now();
         let frame = render::render(&scene, prepared.layers());
         cpu.push(t.elapsed());
         stats = Some(frame.stats);
-        if args.one_lane_too {
+        if args.other_width {
             let t = Instant::now();
-            lanes::with_width(Width::One, || render::render(&scene, prepared.layers()));
-            one_lane.push(t.elapsed());
+            lanes::with_width(other_width, || render::render(&scene, prepared.layers()));
+            other.push(t.elapsed());
         }
         if let Some(ctx) = &gl {
             let t = Instant::now();
@@ -210,15 +212,16 @@ pub fn run(args: BenchArgs) -> Result<ExitCode, CliError> {
         rayon::current_num_threads(),
         lanes::width().describe()
     );
-    if args.one_lane_too {
-        let one = median(one_lane);
+    if args.other_width {
+        let o = median(other);
         println!(
-            "oracle, one lane     {:10.2} ms per frame, median of {frames}",
-            ms(one)
+            "oracle, other width  {:10.2} ms per frame, median of {frames} ({})",
+            ms(o),
+            other_width.describe()
         );
         println!(
-            "one lane / lanes     {:10.2}",
-            one.as_secs_f64() / cpu.as_secs_f64()
+            "other / this width   {:10.2}",
+            o.as_secs_f64() / cpu.as_secs_f64()
         );
     }
     if let Some(ctx) = &gl {

@@ -38,7 +38,8 @@ pub fn desaturate<T: Real>(base: [T; 3], c: T) -> [T; 3] {
         (T::splat(LUMA[0]) * base[0] + T::splat(LUMA[1]) * base[1]) + T::splat(LUMA[2]) * base[2];
     // Weighted, not `l + (b - l)·c`, so that both ends are exact.
     let g = T::splat(1.0) - c;
-    base.map(|b| b * c + l * g)
+    let mix = |b: T| b * c + l * g;
+    [mix(base[0]), mix(base[1]), mix(base[2])]
 }
 
 /// `glyph.frag`'s `main`.
@@ -89,7 +90,14 @@ pub fn fragment_lanes(v: &VaryingLanes, active: Mask, u: &GlyphUniforms) -> Frag
     FragmentOutLanes {
         color: [r, g, b, alpha],
         // As in `fragment`.
-        id: (id + 0.5).0.map(|i| i as u32),
+        id: {
+            let id = id + 0.5;
+            let mut out = [0; LANES];
+            for k in 0..LANES {
+                out[k] = id.0[k] as u32;
+            }
+            out
+        },
         kept: active,
     }
 }

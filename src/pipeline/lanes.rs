@@ -73,7 +73,12 @@ fn write(
         }
     } else {
         // `blend::resolve` without blending, channel by channel over the lanes.
-        let rgba = out.color.map(blend::to_unorm8_lanes);
+        let rgba = [
+            blend::to_unorm8_lanes(out.color[0]),
+            blend::to_unorm8_lanes(out.color[1]),
+            blend::to_unorm8_lanes(out.color[2]),
+            blend::to_unorm8_lanes(out.color[3]),
+        ];
         for k in 0..len {
             if !out.kept.0[k] {
                 continue;

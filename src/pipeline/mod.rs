@@ -101,7 +101,11 @@ impl VaryingLanes {
     #[inline(always)]
     #[must_use]
     pub fn lane(&self, k: usize) -> Varyings {
-        Varyings(self.0.map(|s| s.0[k]))
+        let mut out = [0.0; MAX_VARYINGS];
+        for (o, s) in out.iter_mut().zip(&self.0) {
+            *o = s.0[k];
+        }
+        Varyings(out)
     }
 }
 
@@ -166,7 +170,12 @@ impl FragmentOutLanes {
     #[must_use]
     pub fn lane(&self, k: usize) -> Option<FragmentOut> {
         self.kept.0[k].then(|| FragmentOut {
-            color: self.color.map(|c| c.0[k]),
+            color: [
+                self.color[0].0[k],
+                self.color[1].0[k],
+                self.color[2].0[k],
+                self.color[3].0[k],
+            ],
             id: self.id[k],
         })
     }

@@ -239,11 +239,17 @@ impl Triangle {
                     // the doubled area, so with the area within i32 each converts
                     // through i32 to the same f32 (and eight i32 convert at once, which
                     // eight i64 do not without AVX-512); other lanes are never read.
-                    let w = if narrow {
-                        unbiased.map(|u| F32s(u.map(|v| v as i32 as f32)) * inv_area)
-                    } else {
-                        unbiased.map(|u| F32s(u.map(|v| v as f32)) * inv_area)
-                    };
+                    let mut w = [F32s::splat(0.0); 3];
+                    for (w, u) in w.iter_mut().zip(&unbiased) {
+                        for k in 0..LANES {
+                            w.0[k] = if narrow {
+                                u[k] as i32 as f32
+                            } else {
+                                u[k] as f32
+                            };
+                        }
+                        *w = *w * inv_area;
+                    }
                     let w = if self.swapped { [w[0], w[2], w[1]] } else { w };
                     f(x0, y, Mask(covered), w);
                 }

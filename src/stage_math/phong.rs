@@ -40,5 +40,7 @@ pub fn phong<T: Real>(eye: [T; 3], normal: [T; 3], base: [T; 3]) -> [T; 3] {
     let s16 = s8 * s8;
     let light = T::splat(AMBIENT) + T::splat(DIFFUSE) * nl;
     let spec = T::splat(SPECULAR) * s16;
-    base.map(|b| (b * light + spec).clamp(0.0, 1.0))
+    // Written out rather than `array::map`, which is not always inlined.
+    let shade = |b: T| (b * light + spec).clamp(0.0, 1.0);
+    [shade(base[0]), shade(base[1]), shade(base[2])]
 }

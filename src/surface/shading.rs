@@ -44,7 +44,13 @@ pub fn fragment_lanes(
     let [r, g, b] = phong([ex, ey, ez], [nx, ny, nz], base);
     FragmentOutLanes {
         color: [r, g, b, F32s::splat(1.0)],
-        id: frag.primitive_id.map(|p| SURFACE_IDS + p),
+        id: {
+            let mut out = [0; LANES];
+            for k in 0..LANES {
+                out[k] = SURFACE_IDS + frag.primitive_id[k];
+            }
+            out
+        },
         kept: active,
     }
 }
