@@ -93,8 +93,8 @@ pub fn fragment_lanes(v: &VaryingLanes, active: Mask, u: &GlyphUniforms) -> Frag
         id: {
             let id = id + 0.5;
             let mut out = [0; LANES];
-            for k in 0..LANES {
-                out[k] = id.0[k] as u32;
+            for (o, i) in out.iter_mut().zip(id.0) {
+                *o = i as u32;
             }
             out
         },

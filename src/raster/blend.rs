@@ -48,8 +48,8 @@ pub fn to_unorm8(c: f32) -> u8 {
 pub fn to_unorm8_lanes(c: F32s) -> [u8; LANES] {
     let v = c.max(F32s::splat(0.0)).min(F32s::splat(1.0)) * 255.0 + 0.5;
     let mut out = [0; LANES];
-    for k in 0..LANES {
-        out[k] = v.0[k] as i32 as u8;
+    for (o, x) in out.iter_mut().zip(v.0) {
+        *o = x as i32 as u8;
     }
     out
 }

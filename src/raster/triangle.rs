@@ -241,12 +241,8 @@ impl Triangle {
                     // eight i64 do not without AVX-512); other lanes are never read.
                     let mut w = [F32s::splat(0.0); 3];
                     for (w, u) in w.iter_mut().zip(&unbiased) {
-                        for k in 0..LANES {
-                            w.0[k] = if narrow {
-                                u[k] as i32 as f32
-                            } else {
-                                u[k] as f32
-                            };
+                        for (l, &v) in w.0.iter_mut().zip(u) {
+                            *l = if narrow { v as i32 as f32 } else { v as f32 };
                         }
                         *w = *w * inv_area;
                     }

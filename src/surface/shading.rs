@@ -46,8 +46,8 @@ pub fn fragment_lanes(
         color: [r, g, b, F32s::splat(1.0)],
         id: {
             let mut out = [0; LANES];
-            for k in 0..LANES {
-                out[k] = SURFACE_IDS + frag.primitive_id[k];
+            for (o, p) in out.iter_mut().zip(frag.primitive_id) {
+                *o = SURFACE_IDS + p;
             }
             out
         },
