@@ -263,33 +263,36 @@ fn shade_batch<P: Program>(
     shaded
 }
 
-/// [`shade_batch`] with the lanes, compiled for AVX2: everything it calls down to the
-/// fragment programs is `#[inline(always)]`, so the whole band loop is generated again
-/// with 256-bit instructions.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx,sse4.2,popcnt")]
-fn shade_batch_avx2<P: Program>(
-    draw: &Draw<'_, P>,
-    state: &State,
-    batch: &[Chunk],
-    b: u32,
-    band: &mut Band<'_>,
-) -> u64 {
-    shade_batch(draw, state, batch, b, band, true)
+/// Defines `$name`: [`shade_batch`] with the lanes, compiled with `$features`. Everything
+/// it calls down to the fragment programs is `#[inline(always)]`, so the whole band loop
+/// is generated again for that instruction set.
+macro_rules! shade_batch_for {
+    ($name:ident, $features:literal, $doc:literal) => {
+        #[doc = $doc]
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        fn $name<P: Program>(
+            draw: &Draw<'_, P>,
+            state: &State,
+            batch: &[Chunk],
+            b: u32,
+            band: &mut Band<'_>,
+        ) -> u64 {
+            shade_batch(draw, state, batch, b, band, true)
+        }
+    };
 }
 
-/// [`shade_batch_avx2`] for AVX-512.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,avx,sse4.2,popcnt")]
-fn shade_batch_avx512<P: Program>(
-    draw: &Draw<'_, P>,
-    state: &State,
-    batch: &[Chunk],
-    b: u32,
-    band: &mut Band<'_>,
-) -> u64 {
-    shade_batch(draw, state, batch, b, band, true)
-}
+shade_batch_for!(
+    shade_batch_avx2,
+    "avx2,avx,sse4.2,popcnt",
+    "[`shade_batch`] with the lanes on AVX2."
+);
+shade_batch_for!(
+    shade_batch_avx512,
+    "avx512f,avx512bw,avx512dq,avx512vl,avx2,avx,sse4.2,popcnt",
+    "[`shade_batch`] with the lanes on AVX-512."
+);
 
 /// The geometry buffers between draws (at most [`BATCH`] jobs, holding about
 /// [`BUDGET`] vertices and primitives).

@@ -56,6 +56,14 @@ pub struct Triangle {
     bounds: Rect,
 }
 
+/// [`Triangle::walk`]'s start of a walk over the pixels.
+struct Walk {
+    r: Rect,
+    step_x: [i64; 3],
+    step_y: [i64; 3],
+    row: [i64; 3],
+}
+
 impl Triangle {
     /// Sets up a triangle from window coordinates. `None` for a zero-area triangle
     /// after snapping (it covers no centre: GL 4.6 section 14.6.1), or for coordinates
@@ -139,17 +147,16 @@ impl Triangle {
         (c[0] - a[0]) * (p[1] - a[1]) - (c[1] - a[1]) * (p[0] - a[0])
     }
 
-    /// Calls `f(x, y, weights)` for every covered pixel inside `clip`, bottom row first,
-    /// left to right. `weights` are the screen-space (linear) barycentric weights of
-    /// the vertices in the order given to [`Triangle::setup`]; they sum to 1 up to f32
-    /// rounding. The weights of a pixel depend only on the triangle and the pixel, not
-    /// on `clip`.
-    pub fn rasterize(&self, clip: Rect, mut f: impl FnMut(u32, u32, [f32; 3])) {
+    /// Where a walk over the clipped bounds starts: the rectangle, the steps of each edge
+    /// function per pixel in x and in y, and the edge values at its first centre,
+    /// biased so that "covered" is a sign test on all three at once. `None` where
+    /// nothing of the bounds is inside `clip`.
+    #[inline(always)]
+    fn walk(&self, clip: Rect) -> Option<Walk> {
         let r = self.bounds.intersect(&clip);
         if r.is_empty() {
-            return;
+            return None;
         }
-        // Steps of each edge function per pixel in x and in y.
         let mut step_x = [0i64; 3];
         let mut step_y = [0i64; 3];
         for i in 0..3 {
@@ -161,9 +168,31 @@ impl Triangle {
         let p0 = [centre(r.x0 as i64), centre(r.y0 as i64)];
         let mut row = [0i64; 3];
         for (i, e) in row.iter_mut().enumerate() {
-            // Biased so that "covered" is a sign test on all three at once.
             *e = self.edge(i, p0) - self.bias[i];
         }
+        Some(Walk {
+            r,
+            step_x,
+            step_y,
+            row,
+        })
+    }
+
+    /// Calls `f(x, y, weights)` for every covered pixel inside `clip`, bottom row first,
+    /// left to right. `weights` are the screen-space (linear) barycentric weights of
+    /// the vertices in the order given to [`Triangle::setup`]; they sum to 1 up to f32
+    /// rounding. The weights of a pixel depend only on the triangle and the pixel, not
+    /// on `clip`.
+    pub fn rasterize(&self, clip: Rect, mut f: impl FnMut(u32, u32, [f32; 3])) {
+        let Some(Walk {
+            r,
+            step_x,
+            step_y,
+            mut row,
+        }) = self.walk(clip)
+        else {
+            return;
+        };
         let inv_area = 1.0 / self.area2 as f32;
         for y in r.y0..r.y1 {
             let mut e = row;
@@ -196,23 +225,15 @@ impl Triangle {
     /// the same operations); an uncovered lane's are meaningless.
     #[inline(always)]
     pub fn rasterize_lanes(&self, clip: Rect, mut f: impl FnMut(u32, u32, Mask, [F32s; 3])) {
-        let r = self.bounds.intersect(&clip);
-        if r.is_empty() {
+        let Some(Walk {
+            r,
+            step_x,
+            step_y,
+            mut row,
+        }) = self.walk(clip)
+        else {
             return;
-        }
-        let mut step_x = [0i64; 3];
-        let mut step_y = [0i64; 3];
-        for i in 0..3 {
-            let a = self.v[(i + 1) % 3];
-            let c = self.v[(i + 2) % 3];
-            step_x[i] = -(c[1] - a[1]) * ONE;
-            step_y[i] = (c[0] - a[0]) * ONE;
-        }
-        let p0 = [centre(r.x0 as i64), centre(r.y0 as i64)];
-        let mut row = [0i64; 3];
-        for (i, e) in row.iter_mut().enumerate() {
-            *e = self.edge(i, p0) - self.bias[i];
-        }
+        };
         let inv_area = 1.0 / self.area2 as f32;
         let narrow = self.area2 <= i64::from(i32::MAX);
         for y in r.y0..r.y1 {
