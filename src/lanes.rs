@@ -40,6 +40,24 @@ pub const LANES: usize = 8;
 #[repr(C, align(32))]
 pub struct F32s(pub [f32; LANES]);
 
+/// The larger of `x` and `y`, the other where one is NaN, as `f32::max`, and `x` of two
+/// equal values. `f32::max` may return either zero of `-0.0` and `0.0`, and the scalar
+/// and the vector instructions LLVM picks for it need not pick the same: written as a
+/// comparison, every width gives the same bits.
+#[inline(always)]
+#[must_use]
+pub fn max(x: f32, y: f32) -> f32 {
+    if x.is_nan() || y > x { y } else { x }
+}
+
+/// The smaller of `x` and `y`, the other where one is NaN, and `x` of two equal values
+/// (see [`max`]).
+#[inline(always)]
+#[must_use]
+pub fn min(x: f32, y: f32) -> f32 {
+    if x.is_nan() || y < x { y } else { x }
+}
+
 /// One flag per lane.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct Mask(pub [bool; LANES]);
@@ -83,18 +101,18 @@ impl F32s {
         self.map(f32::sqrt)
     }
 
-    /// `f32::max` lane by lane.
+    /// [`max`] lane by lane.
     #[inline(always)]
     #[must_use]
     pub fn max(self, o: F32s) -> F32s {
-        self.zip(o, f32::max)
+        self.zip(o, max)
     }
 
-    /// `f32::min` lane by lane.
+    /// [`min`] lane by lane.
     #[inline(always)]
     #[must_use]
     pub fn min(self, o: F32s) -> F32s {
-        self.zip(o, f32::min)
+        self.zip(o, min)
     }
 
     /// `f32::clamp` of every lane.
@@ -218,7 +236,7 @@ pub trait Real:
     fn splat(v: f32) -> Self;
     /// `f32::sqrt`.
     fn sqrt(self) -> Self;
-    /// `f32::max`.
+    /// [`max`] (`f32::max` but for the sign of a zero).
     fn max(self, o: Self) -> Self;
     /// `f32::clamp`.
     fn clamp(self, lo: f32, hi: f32) -> Self;
@@ -240,7 +258,7 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn max(self, o: f32) -> f32 {
-        f32::max(self, o)
+        max(self, o)
     }
     #[inline(always)]
     fn clamp(self, lo: f32, hi: f32) -> f32 {
@@ -430,7 +448,12 @@ mod tests {
             assert!(same((a - b).0[i], x - y));
             assert!(same((a * b).0[i], x * y));
             assert!(same((a / b).0[i], x / y));
-            assert!(same(a.max(b).0[i], x.max(y)));
+            assert!(same(a.max(b).0[i], max(x, y)));
+            assert!(same(a.min(b).0[i], min(x, y)));
+            assert!(same(Real::max(x, y), max(x, y)));
+            // `f32::max` but for which zero of two.
+            assert!(x == 0.0 && y == 0.0 || same(max(x, y), x.max(y)));
+            assert!(x == 0.0 && y == 0.0 || same(min(x, y), x.min(y)));
             assert!(same(a.sqrt().0[i], libm::sqrtf(x)));
             assert!(same(a.clamp(0.0, 1.0).0[i], x.clamp(0.0, 1.0)));
         }
