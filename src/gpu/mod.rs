@@ -37,11 +37,31 @@ pub use context::{GlContext, GpuError, Platform, PlatformSkip};
 /// Env var that turns a missing GL into a failure in tests/CI.
 pub const REQUIRE_GL_ENV: &str = "DUNETESS_REQUIRE_GL";
 
+/// Env var naming the GL implementation the tests must get, as the start of its
+/// renderer string (`zink`): CI's second run over GL on Vulkan sets it, so that a
+/// context that fell back to another implementation fails there instead of checking
+/// llvmpipe twice.
+pub const REQUIRE_RENDERER_ENV: &str = "DUNETESS_REQUIRE_RENDERER";
+
 /// For tests: `Some(ctx)` if GL is available. If not, panics with the error when
 /// `DUNETESS_REQUIRE_GL=1`, else prints a loud warning to stderr and returns `None`.
+/// Panics too when [`REQUIRE_RENDERER_ENV`] names another implementation than the one
+/// the context got.
 pub fn context_or_skip(test_name: &str) -> Option<GlContext> {
     match GlContext::new() {
-        Ok(ctx) => Some(ctx),
+        Ok(ctx) => {
+            if let Some(want) = std::env::var(REQUIRE_RENDERER_ENV)
+                .ok()
+                .filter(|w| !w.trim().is_empty())
+            {
+                assert!(
+                    ctx.renderer().starts_with(want.trim()),
+                    "{test_name}: {REQUIRE_RENDERER_ENV}={want} but the GL context is {}",
+                    ctx.renderer()
+                );
+            }
+            Some(ctx)
+        }
         Err(e) => {
             if gl_required() {
                 panic!("{test_name}: OpenGL is required ({REQUIRE_GL_ENV}=1) but unavailable: {e}");

@@ -25,7 +25,7 @@ use glow::HasContext;
 
 use super::context::{GlContext, GpuError};
 use super::objects::Objects;
-use super::shared::{COLORMAP_GLSL, TRANSFORM_GLSL, spliced};
+use super::shared::{CLIP_GLSL, COLORMAP_GLSL, TRANSFORM_GLSL, spliced};
 use super::target::{GpuImage, Target, apply_state};
 use crate::surface::points::PointsLayer;
 use crate::surface::points::stages::PATCH_VERTICES;
@@ -50,7 +50,7 @@ const POINT_BYTES: i32 = 16;
 pub fn build_points_program(ctx: &GlContext) -> Result<glow::Program, GpuError> {
     let vertex = spliced(VERTEX_SHADER, COLORMAP_GLSL);
     let fragment = spliced(FRAGMENT_SHADER, COLORMAP_GLSL);
-    let evaluation = spliced(EVALUATION_SHADER, TRANSFORM_GLSL);
+    let evaluation = spliced(EVALUATION_SHADER, &format!("{TRANSFORM_GLSL}{CLIP_GLSL}"));
     let stages: [(u32, &'static str, &str); 4] = [
         (glow::VERTEX_SHADER, "points vertex", &vertex),
         (

@@ -12,7 +12,10 @@
 //!   of one segment and emit its two ends, u = 0 and u = 1 (see `crate::tess`).
 //! - [`evaluate`]: the point at u = 0 goes to clip space through the camera; the one at
 //!   u = 1 is sent to [`OUTSIDE`], beyond the far plane, so clipping drops it on both
-//!   paths (a point is kept or dropped whole, by its vertex).
+//!   paths (a point is kept or dropped whole, by its vertex). A point whose centre is
+//!   outside the view volume is sent there too: GL's clipper drops it, but GL on Vulkan
+//!   (zink, Mesa 22.3) draws the part of a wide point's square that reaches into the
+//!   viewport, so the stage decides rather than the clipper.
 //! - [`fragment`]: the colour map at the normalised error, alpha = opacity, and the id
 //!   `POINT_ID_BASE + index + 1`.
 //!
@@ -25,6 +28,7 @@ use super::{POINT_ID_BASE, PointAttributes, PointsUniforms};
 use crate::pipeline::{
     Fragment, FragmentOut, MAX_VARYINGS, PatchControl, Program, TessLayout, Varyings,
 };
+use crate::stage_math::clip::outside_mask;
 use crate::tess::{Domain, Order, Spacing};
 
 /// Where the evaluation stage puts the second point a patch generates: z = 2w, beyond
@@ -93,7 +97,14 @@ pub fn evaluate(v: &[PointVertex], tess_coord: [f32; 3], u: &PointsUniforms) -> 
     let p = &v[0];
     let position = if tess_coord[0] < 0.5 {
         let eye = mat_vec(&u.view, p.position.extend(1.0));
-        mat_vec(&u.proj, eye)
+        let clip = mat_vec(&u.proj, eye);
+        // GL drops a point whose centre is outside the view volume; the GLSL twin does
+        // it in the stage, because zink does not, so both paths do.
+        if outside_mask(clip) == 0 {
+            clip
+        } else {
+            OUTSIDE
+        }
     } else {
         OUTSIDE
     };
