@@ -126,14 +126,13 @@ fn the_demo_dunes_are_measured_within_a_pixel_at_99_percent_of_the_valid_nodes()
             o.across_off * 100 < o.across,
             "more than 1% a pixel off: {o:?}"
         );
-        // At least the across-crest component: the 85 % on consecutive
-        // intervals; over two steps (1 to 3, shifts of 3 to 7 px) 82 % is measured and
-        // 80 % asserted. An inherited ambiguity judged without the match's own ridge
-        // left 1 to 3 at 41 %.
-        let least = if b == a + 1 { 85 } else { 80 };
+        // At least the across-crest component on 85 % of the truth nodes, on every
+        // interval. An inherited ambiguity judged without the match's own ridge left 1
+        // to 3 (shifts of 3 to 7 px) at 41 %, and one whose rival of the whole range
+        // lay on that ridge at 82 %.
         assert!(
-            o.across * 100 >= o.truth_nodes * least,
-            "across under {least}%: {o:?}"
+            o.across * 100 >= o.truth_nodes * 85,
+            "across under 85%: {o:?}"
         );
         if b == a + 1 {
             assert!(

@@ -191,7 +191,17 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                     } else if clearly {
                         (&own.0[..], &own.1[..], rr, [0, 0], top, Told::Open)
                     } else {
-                        (&c.ncc[..], &c.kind[..], r, pr, best, Told::Ambiguous)
+                        // The rival's offset from the prior's match, this level's
+                        // pixels: on the match's own ridge it is the same peak.
+                        let rival = [tx - (pr[0] as isize + bx), ty - (pr[1] as isize + by)];
+                        (
+                            &c.ncc[..],
+                            &c.kind[..],
+                            r,
+                            pr,
+                            best,
+                            Told::Ambiguous { rival },
+                        )
                     }
                 } else {
                     (&c.ncc[..], &c.kind[..], r, task.priors[n], best, Told::Open)
@@ -267,7 +277,12 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
                     .is_some_and(|c2| f64::from(c2) >= f64::from(ncc[best]) - margin)
             };
             let (ambiguous, plain) = match (told, ridge) {
-                (Told::Ambiguous, _) => (true, true),
+                (Told::Ambiguous { rival }, Some([rx, ry]))
+                    if (rival[0] as f64 * ry - rival[1] as f64 * rx).abs() <= 1.5 =>
+                {
+                    (off_ridge(opts.ambiguity), true)
+                }
+                (Told::Ambiguous { .. }, _) => (true, true),
                 (Told::Same { plain, .. }, None) => (plain, plain),
                 (Told::Same { plain, noise }, Some(_)) => {
                     (off_ridge(noise.max(opts.ambiguity)), plain)
@@ -280,7 +295,7 @@ pub(crate) fn run(task: &LevelTask, opts: &CorrelateOptions) -> LevelResult {
             };
             // Ambiguous only through maxima on its own ridge: the match is pinned
             // across the ridge and free along it.
-            let only_along = ridge.is_some() && told != Told::Ambiguous && plain;
+            let only_along = ridge.is_some() && !ambiguous && plain;
             let reason = if w.texture < opts.min_texture {
                 Reason::LowTexture
             } else if border {
@@ -325,8 +340,9 @@ enum Told {
     /// Not checked, or the range's best replaced the prior's: the node's own NCCs
     /// decide.
     Open,
-    /// Two peaks of the range score alike and the prior's is not the best.
-    Ambiguous,
+    /// Two peaks of the range score alike and the prior's is not the best; `rival` is
+    /// where the range's best lies from the prior's match.
+    Ambiguous { rival: [isize; 2] },
     /// The prior's match is the range's best; `plain` is the verdict with every other
     /// maximum a rival, `noise` the NCC's noise a rival must be within.
     Same { plain: bool, noise: f64 },
