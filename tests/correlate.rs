@@ -626,8 +626,8 @@ fn rippled_crests(x: f64, y: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "the goal of issue 23 section 3, not met yet: at zero shift the valid nodes' \
-            median error is 0.1 px"]
+#[ignore = "the goal of issue 23 section 3, not met yet: at zero shift 28 valid nodes are \
+            1.25 px off along the ripples' crests and the median error is 0.15 px"]
 fn rippled_straight_crests_fool_no_level_at_any_shift_of_the_search_range() {
     const R: usize = 256;
     let opts = CorrelateOptions::default();
