@@ -444,3 +444,17 @@ fn with_gpu_frames_come_from_the_glsl_twins_and_the_check_compares_the_paths() {
     assert_eq!(r.status, 400);
     assert!(r.text().contains("--gpu"), "{}", r.text());
 }
+
+/// Ctrl-C right after the address line still stops the server cleanly: its handlers
+/// are in place before it says where it listens (a handler installed when the
+/// shutdown task first runs left a window, on a loaded machine, in which SIGINT killed
+/// the process instead).
+#[test]
+fn a_sigint_as_soon_as_the_address_is_printed_stops_the_server_cleanly() {
+    for k in 0..20 {
+        let v = Viewer::start(&repo().join("golden/scenes/vortex.toml"), &[]);
+        let (status, said) = v.stop();
+        assert!(status.success(), "start {k}: {status}");
+        assert!(said.contains("stopped"), "start {k}: {said}");
+    }
+}

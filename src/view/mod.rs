@@ -71,6 +71,9 @@ pub enum ViewError {
     /// `--gpu` without a working OpenGL.
     #[error("--gpu: {0}")]
     Gpu(String),
+    /// The Ctrl-C and SIGTERM handlers could not be installed.
+    #[error("installing the Ctrl-C handler: {0}")]
+    Signal(std::io::Error),
     /// The address could not be listened on.
     #[error("{addr}: {source}")]
     Listen {
@@ -111,9 +114,13 @@ pub fn serve(
         let bound = listener
             .local_addr()
             .map_err(|source| ViewError::Listen { addr, source })?;
+        // The handlers are installed before the address is announced: a Ctrl-C that
+        // follows it at once must stop the server, not kill it (axum polls the
+        // shutdown future on a task of its own, which may not have run yet).
+        let stop = stop_signal().map_err(ViewError::Signal)?;
         on_ready(bound, &renderer);
         let served = axum::serve(listener, server::router(Arc::clone(&renderer)))
-            .with_graceful_shutdown(stop_signal())
+            .with_graceful_shutdown(stop)
             .await
             .map_err(|source| ViewError::Listen {
                 addr: bound,
@@ -125,27 +132,25 @@ pub fn serve(
     })
 }
 
-/// Ctrl-C, or SIGTERM where there is one.
-async fn stop_signal() {
+/// Ctrl-C, or SIGTERM where there is one: the handlers are installed now, the future
+/// resolves at the first signal.
+fn stop_signal() -> std::io::Result<impl std::future::Future<Output = ()>> {
     #[cfg(unix)]
     {
-        let mut term =
-            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
-        let term = async {
-            match term.as_mut() {
-                Some(t) => {
-                    t.recv().await;
-                }
-                None => std::future::pending::<()>().await,
+        use tokio::signal::unix::{SignalKind, signal};
+        let mut interrupt = signal(SignalKind::interrupt())?;
+        let mut terminate = signal(SignalKind::terminate())?;
+        Ok(async move {
+            tokio::select! {
+                _ = interrupt.recv() => {}
+                _ = terminate.recv() => {}
             }
-        };
-        tokio::select! {
-            _ = tokio::signal::ctrl_c() => {}
-            () = term => {}
-        }
+        })
     }
     #[cfg(not(unix))]
     {
-        let _ = tokio::signal::ctrl_c().await;
+        Ok(async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
     }
 }
